@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.22)
+project(airs_mec VERSION 0.1.0 LANGUAGES CXX)
+
+# AIRS-aided secure computation offloading against DISCO jamming:
+# a jammed-channel simulator, agents and a learner as DDS nodes.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(AIRS_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+option(AIRS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(AIRS_BUILD_TESTS "Build the test suite" ON)
+option(AIRS_BUILD_BENCH "Build the Google Benchmark targets" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(AirsWarnings)
+
+if(AIRS_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(AIRS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(env_node)
+add_subdirectory(experiments)
+
+if(AIRS_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+if(AIRS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,22 @@
+# env_core: the jammed-channel simulator (Eigen only, no DDS, no LibTorch).
+add_library(airs_env_core
+  src/config.cpp
+  src/dump.cpp
+  src/geometry.cpp
+  src/link.cpp
+  src/offload.cpp
+  src/optimizer.cpp
+  src/random.cpp
+  src/scenario.cpp
+  src/yaml_reader.cpp
+)
+add_library(airs::env_core ALIAS airs_env_core)
+target_include_directories(airs_env_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(airs_env_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp)
+airs_set_warnings(airs_env_core)
+
+add_executable(env_node src/main.cpp)
+target_link_libraries(env_node PRIVATE airs::env_core spdlog::spdlog CLI11::CLI11)
+airs_set_warnings(env_node)

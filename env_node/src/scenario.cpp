@@ -1,0 +1,285 @@
+#include "airs/env/scenario.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "airs/env/link.hpp"
+#include "airs/env/random.hpp"
+
+namespace airs::env {
+
+std::uint64_t Clock::step_index(int short_per_long, int long_per_episode) const {
+  const auto e = static_cast<std::uint64_t>(episode);
+  const auto i = static_cast<std::uint64_t>(long_index);
+  const auto j = static_cast<std::uint64_t>(short_index);
+  return (e * static_cast<std::uint64_t>(long_per_episode) + i) *
+             static_cast<std::uint64_t>(short_per_long) +
+         j;
+}
+
+Scenario::Scenario(ScenarioConfig config) : config_(std::move(config)) {
+  config_.finalize();
+  const int k_ues = config_.num_ues;
+  if (!config_.ue_positions.empty()) {
+    ue_positions_ = config_.ue_positions;
+  } else {
+    Rng rng = make_stream(config_.seed, Stream::kUePlacement);
+    const double half = config_.ue_area_side_m / 2.0;
+    ue_positions_.reserve(static_cast<std::size_t>(k_ues));
+    for (int k = 0; k < k_ues; ++k) {
+      Vec3 p = config_.ue_area_center;
+      p.x() += rng.uniform(-half, half);
+      p.y() += rng.uniform(-half, half);
+      ue_positions_.push_back(p);
+    }
+  }
+  ap_antennas_ = ula_positions(config_.ap_position, config_.ap_antennas, config_.spacing_m);
+  int nx = 0, nz = 0;
+  upa_shape(config_.dirs_elements, nx, nz);
+  dirs_elements_ = upa_xz_positions(config_.dirs_position, nx, nz, config_.spacing_m);
+  los_ds_ = near_field_los(dirs_elements_, config_.dirs_position, ap_antennas_, config_.wavelength_m);
+
+  pl_us_db_.resize(k_ues);
+  pl_ud_db_.resize(k_ues);
+  for (int k = 0; k < k_ues; ++k) {
+    const Vec3& u = ue_positions_[static_cast<std::size_t>(k)];
+    pl_us_db_[k] = path_loss_db(config_.path_loss_ue, (u - config_.ap_position).norm());
+    pl_ud_db_[k] = path_loss_db(config_.path_loss_ue, (u - config_.dirs_position).norm());
+  }
+  pl_ds_db_ = path_loss_db(config_.path_loss_irs, (config_.dirs_position - config_.ap_position).norm());
+  pl_aj_db_ = path_loss_db(config_.path_loss_ue, (config_.aj_position - config_.ap_position).norm());
+  tx_power_w_ = Eigen::Map<const Eigen::VectorXd>(config_.tx_power_w.data(), k_ues);
+}
+
+TaskParams Scenario::task(int k) const {
+  TaskParams t;
+  t.cycles_per_bit = config_.cycles_per_bit;
+  t.f_local_hz = config_.f_local_hz[static_cast<std::size_t>(k)];
+  t.f_server_hz = config_.f_server_hz;
+  t.kappa = config_.kappa;
+  t.tx_power_w = config_.tx_power_w[static_cast<std::size_t>(k)];
+  t.t_max_s = config_.t_max_s;
+  return t;
+}
+
+AirsGeometry Scenario::airs_geometry(const Vec3& position) const {
+  AirsGeometry a;
+  a.position = position;
+  const int n = config_.airs_elements;
+  const int k_ues = config_.num_ues;
+  const int m = config_.ap_antennas;
+  const double lambda = config_.wavelength_m;
+  const double d = config_.spacing_m;
+  a.los_ua.resize(n, k_ues);
+  a.path_loss_ua_db.resize(k_ues);
+  for (int k = 0; k < k_ues; ++k) {
+    const Vec3& u = ue_positions_[static_cast<std::size_t>(k)];
+    a.los_ua.col(k) = steering_vector(n, direction_cosine_x(position, u), lambda, d);
+    a.path_loss_ua_db[k] = path_loss_db(config_.path_loss_ue, (u - position).norm());
+  }
+  const VectorXc a_n = steering_vector(n, direction_cosine_x(position, config_.ap_position), lambda, d);
+  const VectorXc a_m = steering_vector(m, direction_cosine_x(config_.ap_position, position), lambda, d);
+  a.los_as = a_n * a_m.transpose();
+  a.path_loss_as_db = path_loss_db(config_.path_loss_irs, (position - config_.ap_position).norm());
+  return a;
+}
+
+State Scenario::initial_state() const {
+  State st;
+  st.airs = airs_geometry(config_.airs_initial_position);
+  st.workload_bits = Eigen::VectorXd::Zero(config_.num_ues);
+  st.prev_rate_bps = Eigen::VectorXd::Zero(config_.num_ues);
+  return st;
+}
+
+void set_airs_position(const Scenario& sc, State& st, const Vec3& position) {
+  st.airs = sc.airs_geometry(position);
+}
+
+namespace {
+
+// Fills h (rows x cols) with CN(0, 1) from `rng`, column-major.
+void draw_gaussian(Rng& rng, MatrixXc& h, Eigen::Index rows, Eigen::Index cols) {
+  h.resize(rows, cols);
+  fill_complex_normal(rng, h.data(), static_cast<std::size_t>(rows * cols));
+}
+
+// h <- sqrt(g) (sqrt(k/(k+1)) los + sqrt(1/(k+1)) h), in place; h holds CN(0,1).
+void make_rician(MatrixXc& h, const MatrixXc& los, double gain, double k_factor) {
+  const double a = std::sqrt(gain * k_factor / (k_factor + 1.0));
+  const double b = std::sqrt(gain / (k_factor + 1.0));
+  h = (a * los.array() + b * h.array()).matrix();
+}
+
+}  // namespace
+
+void begin_interval(const Scenario& sc, State& st) {
+  const ScenarioConfig& cfg = sc.config();
+  const int k_ues = cfg.num_ues;
+  const int m = cfg.ap_antennas;
+  const int na = cfg.airs_elements;
+  const int nd = cfg.dirs_elements;
+  const std::uint64_t t = st.clock.step_index(cfg.short_per_long, cfg.long_per_episode);
+  std::uint64_t f = t;
+  if (cfg.fading_coherence == FadingCoherence::kLongInterval) {
+    f = static_cast<std::uint64_t>(st.clock.episode) * static_cast<std::uint64_t>(cfg.long_per_episode) +
+        static_cast<std::uint64_t>(st.clock.long_index);
+  } else if (cfg.fading_coherence == FadingCoherence::kEpisode) {
+    f = static_cast<std::uint64_t>(st.clock.episode);
+  }
+
+  {
+    Rng rng = make_stream(cfg.seed, Stream::kWorkload, t);
+    st.workload_bits.resize(k_ues);
+    for (int k = 0; k < k_ues; ++k) st.workload_bits[k] = rng.uniform(cfg.workload_min_bits, cfg.workload_max_bits);
+  }
+  {
+    Rng rng = make_stream(cfg.seed, Stream::kFadingUS, f);
+    draw_gaussian(rng, st.ch.h_us, m, k_ues);
+    for (int k = 0; k < k_ues; ++k) st.ch.h_us.col(k) *= std::sqrt(db_to_gain(sc.path_loss_us_db()[k]));
+  }
+  if (na > 0) {
+    Rng rng_ua = make_stream(cfg.seed, Stream::kFadingUA, f);
+    draw_gaussian(rng_ua, st.ch.h_ua, na, k_ues);
+    for (int k = 0; k < k_ues; ++k) {
+      const double g = db_to_gain(st.airs.path_loss_ua_db[k]);
+      const double a = std::sqrt(g * cfg.rician_k_ua / (cfg.rician_k_ua + 1.0));
+      const double b = std::sqrt(g / (cfg.rician_k_ua + 1.0));
+      st.ch.h_ua.col(k) = a * st.airs.los_ua.col(k) + b * st.ch.h_ua.col(k);
+    }
+    Rng rng_as = make_stream(cfg.seed, Stream::kFadingAS, f);
+    draw_gaussian(rng_as, st.ch.h_as, na, m);
+    make_rician(st.ch.h_as, st.airs.los_as, db_to_gain(st.airs.path_loss_as_db), cfg.rician_k_as);
+  } else {
+    st.ch.h_ua.resize(0, k_ues);
+    st.ch.h_as.resize(0, m);
+  }
+
+  if (cfg.jammer == JammerKind::kDirs) {
+    Rng rng_ud = make_stream(cfg.seed, Stream::kFadingUD, f);
+    draw_gaussian(rng_ud, st.ch.h_ud, nd, k_ues);
+    for (int k = 0; k < k_ues; ++k) st.ch.h_ud.col(k) *= std::sqrt(db_to_gain(sc.path_loss_ud_db()[k]));
+    Rng rng_ds = make_stream(cfg.seed, Stream::kFadingDS, f);
+    draw_gaussian(rng_ds, st.ch.h_ds, nd, m);
+    make_rician(st.ch.h_ds, sc.los_ds(), db_to_gain(sc.path_loss_ds_db()), cfg.rician_k_ds);
+
+    // One data slot of the DIRS: every element picks a state uniformly.
+    Rng rng = make_stream(cfg.seed, Stream::kDirs, t);
+    const auto n_states = static_cast<std::uint64_t>(cfg.dirs_states.size());
+    st.dirs_state.resize(nd);
+    st.dirs_coeff.resize(nd);
+    if (n_states == 2) {
+      for (int base = 0; base < nd; base += 64) {
+        std::uint64_t bits = rng.next();
+        for (int i = base; i < std::min(nd, base + 64); ++i, bits >>= 1) st.dirs_state[i] = static_cast<int>(bits & 1U);
+      }
+    } else {
+      for (int i = 0; i < nd; ++i) st.dirs_state[i] = static_cast<int>(rng.below(n_states));
+    }
+    VectorXc coeff_of_state(static_cast<Eigen::Index>(n_states));
+    for (std::size_t s = 0; s < cfg.dirs_states.size(); ++s) {
+      coeff_of_state[static_cast<Eigen::Index>(s)] =
+          std::polar(cfg.dirs_states[s].amplitude, cfg.dirs_states[s].phase_rad);
+    }
+    for (int i = 0; i < nd; ++i) st.dirs_coeff[i] = coeff_of_state[st.dirs_state[i]];
+    // h_D,k = H_DS^H Theta_D H_UD[:, k]
+    st.jam.noalias() = st.ch.h_ds.adjoint() * (st.dirs_coeff.asDiagonal() * st.ch.h_ud);
+  } else {
+    st.ch.h_ud.resize(0, k_ues);
+    st.ch.h_ds.resize(0, m);
+    st.dirs_state.resize(0);
+    st.dirs_coeff.resize(0);
+    st.jam.resize(m, 0);
+  }
+  if (cfg.jammer == JammerKind::kActive) {
+    Rng rng = make_stream(cfg.seed, Stream::kFadingAJ, f);
+    st.ch.h_aj.resize(m);
+    fill_complex_normal(rng, st.ch.h_aj.data(), static_cast<std::size_t>(m));
+    st.ch.h_aj *= std::sqrt(db_to_gain(sc.path_loss_aj_db()));
+  } else {
+    st.ch.h_aj.resize(0);
+  }
+}
+
+void effective_channel(const State& st, const Eigen::VectorXd& airs_phase, MatrixXc& g) {
+  g = st.ch.h_us;
+  if (st.ch.h_ua.rows() == 0) return;
+  VectorXc v(airs_phase.size());
+  for (Eigen::Index n = 0; n < airs_phase.size(); ++n) v[n] = std::polar(1.0, airs_phase[n]);
+  g.noalias() += st.ch.h_as.adjoint() * (v.asDiagonal() * st.ch.h_ua);
+}
+
+void evaluate(const Scenario& sc, const State& st, const ShortAction& action, Outcome& out) {
+  const ScenarioConfig& cfg = sc.config();
+  const int k_ues = cfg.num_ues;
+  effective_channel(st, action.airs_phase, out.g);
+  if (!zf_combiner(out.g, out.w)) {
+    out.sinr = Eigen::VectorXd::Zero(k_ues);
+  } else if (cfg.jammer == JammerKind::kActive) {
+    sinr_active(out.w, out.g, st.ch.h_aj, cfg.aj_power_w, sc.tx_power_w(), cfg.noise_w, out.sinr);
+  } else {
+    sinr_dirs(out.w, out.g, st.jam, sc.tx_power_w(), cfg.noise_w, out.sinr);
+  }
+  for (Eigen::VectorXd* v : {&out.rate_bps, &out.t_local_s, &out.t_offload_s, &out.latency_s,
+                             &out.energy_local_j, &out.energy_offload_j, &out.energy_j, &out.penalty,
+                             &out.utility, &out.r_out}) {
+    v->resize(k_ues);
+  }
+  out.reward = 0.0;
+  for (int k = 0; k < k_ues; ++k) {
+    const double rate = shannon_rate(cfg.bandwidth_hz, out.sinr[k]);
+    const OffloadCost c = offload_cost(sc.task(k), st.workload_bits[k], rate, action.offload_ratio[k]);
+    out.rate_bps[k] = rate;
+    out.t_local_s[k] = c.t_local_s;
+    out.t_offload_s[k] = c.t_offload_s;
+    out.latency_s[k] = c.latency_s;
+    out.energy_local_j[k] = c.energy_local_j;
+    out.energy_offload_j[k] = c.energy_offload_j;
+    out.energy_j[k] = c.energy_j;
+    out.penalty[k] = c.penalty;
+    out.utility[k] = c.utility;
+    out.r_out[k] = rate_penalty(rate, cfg.r_min_bps);
+    out.reward += cfg.lambda1 * c.utility + cfg.lambda2 * out.r_out[k];
+  }
+}
+
+void advance(const Scenario& sc, State& st, const Outcome& out) {
+  const ScenarioConfig& cfg = sc.config();
+  st.prev_rate_bps = out.rate_bps;
+  if (++st.clock.short_index == cfg.short_per_long) {
+    st.clock.short_index = 0;
+    if (++st.clock.long_index == cfg.long_per_episode) {
+      st.clock.long_index = 0;
+      ++st.clock.episode;
+      st.prev_rate_bps.setZero();
+    }
+  }
+}
+
+std::string validate_short_action(const Scenario& sc, const ShortAction& action) {
+  std::ostringstream why;
+  if (action.offload_ratio.size() != sc.num_ues()) {
+    why << "offload_ratio has " << action.offload_ratio.size() << " entries, expected " << sc.num_ues();
+    return why.str();
+  }
+  if (action.airs_phase.size() != sc.airs_elements()) {
+    why << "airs_phase has " << action.airs_phase.size() << " entries, expected " << sc.airs_elements();
+    return why.str();
+  }
+  for (Eigen::Index k = 0; k < action.offload_ratio.size(); ++k) {
+    const double r = action.offload_ratio[k];
+    if (!std::isfinite(r) || r < 0.0 || r > 1.0) {
+      why << "offload_ratio[" << k << "] = " << r << " is outside [0, 1]";
+      return why.str();
+    }
+  }
+  for (Eigen::Index n = 0; n < action.airs_phase.size(); ++n) {
+    if (!std::isfinite(action.airs_phase[n])) {
+      why << "airs_phase[" << n << "] is not finite";
+      return why.str();
+    }
+  }
+  return {};
+}
+
+}  // namespace airs::env

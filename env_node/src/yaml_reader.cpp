@@ -1,0 +1,144 @@
+#include "airs/env/yaml_reader.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace airs::env {
+
+std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "null";
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  YAML::Emitter e;
+  e << YAML::Flow << node;
+  return e.c_str();
+}
+
+YamlReader::YamlReader(const YAML::Node& node, std::string path) : node_(node), path_(std::move(path)) {
+  if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap()) {
+    throw ConfigError(path_ + ": expected a mapping (got " + describe(node_) + ")");
+  }
+}
+
+bool YamlReader::has(const std::string& key) const {
+  return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
+}
+
+std::string YamlReader::key_path(const std::string& key) const { return path_ + "." + key; }
+
+void YamlReader::fail(const std::string& key, const std::string& reason) const {
+  const YAML::Node v = node_.IsMap() ? node_[key] : YAML::Node();
+  throw ConfigError(key_path(key) + ": " + reason + " (got " + describe(v) + ")");
+}
+
+namespace {
+template <typename T>
+bool convert_scalar(const YAML::Node& n, T& out) {
+  if (!n.IsScalar()) return false;
+  try {
+    out = n.as<T>();
+    return true;
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+}
+}  // namespace
+
+void YamlReader::read(const std::string& key, double& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  double v = 0.0;
+  if (!convert_scalar(node_[key], v) || !std::isfinite(v)) fail(key, "expected a finite number");
+  value = v;
+}
+
+void YamlReader::read(const std::string& key, int& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  long long v = 0;
+  if (!convert_scalar(node_[key], v) || v < std::numeric_limits<int>::min() ||
+      v > std::numeric_limits<int>::max()) {
+    fail(key, "expected an integer");
+  }
+  value = static_cast<int>(v);
+}
+
+void YamlReader::read(const std::string& key, std::uint64_t& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  const YAML::Node n = node_[key];
+  if (n.IsScalar() && !n.Scalar().empty() && n.Scalar()[0] == '-') fail(key, "expected a non-negative integer");
+  std::uint64_t v = 0;
+  if (!convert_scalar(n, v)) fail(key, "expected a non-negative integer");
+  value = v;
+}
+
+void YamlReader::read(const std::string& key, bool& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  bool v = false;
+  if (!convert_scalar(node_[key], v)) fail(key, "expected true or false");
+  value = v;
+}
+
+void YamlReader::read(const std::string& key, std::string& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  if (!node_[key].IsScalar()) fail(key, "expected a string");
+  value = node_[key].Scalar();
+}
+
+void YamlReader::read(const std::string& key, Vec3& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  const YAML::Node n = node_[key];
+  if (!n.IsSequence() || n.size() != 3) fail(key, "expected [x, y, z] in metres");
+  Vec3 v;
+  for (std::size_t i = 0; i < 3; ++i) {
+    double c = 0.0;
+    if (!convert_scalar(n[i], c) || !std::isfinite(c)) fail(key, "expected [x, y, z] in metres");
+    v[static_cast<Eigen::Index>(i)] = c;
+  }
+  value = v;
+}
+
+void YamlReader::read(const std::string& key, std::vector<double>& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  const YAML::Node n = node_[key];
+  std::vector<double> out;
+  if (n.IsScalar()) {
+    double c = 0.0;
+    if (!convert_scalar(n, c) || !std::isfinite(c)) fail(key, "expected a number or a list of numbers");
+    out.push_back(c);
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      double c = 0.0;
+      if (!convert_scalar(n[i], c) || !std::isfinite(c)) fail(key, "expected a number or a list of numbers");
+      out.push_back(c);
+    }
+  } else {
+    fail(key, "expected a number or a list of numbers");
+  }
+  value = std::move(out);
+}
+
+YamlReader YamlReader::child(const std::string& key) {
+  known_.insert(key);
+  return YamlReader(node_.IsMap() ? node_[key] : YAML::Node(), key_path(key));
+}
+
+YAML::Node YamlReader::raw(const std::string& key) {
+  known_.insert(key);
+  return node_.IsMap() ? node_[key] : YAML::Node();
+}
+
+void YamlReader::finish() const {
+  if (!node_.IsMap()) return;
+  for (const auto& kv : node_) {
+    const std::string key = kv.first.as<std::string>();
+    if (known_.count(key) == 0) throw ConfigError(key_path(key) + ": unknown key");
+  }
+}
+
+}  // namespace airs::env
