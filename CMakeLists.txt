@@ -12,7 +12,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(AIRS_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+option(AIRS_AVX2 "Vectorise for x86-64-v3 (AVX2 + FMA)" ON)
 option(AIRS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(AIRS_BUILD_TESTS "Build the test suite" ON)
 option(AIRS_BUILD_BENCH "Build the Google Benchmark targets" ON)
@@ -20,8 +20,10 @@ option(AIRS_BUILD_BENCH "Build the Google Benchmark targets" ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(AirsWarnings)
 
-if(AIRS_NATIVE)
-  add_compile_options(-march=native)
+if(AIRS_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  # AVX2 rather than -march=native: GCC 12 floods Eigen's AVX-512 kernels
+  # with false uninitialised-variable warnings, and v3 runs on any recent x86.
+  add_compile_options(-march=x86-64-v3)
 endif()
 if(AIRS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
