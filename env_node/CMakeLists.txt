@@ -16,6 +16,8 @@ target_link_libraries(airs_env_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp)
 airs_set_warnings(airs_env_core)
+# errno-free sqrt lets the Gaussian kernel vectorise; nothing here reads errno.
+target_compile_options(airs_env_core PRIVATE -fno-math-errno)
 
 add_executable(env_node src/main.cpp)
 target_link_libraries(env_node PRIVATE airs::env_core spdlog::spdlog CLI11::CLI11)

@@ -8,6 +8,10 @@
 
 namespace airs::env {
 
+namespace {
+Eigen::VectorXd sqrt_gains(const Eigen::VectorXd& loss_db);
+}  // namespace
+
 std::uint64_t Clock::step_index(int short_per_long, int long_per_episode) const {
   const auto e = static_cast<std::uint64_t>(episode);
   const auto i = static_cast<std::uint64_t>(long_index);
@@ -49,6 +53,12 @@ Scenario::Scenario(ScenarioConfig config) : config_(std::move(config)) {
   pl_ds_db_ = path_loss_db(config_.path_loss_irs, (config_.dirs_position - config_.ap_position).norm());
   pl_aj_db_ = path_loss_db(config_.path_loss_ue, (config_.aj_position - config_.ap_position).norm());
   tx_power_w_ = Eigen::Map<const Eigen::VectorXd>(config_.tx_power_w.data(), k_ues);
+  sqrt_gain_us_ = sqrt_gains(pl_us_db_);
+  sqrt_gain_ud_ = sqrt_gains(pl_ud_db_);
+  dirs_coeff_.resize(static_cast<Eigen::Index>(config_.dirs_states.size()));
+  for (std::size_t s = 0; s < config_.dirs_states.size(); ++s) {
+    dirs_coeff_[static_cast<Eigen::Index>(s)] = std::polar(config_.dirs_states[s].amplitude, config_.dirs_states[s].phase_rad);
+  }
 }
 
 TaskParams Scenario::task(int k) const {
@@ -81,6 +91,7 @@ AirsGeometry Scenario::airs_geometry(const Vec3& position) const {
   const VectorXc a_m = steering_vector(m, direction_cosine_x(config_.ap_position, position), lambda, d);
   a.los_as = a_n * a_m.transpose();
   a.path_loss_as_db = path_loss_db(config_.path_loss_irs, (position - config_.ap_position).norm());
+  a.sqrt_gain_ua = sqrt_gains(a.path_loss_ua_db);
   return a;
 }
 
@@ -98,17 +109,54 @@ void set_airs_position(const Scenario& sc, State& st, const Vec3& position) {
 
 namespace {
 
-// Fills h (rows x cols) with CN(0, 1) from `rng`, column-major.
-void draw_gaussian(Rng& rng, MatrixXc& h, Eigen::Index rows, Eigen::Index cols) {
+// h (rows x cols) <- per column k: sqrt(g_k) (a los[:, k] + b z), z ~ CN(0, 1),
+// a = sqrt(K/(K+1)), b = sqrt(1/(K+1)); los may be null (Rayleigh, a = 0).
+// Columns are drawn in order from one generator, column-major.
+void draw_channel(Rng& rng, MatrixXc& h, Eigen::Index rows, Eigen::Index cols, const MatrixXc* los,
+                  const Eigen::VectorXd& sqrt_gain, double k_factor) {
   h.resize(rows, cols);
-  fill_complex_normal(rng, h.data(), static_cast<std::size_t>(rows * cols));
+  NormalGenerator gen(rng);
+  const double a = los ? std::sqrt(k_factor / (k_factor + 1.0)) : 0.0;
+  const double b = los ? std::sqrt(1.0 / (k_factor + 1.0)) : 1.0;
+  for (Eigen::Index k = 0; k < cols; ++k) {
+    const double g = sqrt_gain.size() == 1 ? sqrt_gain[0] : sqrt_gain[k];
+    gen.fill(h.col(k).data(), static_cast<std::size_t>(rows), g * b, los ? los->col(k).data() : nullptr, g * a);
+  }
 }
 
-// h <- sqrt(g) (sqrt(k/(k+1)) los + sqrt(1/(k+1)) h), in place; h holds CN(0,1).
-void make_rician(MatrixXc& h, const MatrixXc& los, double gain, double k_factor) {
-  const double a = std::sqrt(gain * k_factor / (k_factor + 1.0));
-  const double b = std::sqrt(gain / (k_factor + 1.0));
-  h = (a * los.array() + b * h.array()).matrix();
+Eigen::VectorXd sqrt_gains(const Eigen::VectorXd& loss_db) {
+  Eigen::VectorXd g(loss_db.size());
+  for (Eigen::Index i = 0; i < g.size(); ++i) g[i] = std::sqrt(db_to_gain(loss_db[i]));
+  return g;
+}
+
+Eigen::VectorXd sqrt_gain(double loss_db) { return Eigen::VectorXd::Constant(1, std::sqrt(db_to_gain(loss_db))); }
+
+// J = H_DS^H X with X = diag(coeff) H_UD, as one real matrix product: the
+// interleaved columns of H_DS form a 2 N_D x M real matrix D, and with
+// Y = [x_1, x_1', ..., x_K, x_K'] (x' = (Im x, -Re x) interleaved),
+// D^T Y holds Re and Im of every entry of J.
+void jamming_channels(const MatrixXc& h_ds, const VectorXc& coeff, const MatrixXc& h_ud, Eigen::MatrixXd& y,
+                      Eigen::MatrixXd& r, MatrixXc& jam) {
+  const Eigen::Index nd = h_ds.rows(), m = h_ds.cols(), k_ues = h_ud.cols();
+  y.resize(2 * nd, 2 * k_ues);
+  for (Eigen::Index k = 0; k < k_ues; ++k) {
+    double* plain = y.col(2 * k).data();
+    double* turned = y.col(2 * k + 1).data();
+    for (Eigen::Index i = 0; i < nd; ++i) {
+      const Complex x = coeff[i] * h_ud(i, k);
+      plain[2 * i] = x.real();
+      plain[2 * i + 1] = x.imag();
+      turned[2 * i] = x.imag();
+      turned[2 * i + 1] = -x.real();
+    }
+  }
+  const Eigen::Map<const Eigen::MatrixXd> d(reinterpret_cast<const double*>(h_ds.data()), 2 * nd, m);
+  r.noalias() = d.transpose() * y;
+  jam.resize(m, k_ues);
+  for (Eigen::Index k = 0; k < k_ues; ++k) {
+    for (Eigen::Index j = 0; j < m; ++j) jam(j, k) = Complex(r(j, 2 * k), r(j, 2 * k + 1));
+  }
 }
 
 }  // namespace
@@ -135,21 +183,13 @@ void begin_interval(const Scenario& sc, State& st) {
   }
   {
     Rng rng = make_stream(cfg.seed, Stream::kFadingUS, f);
-    draw_gaussian(rng, st.ch.h_us, m, k_ues);
-    for (int k = 0; k < k_ues; ++k) st.ch.h_us.col(k) *= std::sqrt(db_to_gain(sc.path_loss_us_db()[k]));
+    draw_channel(rng, st.ch.h_us, m, k_ues, nullptr, sc.sqrt_gain_us(), 0.0);
   }
   if (na > 0) {
     Rng rng_ua = make_stream(cfg.seed, Stream::kFadingUA, f);
-    draw_gaussian(rng_ua, st.ch.h_ua, na, k_ues);
-    for (int k = 0; k < k_ues; ++k) {
-      const double g = db_to_gain(st.airs.path_loss_ua_db[k]);
-      const double a = std::sqrt(g * cfg.rician_k_ua / (cfg.rician_k_ua + 1.0));
-      const double b = std::sqrt(g / (cfg.rician_k_ua + 1.0));
-      st.ch.h_ua.col(k) = a * st.airs.los_ua.col(k) + b * st.ch.h_ua.col(k);
-    }
+    draw_channel(rng_ua, st.ch.h_ua, na, k_ues, &st.airs.los_ua, st.airs.sqrt_gain_ua, cfg.rician_k_ua);
     Rng rng_as = make_stream(cfg.seed, Stream::kFadingAS, f);
-    draw_gaussian(rng_as, st.ch.h_as, na, m);
-    make_rician(st.ch.h_as, st.airs.los_as, db_to_gain(st.airs.path_loss_as_db), cfg.rician_k_as);
+    draw_channel(rng_as, st.ch.h_as, na, m, &st.airs.los_as, sqrt_gain(st.airs.path_loss_as_db), cfg.rician_k_as);
   } else {
     st.ch.h_ua.resize(0, k_ues);
     st.ch.h_as.resize(0, m);
@@ -157,11 +197,9 @@ void begin_interval(const Scenario& sc, State& st) {
 
   if (cfg.jammer == JammerKind::kDirs) {
     Rng rng_ud = make_stream(cfg.seed, Stream::kFadingUD, f);
-    draw_gaussian(rng_ud, st.ch.h_ud, nd, k_ues);
-    for (int k = 0; k < k_ues; ++k) st.ch.h_ud.col(k) *= std::sqrt(db_to_gain(sc.path_loss_ud_db()[k]));
+    draw_channel(rng_ud, st.ch.h_ud, nd, k_ues, nullptr, sc.sqrt_gain_ud(), 0.0);
     Rng rng_ds = make_stream(cfg.seed, Stream::kFadingDS, f);
-    draw_gaussian(rng_ds, st.ch.h_ds, nd, m);
-    make_rician(st.ch.h_ds, sc.los_ds(), db_to_gain(sc.path_loss_ds_db()), cfg.rician_k_ds);
+    draw_channel(rng_ds, st.ch.h_ds, nd, m, &sc.los_ds(), sqrt_gain(sc.path_loss_ds_db()), cfg.rician_k_ds);
 
     // One data slot of the DIRS: every element picks a state uniformly.
     Rng rng = make_stream(cfg.seed, Stream::kDirs, t);
@@ -176,14 +214,10 @@ void begin_interval(const Scenario& sc, State& st) {
     } else {
       for (int i = 0; i < nd; ++i) st.dirs_state[i] = static_cast<int>(rng.below(n_states));
     }
-    VectorXc coeff_of_state(static_cast<Eigen::Index>(n_states));
-    for (std::size_t s = 0; s < cfg.dirs_states.size(); ++s) {
-      coeff_of_state[static_cast<Eigen::Index>(s)] =
-          std::polar(cfg.dirs_states[s].amplitude, cfg.dirs_states[s].phase_rad);
-    }
+    const VectorXc& coeff_of_state = sc.dirs_coefficients();
     for (int i = 0; i < nd; ++i) st.dirs_coeff[i] = coeff_of_state[st.dirs_state[i]];
     // h_D,k = H_DS^H Theta_D H_UD[:, k]
-    st.jam.noalias() = st.ch.h_ds.adjoint() * (st.dirs_coeff.asDiagonal() * st.ch.h_ud);
+    jamming_channels(st.ch.h_ds, st.dirs_coeff, st.ch.h_ud, st.scratch_y, st.scratch_r, st.jam);
   } else {
     st.ch.h_ud.resize(0, k_ues);
     st.ch.h_ds.resize(0, m);
@@ -194,8 +228,7 @@ void begin_interval(const Scenario& sc, State& st) {
   if (cfg.jammer == JammerKind::kActive) {
     Rng rng = make_stream(cfg.seed, Stream::kFadingAJ, f);
     st.ch.h_aj.resize(m);
-    fill_complex_normal(rng, st.ch.h_aj.data(), static_cast<std::size_t>(m));
-    st.ch.h_aj *= std::sqrt(db_to_gain(sc.path_loss_aj_db()));
+    NormalGenerator(rng).fill(st.ch.h_aj.data(), static_cast<std::size_t>(m), std::sqrt(db_to_gain(sc.path_loss_aj_db())));
   } else {
     st.ch.h_aj.resize(0);
   }

@@ -1,0 +1,90 @@
+# System tests: env_node's step dump (schema airs-mec-step/1) recomputed
+# independently from DESIGN.md §1 by check_dump.py (numpy), for several seeds,
+# AIRS phase modes, AIRS positions, offloading ratios and steps, plus a test
+# that the checker rejects corrupted dumps.
+
+# The checker needs numpy.  The first python3 on PATH may lack it (a pyenv
+# shim, a venv), so try FindPython's interpreter and then the system one, and
+# keep the first that imports numpy.  Override with -DAIRS_CHECK_PYTHON=...
+find_package(Python3 COMPONENTS Interpreter)
+if(NOT AIRS_CHECK_PYTHON)
+  set(_airs_py_candidates)
+  if(Python3_Interpreter_FOUND)
+    list(APPEND _airs_py_candidates "${Python3_EXECUTABLE}")
+  endif()
+  find_program(AIRS_SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin /usr/local/bin NO_DEFAULT_PATH)
+  if(AIRS_SYSTEM_PYTHON3)
+    list(APPEND _airs_py_candidates "${AIRS_SYSTEM_PYTHON3}")
+  endif()
+  foreach(_py IN LISTS _airs_py_candidates)
+    execute_process(COMMAND "${_py}" -c "import numpy"
+                    RESULT_VARIABLE _airs_np_rc OUTPUT_QUIET ERROR_QUIET)
+    if(_airs_np_rc EQUAL 0)
+      set(AIRS_CHECK_PYTHON "${_py}" CACHE FILEPATH "Python 3 with numpy for the system tests")
+      break()
+    endif()
+  endforeach()
+endif()
+if(NOT AIRS_CHECK_PYTHON)
+  message(WARNING "No Python 3 with numpy found: the step-dump system tests are not registered")
+  return()
+endif()
+message(STATUS "System tests use ${AIRS_CHECK_PYTHON}")
+
+set(_check ${CMAKE_CURRENT_SOURCE_DIR}/check_dump.py)
+set(_cfg ${PROJECT_SOURCE_DIR}/launch/paper.yaml)
+
+# airs_dump_test(NAME CONFIG [CHECKER_OPTIONS...] -- DUMP_ARGS...)
+function(airs_dump_test name config)
+  set(_opts)
+  set(_args ${ARGN})
+  list(FIND _args "--" _sep)
+  if(_sep GREATER_EQUAL 0)
+    list(SUBLIST _args 0 ${_sep} _opts)
+    math(EXPR _start "${_sep} + 1")
+    list(SUBLIST _args ${_start} -1 _args)
+  endif()
+  add_test(NAME system.dump.${name}
+           COMMAND ${AIRS_CHECK_PYTHON} ${_check} ${_opts}
+                   --run $<TARGET_FILE:env_node> dump --config ${config} --indent -1 ${_args})
+  set_tests_properties(system.dump.${name} PROPERTIES LABELS system TIMEOUT 30)
+endfunction()
+
+# Default (optimised) AIRS phases and per-UE optimal ratios: the checker also
+# verifies optimality of the ratios on a 1e-4 grid.
+airs_dump_test(seed7_optimized   ${_cfg} -- --seed 7 --theta optimized)
+airs_dump_test(seed11_optimized  ${_cfg} -- --seed 11 --theta optimized)
+airs_dump_test(seed1_default     ${_cfg} -- --seed 1)
+airs_dump_test(seed2_theta_zero  ${_cfg} -- --seed 2 --theta zero)
+airs_dump_test(seed3_theta_random ${_cfg} -- --seed 3 --theta random)
+# AIRS elsewhere on the grid (a corner and an interior point).
+airs_dump_test(seed4_airs_corner ${_cfg} -- --seed 4 --airs -250,-160,400 --theta optimized)
+airs_dump_test(seed5_airs_inner  ${_cfg} -- --seed 5 --airs 100,-50,300 --theta random)
+# Fixed offloading ratios.
+airs_dump_test(seed6_ratio0      ${_cfg} -- --seed 6 --ratio 0)
+airs_dump_test(seed6_ratio05     ${_cfg} -- --seed 6 --ratio 0.5 --theta zero)
+airs_dump_test(seed6_ratio1      ${_cfg} -- --seed 6 --ratio 1 --theta optimized)
+# Later short intervals (other long interval / episode positions).
+airs_dump_test(seed8_step13      ${_cfg} -- --seed 8 --step 13)
+airs_dump_test(seed9_step257     ${_cfg} -- --seed 9 --step 257 --theta random --airs 0,340,250)
+
+# The checker must reject corrupted copies of a real dump (one SINR * 1.01,
+# a 1e-6 rad LoS phase, a 1e-6 relative W entry, a sub-optimal ratio with
+# consistent results, ...), and pass the uncorrupted one.
+airs_dump_test(selftest_corrupt  ${_cfg} --selftest-corrupt -- --seed 7 --theta optimized)
+
+# The other attackers of DESIGN §1.1 (active jammer, none): the same scenario
+# with only attacker.kind changed, written into the build tree.
+file(READ ${_cfg} _paper)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_cfg})
+foreach(_kind active none)
+  string(REGEX REPLACE "(\n[ ]+kind:[ ]*)dirs" "\\1${_kind}" _variant "${_paper}")
+  if(_variant STREQUAL _paper)
+    message(WARNING "launch/paper.yaml has no 'kind: dirs' line: system.dump.attacker_${_kind} not registered")
+    continue()
+  endif()
+  set(_vcfg ${CMAKE_CURRENT_BINARY_DIR}/paper_attacker_${_kind}.yaml)
+  file(WRITE ${_vcfg} "${_variant}")
+  airs_dump_test(attacker_${_kind} ${_vcfg} -- --seed 7 --theta optimized)
+  airs_dump_test(attacker_${_kind}_selftest ${_vcfg} --selftest-corrupt -- --seed 12 --theta random)
+endforeach()

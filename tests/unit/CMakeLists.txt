@@ -1,0 +1,19 @@
+# Unit tests of the simulator core (airs::env_core): no DDS, a few seconds in
+# all. One binary per topic; every test compares against an analytic value or
+# an independent computation with a stated tolerance, and every random input
+# comes from a fixed seed.
+
+# Fallback for running a binary by hand without ctest's environment.
+set(AIRS_UNIT_DEFS AIRS_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+
+airs_add_gtest(unit_geometry unit SOURCES test_geometry.cpp LIBS airs::env_core)
+airs_add_gtest(unit_random unit SOURCES test_random.cpp LIBS airs::env_core)
+airs_add_gtest(unit_link unit SOURCES test_link.cpp LIBS airs::env_core)
+airs_add_gtest(unit_offload unit SOURCES test_offload.cpp LIBS airs::env_core)
+airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
+airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
+airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
+
+foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
+  target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
+endforeach()

@@ -62,9 +62,23 @@ class Rng {
 
 Rng make_stream(std::uint64_t seed, Stream purpose, std::uint64_t counter = 0);
 
+// A vectorised source of CN(0, 1) samples (E|z|^2 = 1): four xoshiro256++
+// lanes seeded from `seed_source`. |z| = sqrt(-ln u1), arg z = 2 pi u2, from
+// one 64-bit draw per sample, computed in single precision (relative error
+// ~1e-7). About 2 ns per sample on this project's machines.
+class NormalGenerator {
+ public:
+  explicit NormalGenerator(Rng& seed_source);
+  // out[i] = offset_scale * offset[i] + scale * z_i (offset may be null).
+  void fill(std::complex<double>* out, std::size_t n, double scale = 1.0,
+            const std::complex<double>* offset = nullptr, double offset_scale = 0.0);
+
+ private:
+  alignas(32) std::uint64_t state_[16];
+};
+
 // Fills out[0..n) with i.i.d. CN(0, 1) samples (E|z|^2 = 1): |z| = sqrt(-ln u1),
-// arg z = 2 pi u2, from one 64-bit draw per sample. Vectorised; about one
-// nanosecond per sample on this project's machines.
+// arg z = 2 pi u2 (a NormalGenerator seeded from rng).
 void fill_complex_normal(Rng& rng, std::complex<double>* out, std::size_t n);
 
 }  // namespace airs::env

@@ -44,6 +44,7 @@ struct AirsGeometry {
   MatrixXc los_as;               // N_A x M, unit modulus, rank one
   Eigen::VectorXd path_loss_ua_db;  // K
   double path_loss_as_db = 0.0;
+  Eigen::VectorXd sqrt_gain_ua;     // K, sqrt(10^(-PL/10))
 };
 
 struct Channels {
@@ -64,6 +65,7 @@ struct State {
   MatrixXc jam;                    // M x K, column k = h_D,k = H_DS^H Theta_D H_UD[:,k]
   Eigen::VectorXd workload_bits;   // K, L_k of this interval
   Eigen::VectorXd prev_rate_bps;   // K, R_k of the previous interval (0 at start)
+  Eigen::MatrixXd scratch_y, scratch_r;  // reused buffers of the jamming product
 };
 
 struct ShortAction {
@@ -98,6 +100,10 @@ class Scenario {
   double path_loss_ds_db() const { return pl_ds_db_; }
   double path_loss_aj_db() const { return pl_aj_db_; }
   const Eigen::VectorXd& tx_power_w() const { return tx_power_w_; }
+  const Eigen::VectorXd& sqrt_gain_us() const { return sqrt_gain_us_; }
+  const Eigen::VectorXd& sqrt_gain_ud() const { return sqrt_gain_ud_; }
+  // rho e^{j theta} of each DIRS state.
+  const VectorXc& dirs_coefficients() const { return dirs_coeff_; }
   TaskParams task(int k) const;
 
   AirsGeometry airs_geometry(const Vec3& position) const;
@@ -115,6 +121,8 @@ class Scenario {
   double pl_ds_db_ = 0.0;
   double pl_aj_db_ = 0.0;
   Eigen::VectorXd tx_power_w_;
+  Eigen::VectorXd sqrt_gain_us_, sqrt_gain_ud_;
+  VectorXc dirs_coeff_;
 };
 
 // Moves the AIRS (a long-timescale action). The position must lie in the grid.
