@@ -1,1 +1,5 @@
-
+# Experiments that need no learning: the physics figures (Figs. 4-6).
+add_executable(airs_physics physics_main.cpp montecarlo.cpp)
+target_link_libraries(airs_physics PRIVATE airs::env_core yaml-cpp CLI11::CLI11 Threads::Threads)
+target_compile_definitions(airs_physics PRIVATE AIRS_PLOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
+airs_set_warnings(airs_physics)

@@ -29,6 +29,7 @@ scenario:
     path_loss_irs: {intercept_db: 35.6, slope_db: 20}   # DS and AS links [paper]
     path_loss_ue: {intercept_db: 32.6, slope_db: 30}    # US, UD and UA links [paper]
     rician_k: {DS: 10, UA: 10, AS: 10}                  # [paper]
+    extra_loss_db: {US: 0, UD: 0, DS: 0, UA: 0, AS: 0}  # [assumed] no blockage, as in the paper
     fading_coherence: short_interval   # [assumed] block fading, redrawn every short interval
 
   attacker:
@@ -63,3 +64,20 @@ scenario:
   clock:
     short_per_long: 10             # J [assumed] short intervals per AIRS placement
     long_per_episode: 10           # I [assumed] placements per episode
+
+# The physics figures (airs_physics): Monte-Carlo settings and sweep points.
+physics:
+  realisations: 1000               # per point, as asked of Figs. 4-6
+  fig4:
+    power_w: [4, 6, 8, 10, 12, 14, 16, 18, 20]              # [paper] 4-20 W
+    active_jammer_positions_m: [[200, 200, 0], [20, 100, 0]] # [paper] (200, 200, 0); [assumed] a second, closer one
+    dirs_elements: [512, 1024]                               # [paper]
+  fig5:
+    power_dbw: [-10, -8, -6, -4, -2, 0, 2, 4, 6, 8, 10]      # [assumed] around the paper's -2 dB point
+    airs_elements: [72, 200]                                 # [paper] the two sizes it quotes
+    gain_airs_elements: [16, 32, 64, 128, 256, 512, 1024]    # [assumed] sensitivity beyond the paper
+    gain_blockage_db: [0, 10, 20, 30]                        # [assumed] extra loss on the UE-AP and UE-DIRS links
+  fig6:
+    xy_altitude_m: 100             # [assumed] the lowest allowed altitude
+    yz_x_m: 0                      # [assumed] the plane through the AP and the UE area
+    blockage_db: [0, 20]           # [paper] model, and [assumed] a blocked variant where the AIRS matters

@@ -98,6 +98,11 @@ void ScenarioConfig::finalize() {
   for (auto [k, name] : {std::pair{rician_k_ds, "DS"}, std::pair{rician_k_ua, "UA"}, std::pair{rician_k_as, "AS"}}) {
     if (!(k >= 0.0)) bad(std::string("radio.rician_k.") + name, "must be >= 0", k);
   }
+  for (auto [x, name] : {std::pair{extra_loss_us_db, "US"}, std::pair{extra_loss_ud_db, "UD"},
+                         std::pair{extra_loss_ds_db, "DS"}, std::pair{extra_loss_ua_db, "UA"},
+                         std::pair{extra_loss_as_db, "AS"}}) {
+    if (!(x >= 0.0)) bad(std::string("radio.extra_loss_db.") + name, "an extra loss must be >= 0 dB", x);
+  }
   if (dirs_states.empty()) {
     dirs_states = {{M_PI / 6.0, 0.5}, {2.0 * M_PI / 3.0, 0.8}};
   }
@@ -200,6 +205,15 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path) {
       pl.read("intercept_db", law->intercept_db);
       pl.read("slope_db", law->slope_db);
       pl.finish();
+    }
+    {
+      YamlReader x = s.child("extra_loss_db");
+      x.read("US", c.extra_loss_us_db);
+      x.read("UD", c.extra_loss_ud_db);
+      x.read("DS", c.extra_loss_ds_db);
+      x.read("UA", c.extra_loss_ua_db);
+      x.read("AS", c.extra_loss_as_db);
+      x.finish();
     }
     {
       YamlReader k = s.child("rician_k");

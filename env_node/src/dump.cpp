@@ -70,6 +70,8 @@ json dump_interval(const Scenario& sc, const State& st, const ShortAction& actio
                  {"lambda2", c.lambda2},
                  {"rician_k", {{"DS", c.rician_k_ds}, {"UA", c.rician_k_ua}, {"AS", c.rician_k_as}}},
                  {"dirs_states", states},
+                 {"extra_loss_db", {{"US", c.extra_loss_us_db}, {"UD", c.extra_loss_ud_db}, {"DS", c.extra_loss_ds_db},
+                                    {"UA", c.extra_loss_ua_db}, {"AS", c.extra_loss_as_db}}},
                  {"jammer", jammer}};
   json ues = json::array();
   for (const Vec3& u : sc.ue_positions()) ues.push_back(pos(u));

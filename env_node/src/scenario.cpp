@@ -12,6 +12,8 @@ namespace {
 Eigen::VectorXd sqrt_gains(const Eigen::VectorXd& loss_db);
 }  // namespace
 
+std::uint64_t fading_counter(const ScenarioConfig& cfg, const Clock& clock);
+
 std::uint64_t Clock::step_index(int short_per_long, int long_per_episode) const {
   const auto e = static_cast<std::uint64_t>(episode);
   const auto i = static_cast<std::uint64_t>(long_index);
@@ -47,10 +49,11 @@ Scenario::Scenario(ScenarioConfig config) : config_(std::move(config)) {
   pl_ud_db_.resize(k_ues);
   for (int k = 0; k < k_ues; ++k) {
     const Vec3& u = ue_positions_[static_cast<std::size_t>(k)];
-    pl_us_db_[k] = path_loss_db(config_.path_loss_ue, (u - config_.ap_position).norm());
-    pl_ud_db_[k] = path_loss_db(config_.path_loss_ue, (u - config_.dirs_position).norm());
+    pl_us_db_[k] = path_loss_db(config_.path_loss_ue, (u - config_.ap_position).norm()) + config_.extra_loss_us_db;
+    pl_ud_db_[k] = path_loss_db(config_.path_loss_ue, (u - config_.dirs_position).norm()) + config_.extra_loss_ud_db;
   }
-  pl_ds_db_ = path_loss_db(config_.path_loss_irs, (config_.dirs_position - config_.ap_position).norm());
+  pl_ds_db_ = path_loss_db(config_.path_loss_irs, (config_.dirs_position - config_.ap_position).norm()) +
+              config_.extra_loss_ds_db;
   pl_aj_db_ = path_loss_db(config_.path_loss_ue, (config_.aj_position - config_.ap_position).norm());
   tx_power_w_ = Eigen::Map<const Eigen::VectorXd>(config_.tx_power_w.data(), k_ues);
   sqrt_gain_us_ = sqrt_gains(pl_us_db_);
@@ -85,12 +88,13 @@ AirsGeometry Scenario::airs_geometry(const Vec3& position) const {
   for (int k = 0; k < k_ues; ++k) {
     const Vec3& u = ue_positions_[static_cast<std::size_t>(k)];
     a.los_ua.col(k) = steering_vector(n, direction_cosine_x(position, u), lambda, d);
-    a.path_loss_ua_db[k] = path_loss_db(config_.path_loss_ue, (u - position).norm());
+    a.path_loss_ua_db[k] = path_loss_db(config_.path_loss_ue, (u - position).norm()) + config_.extra_loss_ua_db;
   }
   const VectorXc a_n = steering_vector(n, direction_cosine_x(position, config_.ap_position), lambda, d);
   const VectorXc a_m = steering_vector(m, direction_cosine_x(config_.ap_position, position), lambda, d);
   a.los_as = a_n * a_m.transpose();
-  a.path_loss_as_db = path_loss_db(config_.path_loss_irs, (position - config_.ap_position).norm());
+  a.path_loss_as_db =
+      path_loss_db(config_.path_loss_irs, (position - config_.ap_position).norm()) + config_.extra_loss_as_db;
   a.sqrt_gain_ua = sqrt_gains(a.path_loss_ua_db);
   return a;
 }
@@ -165,16 +169,9 @@ void begin_interval(const Scenario& sc, State& st) {
   const ScenarioConfig& cfg = sc.config();
   const int k_ues = cfg.num_ues;
   const int m = cfg.ap_antennas;
-  const int na = cfg.airs_elements;
   const int nd = cfg.dirs_elements;
   const std::uint64_t t = st.clock.step_index(cfg.short_per_long, cfg.long_per_episode);
-  std::uint64_t f = t;
-  if (cfg.fading_coherence == FadingCoherence::kLongInterval) {
-    f = static_cast<std::uint64_t>(st.clock.episode) * static_cast<std::uint64_t>(cfg.long_per_episode) +
-        static_cast<std::uint64_t>(st.clock.long_index);
-  } else if (cfg.fading_coherence == FadingCoherence::kEpisode) {
-    f = static_cast<std::uint64_t>(st.clock.episode);
-  }
+  const std::uint64_t f = fading_counter(cfg, st.clock);
 
   {
     Rng rng = make_stream(cfg.seed, Stream::kWorkload, t);
@@ -185,15 +182,7 @@ void begin_interval(const Scenario& sc, State& st) {
     Rng rng = make_stream(cfg.seed, Stream::kFadingUS, f);
     draw_channel(rng, st.ch.h_us, m, k_ues, nullptr, sc.sqrt_gain_us(), 0.0);
   }
-  if (na > 0) {
-    Rng rng_ua = make_stream(cfg.seed, Stream::kFadingUA, f);
-    draw_channel(rng_ua, st.ch.h_ua, na, k_ues, &st.airs.los_ua, st.airs.sqrt_gain_ua, cfg.rician_k_ua);
-    Rng rng_as = make_stream(cfg.seed, Stream::kFadingAS, f);
-    draw_channel(rng_as, st.ch.h_as, na, m, &st.airs.los_as, sqrt_gain(st.airs.path_loss_as_db), cfg.rician_k_as);
-  } else {
-    st.ch.h_ua.resize(0, k_ues);
-    st.ch.h_as.resize(0, m);
-  }
+  draw_airs_channels(sc, st);
 
   if (cfg.jammer == JammerKind::kDirs) {
     Rng rng_ud = make_stream(cfg.seed, Stream::kFadingUD, f);
@@ -232,6 +221,36 @@ void begin_interval(const Scenario& sc, State& st) {
   } else {
     st.ch.h_aj.resize(0);
   }
+}
+
+std::uint64_t fading_counter(const ScenarioConfig& cfg, const Clock& clock) {
+  switch (cfg.fading_coherence) {
+    case FadingCoherence::kLongInterval:
+      return static_cast<std::uint64_t>(clock.episode) * static_cast<std::uint64_t>(cfg.long_per_episode) +
+             static_cast<std::uint64_t>(clock.long_index);
+    case FadingCoherence::kEpisode:
+      return static_cast<std::uint64_t>(clock.episode);
+    case FadingCoherence::kShortInterval:
+      break;
+  }
+  return clock.step_index(cfg.short_per_long, cfg.long_per_episode);
+}
+
+void draw_airs_channels(const Scenario& sc, State& st) {
+  const ScenarioConfig& cfg = sc.config();
+  const int k_ues = cfg.num_ues;
+  const int m = cfg.ap_antennas;
+  const int na = cfg.airs_elements;
+  if (na == 0) {
+    st.ch.h_ua.resize(0, k_ues);
+    st.ch.h_as.resize(0, m);
+    return;
+  }
+  const std::uint64_t f = fading_counter(cfg, st.clock);
+  Rng rng_ua = make_stream(cfg.seed, Stream::kFadingUA, f);
+  draw_channel(rng_ua, st.ch.h_ua, na, k_ues, &st.airs.los_ua, st.airs.sqrt_gain_ua, cfg.rician_k_ua);
+  Rng rng_as = make_stream(cfg.seed, Stream::kFadingAS, f);
+  draw_channel(rng_as, st.ch.h_as, na, m, &st.airs.los_as, sqrt_gain(st.airs.path_loss_as_db), cfg.rician_k_as);
 }
 
 void effective_channel(const State& st, const Eigen::VectorXd& airs_phase, MatrixXc& g) {

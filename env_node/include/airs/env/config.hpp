@@ -88,6 +88,10 @@ struct ScenarioConfig {
   std::vector<double> tx_power_w;       // per UE, W
   PathLossLaw path_loss_irs{35.6, 20.0};  // DS and AS links
   PathLossLaw path_loss_ue{32.6, 30.0};   // US, UD, UA links
+  // Extra loss on top of the path-loss law per link, dB: blockage or
+  // shadowing that the paper does not model (0 = the paper's model).
+  double extra_loss_us_db = 0.0, extra_loss_ud_db = 0.0, extra_loss_ds_db = 0.0;
+  double extra_loss_ua_db = 0.0, extra_loss_as_db = 0.0;
   double rician_k_ds = 10.0;
   double rician_k_ua = 10.0;
   double rician_k_as = 10.0;

@@ -132,6 +132,15 @@ void set_airs_position(const Scenario& sc, State& st, const Vec3& position);
 // of the interval at st.clock, and the resulting jamming channels.
 void begin_interval(const Scenario& sc, State& st);
 
+// Redraws only H_UA and H_AS of the current interval for the current AIRS
+// position (same streams as begin_interval). Lets an experiment move the
+// AIRS within one realisation without redrawing the other links.
+void draw_airs_channels(const Scenario& sc, State& st);
+
+// Which fading draw the clock points at (the step, long interval or episode
+// index, per config.fading_coherence).
+std::uint64_t fading_counter(const ScenarioConfig& cfg, const Clock& clock);
+
 // Effective channels, ZF combiner, SINR, rates, costs and reward of `action`
 // in the current interval. Does not change the state. Actions must already be
 // valid (sizes and ranges); see validate_short_action().
