@@ -88,3 +88,18 @@ foreach(_kind active none)
   airs_dump_test(attacker_${_kind} ${_vcfg} -- --seed 7 --theta optimized)
   airs_dump_test(attacker_${_kind}_selftest ${_vcfg} --selftest-corrupt -- --seed 12 --theta random)
 endforeach()
+
+# A blocked variant (extra loss on the UE-side links), where the AIRS matters.
+string(REPLACE "extra_loss_db: {US: 0, UD: 0," "extra_loss_db: {US: 20, UD: 20," _blocked "${_paper}")
+if(NOT _blocked STREQUAL _paper)
+  set(_bcfg ${CMAKE_CURRENT_BINARY_DIR}/paper_blocked.yaml)
+  file(WRITE ${_bcfg} "${_blocked}")
+  airs_dump_test(blocked20 ${_bcfg} -- --seed 5 --theta optimized)
+endif()
+
+# The physics figures end to end at a small number of realisations: CSVs,
+# PNGs and report fragments must appear and be well-formed.
+add_test(NAME system.physics_smoke
+         COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/physics_smoke.py
+                 $<TARGET_FILE:airs_physics> ${_cfg} ${CMAKE_CURRENT_BINARY_DIR}/physics_smoke)
+set_tests_properties(system.physics_smoke PROPERTIES LABELS system TIMEOUT 300)

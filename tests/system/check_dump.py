@@ -293,12 +293,15 @@ def check_dump(d, rep, check_optimum=False, run_args=None):
     d_ua = np.linalg.norm(ues - airs, axis=1)
     d_ds = np.linalg.norm(dirs - ap)
     d_as = np.linalg.norm(airs - ap)
+    # Optional extra loss per link (blockage beyond the paper's model; 0 dB
+    # reproduces DESIGN §1.1 exactly).
+    extra = {k: float(cfg.get("extra_loss_db", {}).get(k, 0.0)) for k in ("US", "UD", "UA", "DS", "AS")}
     pl_ref = {
-        "US": path_loss_db(d_us, 32.6, 30.0),
-        "UD": path_loss_db(d_ud, 32.6, 30.0),
-        "UA": path_loss_db(d_ua, 32.6, 30.0),
-        "DS": np.array([path_loss_db(d_ds, 35.6, 20.0)]),
-        "AS": np.array([path_loss_db(d_as, 35.6, 20.0)]),
+        "US": path_loss_db(d_us, 32.6, 30.0) + extra["US"],
+        "UD": path_loss_db(d_ud, 32.6, 30.0) + extra["UD"],
+        "UA": path_loss_db(d_ua, 32.6, 30.0) + extra["UA"],
+        "DS": np.array([path_loss_db(d_ds, 35.6, 20.0) + extra["DS"]]),
+        "AS": np.array([path_loss_db(d_as, 35.6, 20.0) + extra["AS"]]),
     }
     pl_got = {}
     for k, ref in pl_ref.items():

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Gathers the report fragments written by the experiments into results/REPORT.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=results/REPORT.md
+{
+  cat <<'HEAD'
+# Results: AIRS-aided secure offloading against DISCO jamming
+
+Every number below was produced by this repository's own commands; each
+section names the command and the CSV it comes from. The scenario is
+`launch/paper.yaml` (each parameter there is marked as from the paper, from the
+DISCO authors' code, or assumed, with the reason). Intervals are normal 95%
+confidence intervals over Monte-Carlo realisations.
+
+Regenerate the physics figures: `bash scripts/run_main.sh` (or
+`build/experiments/airs_physics all --out results`). Regenerate the speed
+section: `bash scripts/bench_env.sh`.
+
+HEAD
+  for f in fig4 fig5 fig6 bench_env; do
+    if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
+  done
+  if [ -f results/provenance.txt ]; then
+    echo "## Provenance"; echo; echo '```'; cat results/provenance.txt; echo '```'
+  fi
+} > "$out"
+echo "assemble_report: wrote $out"
