@@ -36,7 +36,11 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
 
+add_subdirectory(idl)
+add_subdirectory(common)
 add_subdirectory(env_node)
 add_subdirectory(experiments)
 

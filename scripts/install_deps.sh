@@ -10,7 +10,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libspdlog-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libsqlite3-dev
+  libsqlite3-dev zlib1g-dev
   gnuplot-nox
   python3-numpy
 )

@@ -1,0 +1,210 @@
+// DDS plumbing shared by every node: a participant created from the XML
+// profiles, typed writers and readers whose QoS comes from named profiles, a
+// blocking queue that hands samples from DDS listener threads to a node's main
+// loop, shutdown on SIGINT/SIGTERM and a heartbeat publisher.
+//
+// Construction failures throw TransportError naming what failed. Readers call
+// their callback on Fast DDS's listener thread: callbacks must not block and
+// must not throw (exceptions are caught, counted and logged).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+namespace airs::dds {
+
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Topic names: the public contract (docs/topics.md).
+inline constexpr const char* kShortStateTopic = "airs/short_state";
+inline constexpr const char* kShortActionTopic = "airs/short_action";
+inline constexpr const char* kStepOutcomeTopic = "airs/step_outcome";
+inline constexpr const char* kLongStateTopic = "airs/long_state";
+inline constexpr const char* kLongActionTopic = "airs/long_action";
+inline constexpr const char* kLongOutcomeTopic = "airs/long_outcome";
+inline constexpr const char* kPolicyWeightsTopic = "airs/policy_weights";
+inline constexpr const char* kRunControlTopic = "airs/run_control";
+inline constexpr const char* kHeartbeatTopic = "airs/heartbeat";
+
+// QoS profile names in launch/dds_profiles.xml.
+inline constexpr const char* kReliableProfile = "airs_reliable";
+inline constexpr const char* kWeightsProfile = "airs_weights";
+inline constexpr const char* kHeartbeatProfile = "airs_heartbeat";
+
+struct ParticipantOptions {
+  int domain_id = 0;
+  std::string profiles_file;                      // Fast DDS XML; empty: XML already loaded / defaults
+  std::string participant_profile = "airs_participant";
+  std::string name = "airs_node";
+};
+
+// Monotonic nanoseconds (steady clock), the stamp of every sample.
+std::uint64_t now_ns();
+
+// One DomainParticipant with one publisher and one subscriber.
+class Participant {
+ public:
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  const std::string& name() const { return name_; }
+
+  // Registers the type on first use and returns the (shared) topic.
+  eprosima::fastdds::dds::Topic* topic(const std::string& name, eprosima::fastdds::dds::TypeSupport type);
+
+ private:
+  std::string name_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::mutex mu_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+template <typename T, typename PubSubType>
+class Writer {
+ public:
+  Writer(Participant& p, const std::string& topic, const std::string& profile) : p_(p) {
+    auto* t = p.topic(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
+    writer_ = p.publisher()->create_datawriter_with_profile(t, profile);
+    if (writer_ == nullptr) throw TransportError(p.name() + ": cannot create writer on " + topic + " with profile " + profile);
+  }
+  ~Writer() {
+    if (writer_ != nullptr) p_.publisher()->delete_datawriter(writer_);
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  bool write(T& sample) { return writer_->write(&sample); }
+  int matched() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+  eprosima::fastdds::dds::DataWriter* get() const { return writer_; }
+
+ private:
+  Participant& p_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+};
+
+// Calls on_sample(sample, info) for every valid sample taken.
+template <typename T, typename PubSubType>
+class Reader : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Callback = std::function<void(T& sample, const eprosima::fastdds::dds::SampleInfo& info)>;
+
+  Reader(Participant& p, const std::string& topic, const std::string& profile, Callback on_sample)
+      : p_(p), on_sample_(std::move(on_sample)) {
+    auto* t = p.topic(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
+    reader_ = p.subscriber()->create_datareader_with_profile(t, profile, this);
+    if (reader_ == nullptr) throw TransportError(p.name() + ": cannot create reader on " + topic + " with profile " + profile);
+  }
+  ~Reader() override {
+    if (reader_ != nullptr) {
+      reader_->set_listener(nullptr);
+      p_.subscriber()->delete_datareader(reader_);
+    }
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  int matched() const {
+    eprosima::fastdds::dds::SubscriptionMatchedStatus s;
+    reader_->get_subscription_matched_status(s);
+    return s.current_count;
+  }
+  std::uint64_t callback_errors() const { return errors_.load(); }
+
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      try {
+        on_sample_(sample_, info);
+      } catch (...) {
+        errors_.fetch_add(1);
+      }
+    }
+  }
+
+ private:
+  Participant& p_;
+  Callback on_sample_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  T sample_;
+  std::atomic<std::uint64_t> errors_{0};
+};
+
+// Multi-producer queue that a node's main loop blocks on.
+template <typename T>
+class BlockingQueue {
+ public:
+  void push(T v) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      q_.push_back(std::move(v));
+    }
+    cv_.notify_one();
+  }
+  // Waits up to `timeout`; empty optional on timeout.
+  std::optional<T> pop(std::chrono::nanoseconds timeout) {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (!cv_.wait_for(lock, timeout, [this] { return !q_.empty(); })) return std::nullopt;
+    T v = std::move(q_.front());
+    q_.pop_front();
+    return v;
+  }
+  std::size_t size() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return q_.size();
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<T> q_;
+};
+
+// SIGINT/SIGTERM set a flag that long loops poll.
+void install_shutdown_handlers();
+bool shutdown_requested();
+void request_shutdown();
+
+// Polls `done` every millisecond until it holds, shutdown is requested or
+// the deadline passes. Returns done().
+bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
+
+// Peak resident set size of this process, kB (from /proc/self/status).
+std::uint64_t peak_rss_kb();
+
+}  // namespace airs::dds

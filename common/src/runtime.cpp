@@ -1,0 +1,106 @@
+#include "airs/dds/runtime.hpp"
+
+#include <csignal>
+#include <fstream>
+#include <sstream>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+namespace airs::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+std::uint64_t now_ns() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+namespace {
+std::mutex g_profiles_mu;
+std::string g_loaded_profiles;
+}  // namespace
+
+Participant::Participant(const ParticipantOptions& options) : name_(options.name) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  if (!options.profiles_file.empty()) {
+    std::lock_guard<std::mutex> lock(g_profiles_mu);
+    if (g_loaded_profiles != options.profiles_file) {
+      if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
+        throw TransportError(name_ + ": cannot load DDS profiles from " + options.profiles_file);
+      }
+      g_loaded_profiles = options.profiles_file;
+    }
+  }
+  // Created from the profile: a hand-built DomainParticipantQos would ignore the XML.
+  participant_ = factory->create_participant_with_profile(options.domain_id, options.participant_profile);
+  if (participant_ == nullptr) {
+    throw TransportError(name_ + ": cannot create participant on domain " + std::to_string(options.domain_id) +
+                         " with profile " + options.participant_profile);
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) throw TransportError(name_ + ": cannot create publisher/subscriber");
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+    // Already registered under this name by an earlier topic: fine.
+    if (participant_->find_type(type.get_type_name()).empty()) {
+      throw TransportError(name_ + ": cannot register type " + type.get_type_name());
+    }
+  }
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw TransportError(name_ + ": cannot create topic " + name);
+  topics_[name] = t;
+  return t;
+}
+
+namespace {
+std::atomic<bool> g_shutdown{false};
+extern "C" void on_signal(int) { g_shutdown.store(true); }
+}  // namespace
+
+void install_shutdown_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool shutdown_requested() { return g_shutdown.load(); }
+void request_shutdown() { g_shutdown.store(true); }
+
+bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (shutdown_requested() || std::chrono::steady_clock::now() >= deadline) return done();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+std::uint64_t peak_rss_kb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) {
+      std::istringstream ss(line.substr(6));
+      std::uint64_t kb = 0;
+      ss >> kb;
+      return kb;
+    }
+  }
+  return 0;
+}
+
+}  // namespace airs::dds

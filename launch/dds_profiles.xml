@@ -1,0 +1,153 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Fast DDS 2.9 profiles of the AIRS/DISCO-jamming service.
+
+  Participants: all traffic stays on this host (shared memory, plus UDPv4
+  restricted to 127.0.0.1 for discovery and for processes that cannot share
+  memory). Multi-host profiles live in dds_profiles_multihost.xml and are
+  opt-in.
+
+  Endpoints (see docs/topics.md for who uses which):
+    airs_reliable   states, actions, outcomes, run control. RELIABLE, VOLATILE,
+                    KEEP_ALL: a lost or overwritten state or action would change
+                    a lockstep run, so nothing is dropped; resource limits cap
+                    memory if a reader stalls (the writer then blocks up to
+                    max_blocking_time).
+    airs_weights    policy weights. RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a
+                    late or restarted agent gets the newest weights at once and
+                    older versions are never wanted.
+    airs_heartbeat  heartbeats. BEST_EFFORT, VOLATILE, KEEP_LAST 1: only the
+                    newest counters matter and a lost one is replaced a second
+                    later.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>airs_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>8388608</segment_size>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>airs_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="airs_participant" is_default_profile="true">
+      <rtps>
+        <userTransports>
+          <transport_id>airs_shm</transport_id>
+          <transport_id>airs_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- UDP loopback only (no shared memory): for measuring the UDP path. -->
+    <participant profile_name="airs_participant_udp">
+      <rtps>
+        <userTransports>
+          <transport_id>airs_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <data_writer profile_name="airs_reliable">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4096</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="airs_reliable">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4096</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <data_writer profile_name="airs_weights">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="airs_weights">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <data_writer profile_name="airs_heartbeat">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="airs_heartbeat">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>
