@@ -19,6 +19,6 @@ airs_set_warnings(airs_env_core)
 # errno-free sqrt lets the Gaussian kernel vectorise; nothing here reads errno.
 target_compile_options(airs_env_core PRIVATE -fno-math-errno)
 
-add_executable(env_node src/main.cpp)
-target_link_libraries(env_node PRIVATE airs::env_core spdlog::spdlog CLI11::CLI11)
+add_executable(env_node src/main.cpp src/serve.cpp)
+target_link_libraries(env_node PRIVATE airs::env_core airs::dds yaml-cpp spdlog::spdlog CLI11::CLI11)
 airs_set_warnings(env_node)

@@ -5,6 +5,8 @@
 #include <sstream>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 
 namespace airs::dds {
 
@@ -37,9 +39,19 @@ Participant::Participant(const ParticipantOptions& options) : name_(options.name
     throw TransportError(name_ + ": cannot create participant on domain " + std::to_string(options.domain_id) +
                          " with profile " + options.participant_profile);
   }
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (publisher_ == nullptr || subscriber_ == nullptr) throw TransportError(name_ + ": cannot create publisher/subscriber");
+  fdds::PublisherQos pq = participant_->get_default_publisher_qos();
+  fdds::SubscriberQos sq = participant_->get_default_subscriber_qos();
+  if (!options.data_partition.empty()) {
+    pq.partition().push_back(options.data_partition.c_str());
+    sq.partition().push_back(options.data_partition.c_str());
+  }
+  publisher_ = participant_->create_publisher(pq);
+  subscriber_ = participant_->create_subscriber(sq);
+  control_publisher_ = participant_->create_publisher(participant_->get_default_publisher_qos());
+  control_subscriber_ = participant_->create_subscriber(participant_->get_default_subscriber_qos());
+  if (publisher_ == nullptr || subscriber_ == nullptr || control_publisher_ == nullptr || control_subscriber_ == nullptr) {
+    throw TransportError(name_ + ": cannot create publishers/subscribers");
+  }
 }
 
 Participant::~Participant() {

@@ -1,8 +1,10 @@
 // env_node: the jammed-channel environment.
 //
 //   env_node dump --config launch/paper.yaml --seed 7 --theta optimized
+//   env_node serve --config launch/local.yaml --actor 0 --run-dir runs/x
 //
-// prints one short interval as JSON (schema airs-mec-step/1).
+// dump prints one short interval as JSON (schema airs-mec-step/1); serve runs
+// the environment behind the DDS topics of docs/topics.md.
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -18,6 +20,7 @@
 #include "airs/env/optimizer.hpp"
 #include "airs/env/random.hpp"
 #include "airs/env/scenario.hpp"
+#include "serve.hpp"
 
 namespace {
 
@@ -111,6 +114,12 @@ int main(int argc, char** argv) {
   dump_cmd->add_option("--step", dump.step, "Global short-interval index to draw (default 0)");
   dump_cmd->add_option("--indent", dump.indent, "JSON indentation (-1 for one line)");
 
+  airs::env_node::ServeOptions serve;
+  CLI::App* serve_cmd = app.add_subcommand("serve", "Serve the environment over DDS (docs/topics.md)");
+  airs::dds::add_node_options(*serve_cmd, serve.cli);
+  serve_cmd->add_option("--episodes", serve.episodes, "Episodes to run (overrides env_node.episodes)")->check(CLI::PositiveNumber);
+  CLI::Option* serve_seed = serve_cmd->add_option("--seed", serve.seed, "Seed (overrides scenario.seed)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -118,8 +127,13 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   dump.seed_set = seed_opt->count() > 0;
+  serve.seed_set = serve_seed->count() > 0;
   try {
     if (*dump_cmd) return run_dump(dump);
+    if (*serve_cmd) {
+      airs::dds::install_shutdown_handlers();
+      return airs::env_node::run_serve(serve);
+    }
   } catch (const ConfigError& e) {
     log->error("{}", e.what());
     return 2;

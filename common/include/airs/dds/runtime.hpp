@@ -60,12 +60,17 @@ struct ParticipantOptions {
   std::string profiles_file;                      // Fast DDS XML; empty: XML already loaded / defaults
   std::string participant_profile = "airs_participant";
   std::string name = "airs_node";
+  std::string data_partition;  // partition of the publisher and subscriber; empty: default
 };
 
 // Monotonic nanoseconds (steady clock), the stamp of every sample.
 std::uint64_t now_ns();
 
-// One DomainParticipant with one publisher and one subscriber.
+// Which publisher/subscriber an endpoint uses: the data partition of the
+// participant, or the default partition for control topics.
+enum class Channel { kData, kControl };
+
+// One DomainParticipant with a publisher and a subscriber per Channel.
 class Participant {
  public:
   explicit Participant(const ParticipantOptions& options);
@@ -74,8 +79,10 @@ class Participant {
   Participant& operator=(const Participant&) = delete;
 
   eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
-  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
-  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  eprosima::fastdds::dds::Publisher* publisher(Channel c) const { return c == Channel::kData ? publisher_ : control_publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber(Channel c) const {
+    return c == Channel::kData ? subscriber_ : control_subscriber_;
+  }
   const std::string& name() const { return name_; }
 
   // Registers the type on first use and returns the (shared) topic.
@@ -86,6 +93,8 @@ class Participant {
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::Publisher* control_publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* control_subscriber_ = nullptr;
   std::mutex mu_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };
@@ -93,13 +102,14 @@ class Participant {
 template <typename T, typename PubSubType>
 class Writer {
  public:
-  Writer(Participant& p, const std::string& topic, const std::string& profile) : p_(p) {
+  Writer(Participant& p, Channel channel, const std::string& topic, const std::string& profile)
+      : p_(p), channel_(channel) {
     auto* t = p.topic(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
-    writer_ = p.publisher()->create_datawriter_with_profile(t, profile);
+    writer_ = p.publisher(channel)->create_datawriter_with_profile(t, profile);
     if (writer_ == nullptr) throw TransportError(p.name() + ": cannot create writer on " + topic + " with profile " + profile);
   }
   ~Writer() {
-    if (writer_ != nullptr) p_.publisher()->delete_datawriter(writer_);
+    if (writer_ != nullptr) p_.publisher(channel_)->delete_datawriter(writer_);
   }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -114,6 +124,7 @@ class Writer {
 
  private:
   Participant& p_;
+  Channel channel_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
 };
 
@@ -123,16 +134,16 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   using Callback = std::function<void(T& sample, const eprosima::fastdds::dds::SampleInfo& info)>;
 
-  Reader(Participant& p, const std::string& topic, const std::string& profile, Callback on_sample)
-      : p_(p), on_sample_(std::move(on_sample)) {
+  Reader(Participant& p, Channel channel, const std::string& topic, const std::string& profile, Callback on_sample)
+      : p_(p), channel_(channel), on_sample_(std::move(on_sample)) {
     auto* t = p.topic(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
-    reader_ = p.subscriber()->create_datareader_with_profile(t, profile, this);
+    reader_ = p.subscriber(channel)->create_datareader_with_profile(t, profile, this);
     if (reader_ == nullptr) throw TransportError(p.name() + ": cannot create reader on " + topic + " with profile " + profile);
   }
   ~Reader() override {
     if (reader_ != nullptr) {
       reader_->set_listener(nullptr);
-      p_.subscriber()->delete_datareader(reader_);
+      p_.subscriber(channel_)->delete_datareader(reader_);
     }
   }
   Reader(const Reader&) = delete;
@@ -159,6 +170,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
  private:
   Participant& p_;
+  Channel channel_;
   Callback on_sample_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   T sample_;

@@ -1,0 +1,105 @@
+// What every node executable shares: the common command-line options, logging
+// to stderr and the run directory, the per-actor partitions, readiness and
+// heartbeats.
+//
+// Data topics (states, actions, outcomes) travel in the DDS partition
+// "actor_<id>", so an environment and its agents see only each other while a
+// learner subscribes to "actor_*" and hears every actor. Control topics (run
+// control, heartbeats, policy weights) use the default partition.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "airs/dds/runtime.hpp"
+#include "airs_mec.h"
+#include "airs_mecPubSubTypes.h"
+
+namespace airs::dds {
+
+struct NodeCli {
+  std::string config;                  // launch YAML
+  std::string run_dir;                 // logs and outputs; empty: none
+  int domain = 0;
+  std::uint64_t run_id = 1;
+  std::uint32_t actor = 0;
+  std::string profiles;                // Fast DDS XML; default: dds_profiles.xml beside the config
+  std::string participant_profile = "airs_participant";
+  bool wait_start = false;             // wait for RUN_START from a launcher
+};
+
+// Adds --config, --run-dir, --domain, --run-id, --actor, --profiles,
+// --participant-profile, --wait-start.
+void add_node_options(CLI::App& app, NodeCli& cli, bool with_actor = true);
+
+// Named logger to stderr and, with a run directory, to <run_dir>/logs/<name>.log.
+// Level from SPDLOG_LEVEL (default info).
+std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::string& run_dir);
+
+std::string partition_of(std::uint32_t actor);
+inline constexpr const char* kAllActorsPartition = "actor_*";
+
+// The node's participant from the CLI options, its data channel in
+// `data_partition`.
+std::unique_ptr<Participant> make_participant(const NodeCli& cli, const std::string& name,
+                                              const std::string& data_partition);
+
+msg::SampleHeader make_header(std::uint64_t run_id, std::uint32_t actor, int episode, int long_index, int short_index,
+                              std::uint64_t seq);
+
+// Counters a node reports in its heartbeat.
+struct NodeCounters {
+  std::atomic<std::uint64_t> received{0};
+  std::atomic<std::uint64_t> rejected{0};
+  std::atomic<std::uint64_t> published{0};
+  std::atomic<std::uint64_t> lag{0};
+  std::atomic<double> steps_per_s{0.0};
+  std::atomic<int> state{0};  // index into kNodeStates
+};
+inline constexpr const char* kNodeStates[] = {"starting", "ready", "running", "done", "failed"};
+enum NodeState : int { kStarting = 0, kReady = 1, kRunning = 2, kDone = 3, kFailed = 4 };
+
+// Publishes a Heartbeat about once a second until destroyed.
+class HeartbeatPublisher {
+ public:
+  HeartbeatPublisher(Participant& p, std::string node, std::uint64_t run_id, std::uint32_t actor,
+                     const NodeCounters& counters);
+  ~HeartbeatPublisher();
+  void publish_now();
+
+ private:
+  void loop();
+  Writer<msg::Heartbeat, msg::HeartbeatPubSubType> writer_;
+  std::string node_;
+  std::uint64_t run_id_;
+  std::uint32_t actor_;
+  const NodeCounters& counters_;
+  std::uint64_t seq_ = 0;
+  std::atomic<bool> stop_{false};
+  std::mutex mu_;
+  std::thread thread_;
+};
+
+// Receives RunControl; remembers whether START and STOP were seen.
+class RunControlListener {
+ public:
+  RunControlListener(Participant& p, std::uint64_t run_id, std::string node);
+  bool started() const { return started_.load(); }
+  bool stopped() const { return stopped_.load(); }
+  int matched() const { return reader_.matched(); }
+  std::uint64_t checkpoints() const { return checkpoints_.load(); }
+
+ private:
+  std::atomic<bool> started_{false}, stopped_{false};
+  std::atomic<std::uint64_t> checkpoints_{0};
+  Reader<msg::RunControl, msg::RunControlPubSubType> reader_;
+};
+
+}  // namespace airs::dds

@@ -1,0 +1,132 @@
+#include "airs/dds/node.hpp"
+
+#include <filesystem>
+
+#include <spdlog/cfg/env.h>
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+
+#include "airs/dds/validate.hpp"
+
+namespace airs::dds {
+
+namespace fs = std::filesystem;
+
+void add_node_options(CLI::App& app, NodeCli& cli, bool with_actor) {
+  app.add_option("--config", cli.config, "Launch YAML (scenario: and this node's section)")->required()->check(CLI::ExistingFile);
+  app.add_option("--run-dir", cli.run_dir, "Run directory for logs and outputs");
+  app.add_option("--domain", cli.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--run-id", cli.run_id, "Run id carried by every sample; samples of other runs are dropped");
+  if (with_actor) app.add_option("--actor", cli.actor, "Actor id (env/agent pair)");
+  app.add_option("--profiles", cli.profiles, "Fast DDS XML profiles (default: dds_profiles.xml next to --config)");
+  app.add_option("--participant-profile", cli.participant_profile, "Participant profile name in the XML");
+  app.add_flag("--wait-start", cli.wait_start, "Wait for RUN_START on airs/run_control before running");
+}
+
+std::shared_ptr<spdlog::logger> make_logger(const std::string& name, const std::string& run_dir) {
+  std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_color_sink_mt>()};
+  if (!run_dir.empty()) {
+    fs::create_directories(fs::path(run_dir) / "logs");
+    sinks.push_back(std::make_shared<spdlog::sinks::basic_file_sink_mt>((fs::path(run_dir) / "logs" / (name + ".log")).string()));
+  }
+  auto log = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
+  log->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
+  spdlog::register_logger(log);
+  spdlog::cfg::load_env_levels();
+  log->flush_on(spdlog::level::warn);
+  return log;
+}
+
+std::string partition_of(std::uint32_t actor) { return "actor_" + std::to_string(actor); }
+
+namespace {
+std::string profiles_for(const NodeCli& cli) {
+  if (!cli.profiles.empty()) return cli.profiles;
+  const fs::path p = fs::path(cli.config).parent_path() / "dds_profiles.xml";
+  return fs::exists(p) ? p.string() : std::string();
+}
+}  // namespace
+
+std::unique_ptr<Participant> make_participant(const NodeCli& cli, const std::string& name,
+                                              const std::string& data_partition) {
+  ParticipantOptions o;
+  o.domain_id = cli.domain;
+  o.profiles_file = profiles_for(cli);
+  o.participant_profile = cli.participant_profile;
+  o.name = name;
+  o.data_partition = data_partition;
+  return std::make_unique<Participant>(o);
+}
+
+msg::SampleHeader make_header(std::uint64_t run_id, std::uint32_t actor, int episode, int long_index, int short_index,
+                              std::uint64_t seq) {
+  msg::SampleHeader h;
+  h.contract_version(msg::AIRS_CONTRACT_VERSION);
+  h.run_id(run_id);
+  h.actor_id(actor);
+  h.episode(episode);
+  h.long_index(long_index);
+  h.short_index(short_index);
+  h.seq(seq);
+  h.stamp_ns(now_ns());
+  return h;
+}
+
+HeartbeatPublisher::HeartbeatPublisher(Participant& p, std::string node, std::uint64_t run_id,
+                                       std::uint32_t actor, const NodeCounters& counters)
+    : writer_(p, Channel::kControl, kHeartbeatTopic, kHeartbeatProfile),
+      node_(std::move(node)),
+      run_id_(run_id),
+      actor_(actor),
+      counters_(counters) {
+  thread_ = std::thread([this] { loop(); });
+}
+
+HeartbeatPublisher::~HeartbeatPublisher() {
+  stop_.store(true);
+  thread_.join();
+  publish_now();
+}
+
+void HeartbeatPublisher::publish_now() {
+  std::lock_guard<std::mutex> lock(mu_);
+  msg::Heartbeat hb;
+  hb.header(make_header(run_id_, actor_, 0, 0, 0, ++seq_));
+  hb.node(node_);
+  hb.state(kNodeStates[counters_.state.load()]);
+  hb.received(counters_.received.load());
+  hb.rejected(counters_.rejected.load());
+  hb.published(counters_.published.load());
+  hb.lag(counters_.lag.load());
+  hb.steps_per_s(counters_.steps_per_s.load());
+  hb.rss_kb(peak_rss_kb());
+  writer_.write(hb);
+}
+
+void HeartbeatPublisher::loop() {
+  int last_state = -1;
+  auto next = std::chrono::steady_clock::now();
+  while (!stop_.load()) {
+    const int s = counters_.state.load();
+    if (std::chrono::steady_clock::now() >= next || s != last_state) {
+      publish_now();
+      last_state = s;
+      next = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+RunControlListener::RunControlListener(Participant& p, std::uint64_t run_id, std::string node)
+    : reader_(p, Channel::kControl, kRunControlTopic, kReliableProfile,
+              [this, run_id, node](msg::RunControl& c, const eprosima::fastdds::dds::SampleInfo&) {
+                if (c.header().contract_version() != msg::AIRS_CONTRACT_VERSION || c.header().run_id() != run_id) return;
+                if (!c.target().empty() && c.target() != node) return;
+                switch (c.command()) {
+                  case msg::RUN_START: started_.store(true); break;
+                  case msg::RUN_STOP: stopped_.store(true); break;
+                  case msg::RUN_CHECKPOINT: checkpoints_.fetch_add(1); break;
+                }
+              }) {}
+
+}  // namespace airs::dds

@@ -1,0 +1,353 @@
+#include "serve.hpp"
+
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "airs/dds/validate.hpp"
+#include "airs/env/config.hpp"
+#include "airs/env/scenario.hpp"
+#include "airs/env/yaml_reader.hpp"
+
+namespace airs::env_node {
+
+namespace fs = std::filesystem;
+using namespace airs::env;
+using dds::Channel;
+
+namespace {
+
+const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
+
+struct EnvNodeConfig {
+  std::string mode = "lockstep";
+  int episodes = 2;
+  double action_timeout_s = 30.0;
+  double start_timeout_s = 60.0;
+  bool require_learner = true;
+};
+
+EnvNodeConfig parse_env_node(const std::string& file) {
+  EnvNodeConfig c;
+  YAML::Node root = YAML::LoadFile(file);
+  YamlReader r(root["env_node"], "env_node");
+  r.read("mode", c.mode);
+  r.read("episodes", c.episodes);
+  r.read("action_timeout_s", c.action_timeout_s);
+  r.read("start_timeout_s", c.start_timeout_s);
+  r.read("require_learner", c.require_learner);
+  r.finish();
+  if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
+  if (c.episodes < 1) r.fail("episodes", "must be >= 1");
+  if (!(c.action_timeout_s > 0.0)) r.fail("action_timeout_s", "must be > 0");
+  return c;
+}
+
+// Interleaved (re, im) floats of a column-major complex matrix.
+template <typename Seq>
+void put_complex(const MatrixXc& m, Seq& out) {
+  out.resize(static_cast<std::size_t>(2 * m.size()));
+  const Complex* p = m.data();
+  for (Eigen::Index i = 0; i < m.size(); ++i) {
+    out[static_cast<std::size_t>(2 * i)] = static_cast<float>(p[i].real());
+    out[static_cast<std::size_t>(2 * i + 1)] = static_cast<float>(p[i].imag());
+  }
+}
+
+template <typename Seq>
+void put_vec(const Eigen::VectorXd& v, Seq& out) {
+  out.assign(v.data(), v.data() + v.size());
+}
+
+std::array<double, 3> arr(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
+
+class CsvWriter {
+ public:
+  CsvWriter() = default;
+  void open(const fs::path& p, const std::string& header) {
+    fs::create_directories(p.parent_path());
+    f_ = std::fopen(p.string().c_str(), "w");
+    if (f_ == nullptr) throw std::runtime_error("cannot write " + p.string());
+    std::fprintf(f_, "%s\n", header.c_str());
+  }
+  ~CsvWriter() {
+    if (f_ != nullptr) std::fclose(f_);
+  }
+  std::FILE* get() { return f_; }
+  void flush() {
+    if (f_ != nullptr) std::fflush(f_);
+  }
+
+ private:
+  std::FILE* f_ = nullptr;
+};
+
+}  // namespace
+
+int run_serve(const ServeOptions& o) {
+  const dds::NodeCli& cli = o.cli;
+  auto log = dds::make_logger("env_node_" + std::to_string(cli.actor), cli.run_dir);
+  ScenarioConfig sc_cfg = load_scenario_file(cli.config, kSections);
+  if (o.seed_set) sc_cfg.seed = o.seed;
+  // Each actor sees its own realisations; actor 0 uses the configured seed.
+  sc_cfg.seed += 1000003ULL * cli.actor;
+  EnvNodeConfig cfg = parse_env_node(cli.config);
+  if (o.episodes >= 0) cfg.episodes = o.episodes;
+  const Scenario sc(sc_cfg);
+  const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
+  const AirsGrid& grid = sc.config().grid;
+
+  dds::Expected expect;
+  expect.run_id = cli.run_id;
+  expect.num_ues = static_cast<std::uint32_t>(k_ues);
+  expect.ap_antennas = static_cast<std::uint32_t>(m);
+  expect.airs_elements = static_cast<std::uint32_t>(na);
+  expect.grid_size = grid.size();
+  expect.short_per_long = sc.config().short_per_long;
+  expect.long_per_episode = sc.config().long_per_episode;
+
+  dds::NodeCounters counters;
+  auto part = dds::make_participant(cli, "env_node_" + std::to_string(cli.actor), dds::partition_of(cli.actor));
+  dds::HeartbeatPublisher heartbeat(*part, "env_node", cli.run_id, cli.actor, counters);
+  dds::RunControlListener control(*part, cli.run_id, "env_node");
+  dds::Writer<msg::ShortState, msg::ShortStatePubSubType> w_short(*part, Channel::kData, dds::kShortStateTopic, dds::kReliableProfile);
+  dds::Writer<msg::StepOutcome, msg::StepOutcomePubSubType> w_outcome(*part, Channel::kData, dds::kStepOutcomeTopic, dds::kReliableProfile);
+  dds::Writer<msg::LongState, msg::LongStatePubSubType> w_long(*part, Channel::kData, dds::kLongStateTopic, dds::kReliableProfile);
+  dds::Writer<msg::LongOutcome, msg::LongOutcomePubSubType> w_long_out(*part, Channel::kData, dds::kLongOutcomeTopic, dds::kReliableProfile);
+
+  dds::RejectCounter rejects;
+  dds::BlockingQueue<msg::ShortAction> short_actions;
+  dds::BlockingQueue<msg::LongAction> long_actions;
+  dds::Reader<msg::ShortAction, msg::ShortActionPubSubType> r_short(
+      *part, Channel::kData, dds::kShortActionTopic, dds::kReliableProfile,
+      [&](msg::ShortAction& a, const eprosima::fastdds::dds::SampleInfo&) {
+        if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;  // another actor's
+        counters.received.fetch_add(1);
+        const dds::Verdict v = dds::check(a, expect);
+        if (!v.ok()) {
+          rejects.count(v.kind, dds::kShortActionTopic, v.why, log.get());
+          counters.rejected.store(rejects.total());
+          return;
+        }
+        short_actions.push(a);
+      });
+  dds::Reader<msg::LongAction, msg::LongActionPubSubType> r_long(
+      *part, Channel::kData, dds::kLongActionTopic, dds::kReliableProfile,
+      [&](msg::LongAction& a, const eprosima::fastdds::dds::SampleInfo&) {
+        if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;
+        counters.received.fetch_add(1);
+        const dds::Verdict v = dds::check(a, expect);
+        if (!v.ok()) {
+          rejects.count(v.kind, dds::kLongActionTopic, v.why, log.get());
+          counters.rejected.store(rejects.total());
+          return;
+        }
+        long_actions.push(a);
+      });
+
+  // Ready: our agents (and the learner, if required) are matched.
+  const auto ready = [&] {
+    return w_short.matched() >= 1 && r_short.matched() >= 1 && w_long.matched() >= 1 && r_long.matched() >= 1 &&
+           (!cfg.require_learner || (w_outcome.matched() >= 1 && w_long_out.matched() >= 1)) &&
+           (!cli.wait_start || control.matched() >= 1);
+  };
+  log->info("actor {}: waiting for agents{} ({} mode, {} episodes of {} x {} intervals)", cli.actor,
+            cfg.require_learner ? " and learner" : "", cfg.mode, cfg.episodes, sc.config().long_per_episode,
+            sc.config().short_per_long);
+  if (!dds::wait_until(ready, std::chrono::milliseconds(static_cast<long>(cfg.start_timeout_s * 1000)))) {
+    if (dds::shutdown_requested()) return 0;
+    log->error("peers not matched within {} s (short_state readers {}, short_action writers {}, long_state readers {}, "
+               "long_action writers {}, outcome readers {})", cfg.start_timeout_s, w_short.matched(), r_short.matched(),
+               w_long.matched(), r_long.matched(), w_outcome.matched());
+    counters.state.store(dds::kFailed);
+    return 1;
+  }
+  counters.state.store(dds::kReady);
+  if (cli.wait_start) {
+    log->info("ready; waiting for RUN_START");
+    dds::wait_until([&] { return control.started() || control.stopped(); }, std::chrono::hours(24));
+    if (control.stopped() || dds::shutdown_requested()) return 0;
+  }
+  counters.state.store(dds::kRunning);
+
+  CsvWriter steps_csv, episodes_csv;
+  if (!cli.run_dir.empty()) {
+    const fs::path dir = fs::path(cli.run_dir) / "metrics";
+    steps_csv.open(dir / ("steps_actor" + std::to_string(cli.actor) + ".csv"),
+                   "episode,long_index,short_index,airs_grid_index,reward,sum_utility,sum_energy_j,mean_sinr,mean_rate_bps,"
+                   "mean_offload_ratio,deadline_met,policy_version");
+    episodes_csv.open(dir / ("episodes_actor" + std::to_string(cli.actor) + ".csv"),
+                      "episode,reward,mean_step_reward,mean_sum_utility,mean_sum_energy_j,mean_sinr,deadline_met_fraction");
+  }
+
+  const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
+  State st = sc.initial_state();
+  int grid_index = grid.nearest_index(sc.config().airs_initial_position);
+  set_airs_position(sc, st, grid.position(grid_index));
+  std::uint64_t seq_short = 0, seq_long = 0, seq_outcome = 0, seq_long_out = 0;
+  std::uint64_t steps = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  msg::ShortState s_msg;
+  msg::StepOutcome o_msg;
+  Outcome out;
+  MatrixXc g_last = MatrixXc::Zero(m, k_ues);
+  double last_long_reward = 0.0;
+
+  // Pops actions until one answers `seq`; older ones are stale.
+  auto await = [&](auto& queue, std::uint64_t seq, const char* topic) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
+    const auto deadline = std::chrono::steady_clock::now() + wait_ms;
+    while (!dds::shutdown_requested() && !control.stopped()) {
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::nanoseconds(0)) break;
+      auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
+      if (!a) continue;
+      if (a->state_seq() == seq) return a;
+      rejects.count(dds::Reject::kStale, topic, "answers state " + std::to_string(a->state_seq()) + ", pending " + std::to_string(seq), log.get());
+      counters.rejected.store(rejects.total());
+    }
+    return std::nullopt;
+  };
+
+  for (int e = 0; e < cfg.episodes; ++e) {
+    double ep_reward = 0.0, ep_util = 0.0, ep_energy = 0.0, ep_sinr = 0.0, ep_met = 0.0;
+    int ep_steps = 0;
+    g_last.setZero();
+    last_long_reward = 0.0;
+    for (int i = 0; i < sc.config().long_per_episode; ++i) {
+      // Long timescale: ask the placement controller where the AIRS goes.
+      msg::LongState ls;
+      ls.header(dds::make_header(cli.run_id, cli.actor, e, i, 0, ++seq_long));
+      ls.num_ues(static_cast<std::uint32_t>(k_ues));
+      ls.ap_antennas(static_cast<std::uint32_t>(m));
+      ls.airs_position_m(arr(st.airs.position));
+      ls.airs_grid_index(grid_index);
+      ls.grid_size(grid.size());
+      put_complex(g_last, ls.g_last());
+      ls.last_long_reward(last_long_reward);
+      w_long.write(ls);
+      counters.published.fetch_add(1);
+      auto la = await(long_actions, seq_long, dds::kLongActionTopic);
+      if (!la) {
+        if (dds::shutdown_requested() || control.stopped()) return 0;
+        log->error("no long action for state {} within {} s", seq_long, cfg.action_timeout_s);
+        counters.state.store(dds::kFailed);
+        return 1;
+      }
+      grid_index = la->airs_grid_index();
+      set_airs_position(sc, st, grid.position(grid_index));
+      double long_reward = 0.0;
+      std::vector<float> g_at_start(ls.g_last().begin(), ls.g_last().end());
+
+      for (int j = 0; j < sc.config().short_per_long; ++j) {
+        st.clock.episode = e;
+        st.clock.long_index = i;
+        st.clock.short_index = j;
+        begin_interval(sc, st);
+        s_msg.header(dds::make_header(cli.run_id, cli.actor, e, i, j, ++seq_short));
+        s_msg.num_ues(static_cast<std::uint32_t>(k_ues));
+        s_msg.ap_antennas(static_cast<std::uint32_t>(m));
+        s_msg.airs_elements(static_cast<std::uint32_t>(na));
+        put_vec(st.workload_bits, s_msg.workload_bits());
+        put_complex(st.ch.h_as, s_msg.h_as());
+        put_complex(st.ch.h_ua, s_msg.h_ua());
+        put_vec(st.prev_rate_bps, s_msg.prev_rate_bps());
+        s_msg.airs_position_m(arr(st.airs.position));
+        s_msg.airs_grid_index(grid_index);
+        s_msg.min_policy_version(0);
+        w_short.write(s_msg);
+        counters.published.fetch_add(1);
+        auto sa = await(short_actions, seq_short, dds::kShortActionTopic);
+        if (!sa) {
+          if (dds::shutdown_requested() || control.stopped()) return 0;
+          log->error("no short action for state {} within {} s", seq_short, cfg.action_timeout_s);
+          counters.state.store(dds::kFailed);
+          return 1;
+        }
+        ShortAction action;
+        action.offload_ratio = Eigen::Map<const Eigen::VectorXd>(sa->offload_ratio().data(), k_ues);
+        action.airs_phase = Eigen::Map<const Eigen::VectorXd>(sa->airs_phase().data(), na);
+        evaluate(sc, st, action, out);
+
+        const bool episode_end = (i == sc.config().long_per_episode - 1) && (j == sc.config().short_per_long - 1);
+        o_msg.header(dds::make_header(cli.run_id, cli.actor, e, i, j, ++seq_outcome));
+        o_msg.num_ues(s_msg.num_ues());
+        o_msg.ap_antennas(s_msg.ap_antennas());
+        o_msg.airs_elements(s_msg.airs_elements());
+        o_msg.workload_bits(s_msg.workload_bits());
+        o_msg.h_as(s_msg.h_as());
+        o_msg.h_ua(s_msg.h_ua());
+        o_msg.prev_rate_bps(s_msg.prev_rate_bps());
+        o_msg.airs_position_m(s_msg.airs_position_m());
+        o_msg.airs_grid_index(grid_index);
+        o_msg.offload_ratio(sa->offload_ratio());
+        o_msg.airs_phase(sa->airs_phase());
+        o_msg.policy_version(sa->policy_version());
+        put_vec(out.sinr, o_msg.sinr());
+        put_vec(out.rate_bps, o_msg.rate_bps());
+        put_vec(out.latency_s, o_msg.latency_s());
+        put_vec(out.energy_j, o_msg.energy_j());
+        put_vec(out.utility, o_msg.utility());
+        put_vec(out.r_out, o_msg.r_out());
+        o_msg.reward(out.reward);
+        o_msg.episode_end(episode_end);
+        w_outcome.write(o_msg);
+        counters.published.fetch_add(1);
+
+        const double met = out.penalty.mean();
+        if (steps_csv.get() != nullptr) {
+          std::fprintf(steps_csv.get(), "%d,%d,%d,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%" PRIu64 "\n", e, i, j,
+                       grid_index, out.reward, out.utility.sum(), out.energy_j.sum(), out.sinr.mean(), out.rate_bps.mean(),
+                       action.offload_ratio.mean(), met, static_cast<std::uint64_t>(sa->policy_version()));
+        }
+        ep_reward += out.reward;
+        ep_util += out.utility.sum();
+        ep_energy += out.energy_j.sum();
+        ep_sinr += out.sinr.mean();
+        ep_met += met;
+        ++ep_steps;
+        long_reward += out.reward;
+        g_last = out.g;
+        advance(sc, st, out);
+        ++steps;
+        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        counters.steps_per_s.store(secs > 0 ? static_cast<double>(steps) / secs : 0.0);
+      }
+      msg::LongOutcome lo;
+      lo.header(dds::make_header(cli.run_id, cli.actor, e, i, 0, ++seq_long_out));
+      lo.airs_grid_index(grid_index);
+      lo.airs_position_m(arr(st.airs.position));
+      lo.g_last(g_at_start);
+      lo.reward(long_reward);
+      lo.episode_end(i == sc.config().long_per_episode - 1);
+      w_long_out.write(lo);
+      counters.published.fetch_add(1);
+      last_long_reward = long_reward;
+    }
+    if (episodes_csv.get() != nullptr) {
+      const double n = ep_steps;
+      std::fprintf(episodes_csv.get(), "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", e, ep_reward, ep_reward / n,
+                   ep_util / n, ep_energy / n, ep_sinr / n, ep_met / n);
+      episodes_csv.flush();
+      steps_csv.flush();
+    }
+    log->info("actor {} episode {}/{}: reward {:.4f}, mean sum utility {:.4g} bit/J, {:.0f} steps/s", cli.actor, e + 1,
+              cfg.episodes, ep_reward, ep_util / ep_steps, counters.steps_per_s.load());
+  }
+  // Let reliable writers deliver the last samples before leaving.
+  for (auto* w : {w_outcome.get(), w_long_out.get()}) w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));
+  counters.state.store(dds::kDone);
+  heartbeat.publish_now();
+  log->info("actor {}: done, {} steps, {} samples rejected, peak RSS {} kB", cli.actor, steps, rejects.total(),
+            dds::peak_rss_kb());
+  if (!cli.run_dir.empty()) {
+    std::ofstream(fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + ".summary"))
+        << "steps " << steps << "\nrejected " << rejects.total() << "\nreceived " << counters.received.load()
+        << "\npeak_rss_kb " << dds::peak_rss_kb() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace airs::env_node
