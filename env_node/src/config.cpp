@@ -307,10 +307,20 @@ ScenarioConfig load_scenario_file(const std::string& file, const std::vector<std
   if (!root.IsMap()) throw ConfigError(file + ": expected a mapping of sections at the top level");
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
-    if (key != "scenario" &&
+    if (key != "scenario" && key != "scenario_from" &&
         std::find(allowed_sections.begin(), allowed_sections.end(), key) == allowed_sections.end()) {
       throw ConfigError(file + ": " + key + ": unknown section");
     }
+  }
+  if (root["scenario_from"]) {
+    // The scenario lives in another launch file (path relative to this one).
+    if (root["scenario"]) throw ConfigError(file + ": scenario_from: give either scenario or scenario_from, not both");
+    std::string other = root["scenario_from"].as<std::string>();
+    if (!other.empty() && other[0] != '/') {
+      const std::size_t slash = file.find_last_of('/');
+      if (slash != std::string::npos) other = file.substr(0, slash + 1) + other;
+    }
+    return load_scenario_file(other, allowed_sections);
   }
   if (!root["scenario"]) throw ConfigError(file + ": scenario: missing section");
   return parse_scenario(root["scenario"]);

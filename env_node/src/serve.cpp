@@ -3,6 +3,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
 
 #include <yaml-cpp/yaml.h>
@@ -195,6 +196,8 @@ int run_serve(const ServeOptions& o) {
   Outcome out;
   MatrixXc g_last = MatrixXc::Zero(m, k_ues);
   double last_long_reward = 0.0;
+  std::vector<double> decision_ns;  // state published -> action received
+  decision_ns.reserve(static_cast<std::size_t>(cfg.episodes) * sc.config().long_per_episode * sc.config().short_per_long);
 
   // Pops actions until one answers `seq`; older ones are stale.
   auto await = [&](auto& queue, std::uint64_t seq, const char* topic) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
@@ -257,9 +260,11 @@ int run_serve(const ServeOptions& o) {
         s_msg.airs_position_m(arr(st.airs.position));
         s_msg.airs_grid_index(grid_index);
         s_msg.min_policy_version(0);
+        const std::uint64_t t_pub = dds::now_ns();
         w_short.write(s_msg);
         counters.published.fetch_add(1);
         auto sa = await(short_actions, seq_short, dds::kShortActionTopic);
+        if (sa) decision_ns.push_back(static_cast<double>(dds::now_ns() - t_pub));
         if (!sa) {
           if (dds::shutdown_requested() || control.stopped()) return 0;
           log->error("no short action for state {} within {} s", seq_short, cfg.action_timeout_s);
@@ -340,12 +345,27 @@ int run_serve(const ServeOptions& o) {
   for (auto* w : {w_outcome.get(), w_long_out.get()}) w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));
   counters.state.store(dds::kDone);
   heartbeat.publish_now();
-  log->info("actor {}: done, {} steps, {} samples rejected, peak RSS {} kB", cli.actor, steps, rejects.total(),
-            dds::peak_rss_kb());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto pct = [&](double q) {
+    if (decision_ns.empty()) return 0.0;
+    std::vector<double> v = decision_ns;
+    const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k] / 1000.0;
+  };
+  log->info("actor {}: done, {} steps in {:.2f} s ({:.0f} steps/s), decision latency p50 {:.1f} us p99 {:.1f} us, {} "
+            "samples rejected, peak RSS {} kB",
+            cli.actor, steps, wall, steps / wall, pct(0.5), pct(0.99), rejects.total(), dds::peak_rss_kb());
   if (!cli.run_dir.empty()) {
-    std::ofstream(fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + ".summary"))
-        << "steps " << steps << "\nrejected " << rejects.total() << "\nreceived " << counters.received.load()
-        << "\npeak_rss_kb " << dds::peak_rss_kb() << "\n";
+    std::ofstream f(fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + "_summary.yaml"));
+    f << "actor: " << cli.actor << "\nsteps: " << steps << "\nwall_s: " << wall << "\nsteps_per_s: " << steps / wall
+      << "\ndecision_latency_us: {p50: " << pct(0.5) << ", p90: " << pct(0.9) << ", p99: " << pct(0.99)
+      << ", max: " << pct(1.0) << "}\nreceived: " << counters.received.load() << "\nrejected: " << rejects.total()
+      << "\nrejected_by_kind: {";
+    for (int k = 1; k < static_cast<int>(dds::Reject::kCount); ++k) {
+      f << (k > 1 ? ", " : "") << dds::reject_name(static_cast<dds::Reject>(k)) << ": " << rejects.of(static_cast<dds::Reject>(k));
+    }
+    f << "}\npeak_rss_kb: " << dds::peak_rss_kb() << "\n";
   }
   return 0;
 }

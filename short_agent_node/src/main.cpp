@@ -1,0 +1,146 @@
+// short_agent_node: the AP's fast agent. Answers every ShortState of its
+// actor with a ShortAction chosen by the configured policy (docs/topics.md).
+//
+//   short_agent_node --config launch/local.yaml --actor 0
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "airs/agent/short_policy.hpp"
+#include "airs/dds/node.hpp"
+#include "airs/dds/validate.hpp"
+#include "airs/env/config.hpp"
+#include "airs/env/yaml_reader.hpp"
+
+namespace {
+
+using airs::dds::Channel;
+
+const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
+
+airs::agent::ShortPolicyConfig parse_config(const std::string& file, std::uint64_t seed) {
+  airs::agent::ShortPolicyConfig c;
+  c.seed = seed;
+  YAML::Node root = YAML::LoadFile(file);
+  airs::env::YamlReader r(root["short_agent_node"], "short_agent_node");
+  r.read("policy", c.kind);
+  r.read("fixed_ratio", c.fixed_ratio);
+  r.read("seed", c.seed);
+  r.finish();
+  return c;
+}
+
+template <typename Seq>
+Eigen::MatrixXcd complex_of(const Seq& v, Eigen::Index rows, Eigen::Index cols) {
+  Eigen::MatrixXcd m(rows, cols);
+  std::complex<double>* p = m.data();
+  for (Eigen::Index i = 0; i < rows * cols; ++i) p[i] = {v[static_cast<std::size_t>(2 * i)], v[static_cast<std::size_t>(2 * i + 1)]};
+  return m;
+}
+
+int run(const airs::dds::NodeCli& cli) {
+  auto log = airs::dds::make_logger("short_agent_" + std::to_string(cli.actor), cli.run_dir);
+  airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, kSections);
+  sc_cfg.seed += 1000003ULL * cli.actor;  // the same per-actor seed as env_node
+  const airs::env::Scenario sc(sc_cfg);
+  std::unique_ptr<airs::agent::ShortPolicy> policy = airs::agent::make_short_policy(parse_config(cli.config, sc_cfg.seed), sc);
+  const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
+
+  airs::dds::Expected expect;
+  expect.run_id = cli.run_id;
+  expect.num_ues = static_cast<std::uint32_t>(k_ues);
+  expect.ap_antennas = static_cast<std::uint32_t>(m);
+  expect.airs_elements = static_cast<std::uint32_t>(na);
+  expect.grid_size = sc.config().grid.size();
+  expect.short_per_long = sc.config().short_per_long;
+  expect.long_per_episode = sc.config().long_per_episode;
+
+  airs::dds::NodeCounters counters;
+  auto part = airs::dds::make_participant(cli, "short_agent_" + std::to_string(cli.actor), airs::dds::partition_of(cli.actor));
+  airs::dds::HeartbeatPublisher heartbeat(*part, "short_agent_node", cli.run_id, cli.actor, counters);
+  airs::dds::RunControlListener control(*part, cli.run_id, "short_agent_node");
+  airs::dds::Writer<airs::msg::ShortAction, airs::msg::ShortActionPubSubType> w_action(*part, Channel::kData, airs::dds::kShortActionTopic, airs::dds::kReliableProfile);
+  airs::dds::RejectCounter rejects;
+  airs::dds::SeqTracker fresh;
+  airs::agent::ShortObservation obs;
+  airs::agent::ShortDecision dec;
+  airs::msg::ShortAction a;
+  std::uint64_t seq = 0, steps = 0;
+  const std::uint64_t per_episode = static_cast<std::uint64_t>(sc.config().short_per_long) * sc.config().long_per_episode;
+
+  airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType> r_state(
+      *part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
+      [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
+        const std::uint64_t t_in = airs::dds::now_ns();
+        if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
+        counters.received.fetch_add(1);
+        airs::dds::Verdict v = airs::dds::check(s, expect);
+        if (v.ok() && !fresh.accept(s.header().actor_id(), s.header().seq())) {
+          v = {airs::dds::Reject::kStale, "seq " + std::to_string(s.header().seq()) + " is not newer than " +
+                                        std::to_string(fresh.last(s.header().actor_id()))};
+        }
+        if (!v.ok()) {
+          rejects.count(v.kind, airs::dds::kShortStateTopic, v.why, log.get());
+          counters.rejected.store(rejects.total());
+          return;
+        }
+        const auto& h = s.header();
+        obs.episode = h.episode();
+        obs.long_index = h.long_index();
+        obs.short_index = h.short_index();
+        obs.step = static_cast<std::uint64_t>(h.episode()) * per_episode +
+                   static_cast<std::uint64_t>(h.long_index()) * sc.config().short_per_long + h.short_index();
+        obs.workload_bits = Eigen::Map<const Eigen::VectorXd>(s.workload_bits().data(), k_ues);
+        obs.prev_rate_bps = Eigen::Map<const Eigen::VectorXd>(s.prev_rate_bps().data(), k_ues);
+        obs.h_as = complex_of(s.h_as(), na, m);
+        obs.h_ua = complex_of(s.h_ua(), na, k_ues);
+        obs.airs_position = {s.airs_position_m()[0], s.airs_position_m()[1], s.airs_position_m()[2]};
+        obs.airs_grid_index = s.airs_grid_index();
+        policy->act(obs, dec);
+        a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), h.short_index(), ++seq));
+        a.state_seq(h.seq());
+        a.offload_ratio().assign(dec.offload_ratio.data(), dec.offload_ratio.data() + dec.offload_ratio.size());
+        a.airs_phase().assign(dec.airs_phase.data(), dec.airs_phase.data() + dec.airs_phase.size());
+        a.policy_version(dec.policy_version);
+        a.decide_ns(airs::dds::now_ns() - t_in);
+        w_action.write(a);
+        counters.published.fetch_add(1);
+        ++steps;
+        if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+      });
+
+  log->info("actor {}: policy {}, waiting for the environment", cli.actor, policy->name());
+  airs::dds::wait_until([&] { return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1); },
+                  std::chrono::hours(24));
+  if (!airs::dds::shutdown_requested()) counters.state.store(airs::dds::kReady);
+  // Serve until told to stop; the work happens in the listener.
+  airs::dds::wait_until([&] { return control.stopped(); }, std::chrono::hours(24 * 365));
+  counters.state.store(airs::dds::kDone);
+  log->info("actor {}: {} actions, {} samples rejected, peak RSS {} kB", cli.actor, steps, rejects.total(), airs::dds::peak_rss_kb());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"short_agent_node: the AP's fast agent (offloading ratios and AIRS phases every short interval)"};
+  airs::dds::NodeCli cli;
+  airs::dds::add_node_options(app, cli);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  airs::dds::install_shutdown_handlers();
+  try {
+    return run(cli);
+  } catch (const airs::env::ConfigError& e) {
+    std::fprintf(stderr, "short_agent_node: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "short_agent_node: %s\n", e.what());
+    return 1;
+  }
+}
