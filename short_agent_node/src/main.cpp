@@ -3,6 +3,7 @@
 //
 //   short_agent_node --config launch/local.yaml --actor 0
 #include <cstdio>
+#include <fstream>
 
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
@@ -117,6 +118,16 @@ int run(const airs::dds::NodeCli& cli) {
   // Serve until told to stop; the work happens in the listener.
   airs::dds::wait_until([&] { return control.stopped(); }, std::chrono::hours(24 * 365));
   counters.state.store(airs::dds::kDone);
+  if (!cli.run_dir.empty()) {
+    std::ofstream f(cli.run_dir + "/short_agent_" + std::to_string(cli.actor) + "_summary.yaml");
+    f << "actor: " << cli.actor << "\npublished: " << steps << "\nreceived: " << counters.received.load()
+      << "\nrejected: " << rejects.total() << "\nrejected_by_kind: {";
+    for (int k = 1; k < static_cast<int>(airs::dds::Reject::kCount); ++k) {
+      f << (k > 1 ? ", " : "") << airs::dds::reject_name(static_cast<airs::dds::Reject>(k)) << ": "
+        << rejects.of(static_cast<airs::dds::Reject>(k));
+    }
+    f << "}\npeak_rss_kb: " << airs::dds::peak_rss_kb() << "\n";
+  }
   log->info("actor {}: {} actions, {} samples rejected, peak RSS {} kB", cli.actor, steps, rejects.total(), airs::dds::peak_rss_kb());
   return 0;
 }

@@ -3,6 +3,11 @@
 # AIRS phase modes, AIRS positions, offloading ratios and steps, plus a test
 # that the checker rejects corrupted dumps.
 
+# A rogue participant that injects malformed samples (used by the service tests).
+add_executable(rogue_publisher rogue_publisher.cpp)
+target_link_libraries(rogue_publisher PRIVATE airs::dds CLI11::CLI11)
+airs_set_warnings(rogue_publisher)
+
 # The checker needs numpy.  The first python3 on PATH may lack it (a pyenv
 # shim, a venv), so try FindPython's interpreter and then the system one, and
 # keep the first that imports numpy.  Override with -DAIRS_CHECK_PYTHON=...
@@ -103,3 +108,18 @@ add_test(NAME system.physics_smoke
          COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/physics_smoke.py
                  $<TARGET_FILE:airs_physics> ${_cfg} ${CMAKE_CURRENT_BINARY_DIR}/physics_smoke)
 set_tests_properties(system.physics_smoke PROPERTIES LABELS system TIMEOUT 300)
+
+# The DDS service end to end through the launcher.
+if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
+  set(_domain 150)
+  foreach(_case lockstep_determinism async_actors rogue)
+    math(EXPR _domain "${_domain} + 1")
+    add_test(NAME system.service.${_case}
+             COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service_test.py ${_case}
+                     --launch $<TARGET_FILE:airs_launch> --rogue $<TARGET_FILE:rogue_publisher>
+                     --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                     --workdir ${CMAKE_CURRENT_BINARY_DIR}/service_${_case} --domain ${_domain})
+    set_tests_properties(system.service.${_case} PROPERTIES LABELS system TIMEOUT 400
+                         ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+  endforeach()
+endif()
