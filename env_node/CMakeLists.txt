@@ -4,6 +4,7 @@ add_library(airs_env_core
   src/dump.cpp
   src/geometry.cpp
   src/link.cpp
+  src/metrics.cpp
   src/offload.cpp
   src/optimizer.cpp
   src/random.cpp

@@ -3,3 +3,10 @@ add_executable(airs_physics physics_main.cpp montecarlo.cpp)
 target_link_libraries(airs_physics PRIVATE airs::env_core yaml-cpp CLI11::CLI11 Threads::Threads)
 target_compile_definitions(airs_physics PRIVATE AIRS_PLOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
 airs_set_warnings(airs_physics)
+
+# The lockstep loop in one process: reference for the DDS service (equality and speed).
+if(TARGET airs_short_agent_core AND TARGET airs_long_agent_core)
+  add_executable(airs_inproc inproc_main.cpp)
+  target_link_libraries(airs_inproc PRIVATE airs::short_agent_core airs::long_agent_core airs::env_core yaml-cpp CLI11::CLI11)
+  airs_set_warnings(airs_inproc)
+endif()

@@ -10,6 +10,7 @@
 
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
+#include "airs/env/metrics.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/env/yaml_reader.hpp"
 
@@ -64,27 +65,6 @@ void put_vec(const Eigen::VectorXd& v, Seq& out) {
 }
 
 std::array<double, 3> arr(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
-
-class CsvWriter {
- public:
-  CsvWriter() = default;
-  void open(const fs::path& p, const std::string& header) {
-    fs::create_directories(p.parent_path());
-    f_ = std::fopen(p.string().c_str(), "w");
-    if (f_ == nullptr) throw std::runtime_error("cannot write " + p.string());
-    std::fprintf(f_, "%s\n", header.c_str());
-  }
-  ~CsvWriter() {
-    if (f_ != nullptr) std::fclose(f_);
-  }
-  std::FILE* get() { return f_; }
-  void flush() {
-    if (f_ != nullptr) std::fflush(f_);
-  }
-
- private:
-  std::FILE* f_ = nullptr;
-};
 
 }  // namespace
 
@@ -174,15 +154,8 @@ int run_serve(const ServeOptions& o) {
   }
   counters.state.store(dds::kRunning);
 
-  CsvWriter steps_csv, episodes_csv;
-  if (!cli.run_dir.empty()) {
-    const fs::path dir = fs::path(cli.run_dir) / "metrics";
-    steps_csv.open(dir / ("steps_actor" + std::to_string(cli.actor) + ".csv"),
-                   "episode,long_index,short_index,airs_grid_index,reward,sum_utility,sum_energy_j,mean_sinr,mean_rate_bps,"
-                   "mean_offload_ratio,deadline_met,policy_version");
-    episodes_csv.open(dir / ("episodes_actor" + std::to_string(cli.actor) + ".csv"),
-                      "episode,reward,mean_step_reward,mean_sum_utility,mean_sum_energy_j,mean_sinr,deadline_met_fraction");
-  }
+  RunMetrics metrics;
+  if (!cli.run_dir.empty()) metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor);
 
   const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
   State st = sc.initial_state();
@@ -215,8 +188,6 @@ int run_serve(const ServeOptions& o) {
   };
 
   for (int e = 0; e < cfg.episodes; ++e) {
-    double ep_reward = 0.0, ep_util = 0.0, ep_energy = 0.0, ep_sinr = 0.0, ep_met = 0.0;
-    int ep_steps = 0;
     g_last.setZero();
     last_long_reward = 0.0;
     for (int i = 0; i < sc.config().long_per_episode; ++i) {
@@ -301,18 +272,7 @@ int run_serve(const ServeOptions& o) {
         w_outcome.write(o_msg);
         counters.published.fetch_add(1);
 
-        const double met = out.penalty.mean();
-        if (steps_csv.get() != nullptr) {
-          std::fprintf(steps_csv.get(), "%d,%d,%d,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%" PRIu64 "\n", e, i, j,
-                       grid_index, out.reward, out.utility.sum(), out.energy_j.sum(), out.sinr.mean(), out.rate_bps.mean(),
-                       action.offload_ratio.mean(), met, static_cast<std::uint64_t>(sa->policy_version()));
-        }
-        ep_reward += out.reward;
-        ep_util += out.utility.sum();
-        ep_energy += out.energy_j.sum();
-        ep_sinr += out.sinr.mean();
-        ep_met += met;
-        ++ep_steps;
+        metrics.step(st.clock, grid_index, action, out, sa->policy_version());
         long_reward += out.reward;
         g_last = out.g;
         advance(sc, st, out);
@@ -331,15 +291,9 @@ int run_serve(const ServeOptions& o) {
       counters.published.fetch_add(1);
       last_long_reward = long_reward;
     }
-    if (episodes_csv.get() != nullptr) {
-      const double n = ep_steps;
-      std::fprintf(episodes_csv.get(), "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", e, ep_reward, ep_reward / n,
-                   ep_util / n, ep_energy / n, ep_sinr / n, ep_met / n);
-      episodes_csv.flush();
-      steps_csv.flush();
-    }
     log->info("actor {} episode {}/{}: reward {:.4f}, mean sum utility {:.4g} bit/J, {:.0f} steps/s", cli.actor, e + 1,
-              cfg.episodes, ep_reward, ep_util / ep_steps, counters.steps_per_s.load());
+              cfg.episodes, metrics.episode_reward(), metrics.episode_mean_utility(), counters.steps_per_s.load());
+    metrics.end_episode(e);
   }
   // Let reliable writers deliver the last samples before leaving.
   for (auto* w : {w_outcome.get(), w_long_out.get()}) w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));

@@ -110,13 +110,14 @@ add_test(NAME system.physics_smoke
 set_tests_properties(system.physics_smoke PROPERTIES LABELS system TIMEOUT 300)
 
 # The DDS service end to end through the launcher.
-if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
+if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node AND TARGET airs_inproc)
   set(_domain 150)
-  foreach(_case lockstep_determinism async_actors rogue)
+  foreach(_case lockstep_determinism async_actors rogue inproc_equivalence)
     math(EXPR _domain "${_domain} + 1")
     add_test(NAME system.service.${_case}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service_test.py ${_case}
                      --launch $<TARGET_FILE:airs_launch> --rogue $<TARGET_FILE:rogue_publisher>
+                     --inproc $<TARGET_FILE:airs_inproc>
                      --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
                      --workdir ${CMAKE_CURRENT_BINARY_DIR}/service_${_case} --domain ${_domain})
     set_tests_properties(system.service.${_case} PROPERTIES LABELS system TIMEOUT 400

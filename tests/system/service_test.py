@@ -9,6 +9,8 @@ CASE is one of
                         numbers the learner got every transition exactly once
   rogue                 a rogue participant injects malformed samples during a run; every node
                         counts them as rejected and the run's metrics equal a clean run's
+  inproc_equivalence    the DDS lockstep run equals, byte for byte, the same loop run in one
+                        process without DDS (airs_inproc)
 """
 import argparse
 import filecmp
@@ -175,11 +177,28 @@ def case_rogue(args):
           f"metrics identical to the clean run (rogue sent {sent})")
 
 
+def case_inproc_equivalence(args):
+    lf = os.path.join(args.workdir, "equiv.yaml")
+    write_launch(lf, 41, args.domain, episodes=3, short_policy="model_based")
+    rd = os.path.join(args.workdir, "equiv_dds")
+    run_launch(args, lf, rd)
+    ref = os.path.join(args.workdir, "equiv_inproc")
+    shutil.rmtree(ref, ignore_errors=True)
+    res = subprocess.run([args.inproc, "--config", lf, "--run-dir", ref], capture_output=True, text=True, timeout=120)
+    if res.returncode != 0:
+        fail(f"airs_inproc failed: {res.stderr}")
+    for fa, fb in zip(metrics(rd, 0), metrics(ref, 0)):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            fail(f"DDS run and in-process loop differ: {fa} vs {fb}")
+    print("service_test: OK the DDS lockstep run equals the in-process loop byte for byte")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("case")
     p.add_argument("--launch", required=True)
     p.add_argument("--rogue", required=True)
+    p.add_argument("--inproc", default="")
     p.add_argument("--profiles", required=True)
     p.add_argument("--workdir", required=True)
     p.add_argument("--domain", type=int, required=True)
@@ -189,7 +208,7 @@ def main():
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
     args.profiles = os.path.join(args.workdir, "dds_profiles.xml")
     {"lockstep_determinism": case_lockstep_determinism, "async_actors": case_async_actors,
-     "rogue": case_rogue}[args.case](args)
+     "rogue": case_rogue, "inproc_equivalence": case_inproc_equivalence}[args.case](args)
 
 
 if __name__ == "__main__":
