@@ -6,8 +6,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <ostream>
 #include <string>
 #include <type_traits>
+#include <vector>
+
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -54,8 +57,18 @@ class TempDir {
   std::vector<std::string> files_;
 };
 
+// The launch file holds one section per node; allow whichever others it has.
+std::vector<std::string> other_sections(const std::string& file) {
+  std::vector<std::string> v;
+  for (const auto& kv : YAML::LoadFile(file)) {
+    const std::string key = kv.first.as<std::string>();
+    if (key != "scenario") v.push_back(key);
+  }
+  return v;
+}
+
 TEST(Config, PaperYamlParses) {
-  const ScenarioConfig c = load_scenario_file(paper_yaml(), {});
+  const ScenarioConfig c = load_scenario_file(paper_yaml(), other_sections(paper_yaml()));
   EXPECT_EQ(c.num_ues, 3);
   EXPECT_EQ(c.ap_antennas, 12);
   EXPECT_EQ(c.airs_elements, 128);
@@ -127,6 +140,8 @@ struct BadCase {
   const char* also = "";    // optional second fragment (reason or value)
 };
 
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name << ": " << c.yaml; }
+
 class ConfigErrorCase : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(ConfigErrorCase, ThrowsNamingTheKey) {
@@ -181,6 +196,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"GridZeroStep", "airs: {grid: {step_m: 0}}", "scenario.airs.grid.step_m"},
         BadCase{"WorkloadMinAboveMax", "task: {workload_bits: [40000, 20000]}", "scenario.task.workload_bits", "min"},
         BadCase{"WrongNumberOfPowers", "radio: {tx_power_dbw: [2, 2]}", "scenario.radio.tx_power_dbw", "3 values"},
+        // An explicit empty list is a wrong number of per-UE values too, not "use the default".
+        BadCase{"EmptyPowerList", "radio: {tx_power_dbw: []}", "scenario.radio.tx_power_dbw"},
+        BadCase{"EmptyCpuFrequencyList", "task: {f_local_hz: []}", "scenario.task.f_local_hz"},
         BadCase{"WrongNumberOfCpuFrequencies", "task: {f_local_hz: [4e9, 4e9, 4e9, 4e9]}", "scenario.task.f_local_hz",
                 "3 values"},
         BadCase{"WrongNumberOfUePositions", "geometry: {ue_positions_m: [[1, 150, 0]]}",
@@ -188,6 +206,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownAttackerKind", "attacker: {kind: laser}", "scenario.attacker.kind", "'laser'"},
         BadCase{"UnknownFadingCoherence", "radio: {fading_coherence: sometimes}", "scenario.radio.fading_coherence"},
         BadCase{"NegativeRicianFactor", "radio: {rician_k: {DS: -1}}", "scenario.radio.rician_k.DS"},
+        BadCase{"NegativeExtraLoss", "radio: {extra_loss_db: {US: -1}}", "scenario.radio.extra_loss_db.US", ">= 0"},
+        BadCase{"UnknownExtraLossLink", "radio: {extra_loss_db: {AJ: 3}}", "scenario.radio.extra_loss_db.AJ",
+                "unknown key"},
         BadCase{"ZeroShortPerLong", "clock: {short_per_long: 0}", "scenario.clock.short_per_long"},
         BadCase{"DirsOnTheAp", "geometry: {dirs_m: [0, 0, 0]}", "scenario.geometry.dirs_m"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });

@@ -90,7 +90,7 @@ TEST(Sinr, DirsMatchesDirectSumWithUnequalPowers) {
   const MatrixXc w_generic = random_matrix(3, m, k, 2.0);
   const Eigen::VectorXd p = (Eigen::VectorXd(k) << 0.5, 1.58, 3.0, 10.0).finished();
   const double noise = 1e-11;
-  for (const MatrixXc* wp : {&w, &w_generic}) {
+  for (const MatrixXc* wp : {static_cast<const MatrixXc*>(&w), &w_generic}) {
     Eigen::VectorXd sinr;
     sinr_dirs(*wp, g, jam, p, noise, sinr);
     ASSERT_EQ(sinr.size(), k);
@@ -199,7 +199,9 @@ TEST(Sinr, DirsSaturatesAtAnalyticLimit) {
       EXPECT_GT(sinr[k], prev) << "k=" << k << " p=" << p;
       EXPECT_LT(sinr[k], limit) << "k=" << k << " p=" << p;
       prev = sinr[k];
-      if (p == 1e6) EXPECT_LT(rel_err(sinr[k], limit), 1e-4) << "k=" << k;
+      if (p == 1e6) {
+        EXPECT_LT(rel_err(sinr[k], limit), 1e-4) << "k=" << k;
+      }
     }
   }
 }

@@ -235,7 +235,9 @@ TEST(OptimalRatio, MatchesBruteForceGrid) {
       ++infeasible;
       EXPECT_EQ(u_star, 0.0);
       // Fallback: the latency-minimising ratio.
-      if (r > 0.0) EXPECT_LE(hand_latency(t, l, r, chi_star), min_latency * (1.0 + 1e-12));
+      if (r > 0.0) {
+        EXPECT_LE(hand_latency(t, l, r, chi_star), min_latency * (1.0 + 1e-12));
+      }
     }
   }
   // The random cases must cover every branch of the solver.

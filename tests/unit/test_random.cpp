@@ -223,6 +223,49 @@ TEST(ComplexNormal, WritesExactlyNAndContinuesTheStream) {
   EXPECT_EQ(buf[300], sentinel);
 }
 
+TEST(ComplexNormal, GeneratorScaleAndOffsetAreAffine) {
+  // fill(out, n, s, offset, a) = a * offset + s * z with the same z as fill(out, n).
+  const std::size_t n = 517;
+  std::vector<std::complex<double>> offset(n), plain(n), shifted(n);
+  for (std::size_t i = 0; i < n; ++i) offset[i] = std::polar(1.0, 0.01 * double(i));
+  Rng ra(123), rb(123);
+  NormalGenerator ga(ra), gb(rb);
+  ga.fill(plain.data(), n);
+  gb.fill(shifted.data(), n, 0.3, offset.data(), 2.5);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::complex<double> expected = 2.5 * offset[i] + 0.3 * plain[i];
+    ASSERT_NEAR(std::abs(shifted[i] - expected), 0.0, 1e-14) << i;
+  }
+  // Scale alone.
+  Rng rc(123);
+  NormalGenerator gc(rc);
+  std::vector<std::complex<double>> scaled(n);
+  gc.fill(scaled.data(), n, 1e-5);
+  for (std::size_t i = 0; i < n; ++i) ASSERT_NEAR(std::abs(scaled[i] - 1e-5 * plain[i]), 0.0, 1e-19) << i;
+}
+
+TEST(ComplexNormal, ShortFillsKeepStatistics) {
+  // Channels are filled column by column (8 to 128 rows per call): the
+  // moments must hold for many short fills from one generator too.
+  Rng rng(555);
+  NormalGenerator gen(rng);
+  std::vector<std::complex<double>> col(7);
+  double sp = 0, sre = 0, sz2 = 0;
+  const int calls = 60000;
+  for (int c = 0; c < calls; ++c) {
+    gen.fill(col.data(), col.size());
+    for (const auto& z : col) {
+      sp += std::norm(z);
+      sre += z.real();
+      sz2 += (z * z).real();
+    }
+  }
+  const double nn = 7.0 * calls;
+  EXPECT_NEAR(sp / nn, 1.0, kSigmas / std::sqrt(nn));
+  EXPECT_NEAR(sre / nn, 0.0, kSigmas * std::sqrt(0.5 / nn));
+  EXPECT_NEAR(sz2 / nn, 0.0, kSigmas / std::sqrt(nn));
+}
+
 // --- Streams --------------------------------------------------------------
 
 TEST(Streams, SameKeySameDrawsAnyComponentChangesThem) {

@@ -46,26 +46,30 @@ ShortAction action_for(const Scenario& sc, double ratio, std::uint64_t phase_see
 // Accumulates entry means and mean power of a channel normalised by sqrt(g).
 struct ChannelStats {
   MatrixXc sum;
-  double power = 0.0;
-  long count = 0;  // number of matrices
+  Eigen::VectorXd col_power;  // per column (UE or AP antenna)
+  long count = 0;             // number of matrices
   void add(const MatrixXc& h, const Eigen::VectorXd& col_gain) {
     MatrixXc n = h;
     for (Eigen::Index k = 0; k < h.cols(); ++k) n.col(k) /= std::sqrt(col_gain[k]);
-    if (count == 0) sum = MatrixXc::Zero(h.rows(), h.cols());
+    if (count == 0) {
+      sum = MatrixXc::Zero(h.rows(), h.cols());
+      col_power = Eigen::VectorXd::Zero(h.cols());
+    }
     sum += n;
-    power += n.squaredNorm();
+    col_power += n.colwise().squaredNorm().transpose();
     ++count;
   }
-  double mean_power() const { return power / (double(count) * double(sum.size())); }
+  // E|h|^2 / g over the entries of column k.
+  double mean_power(Eigen::Index k) const { return col_power[k] / (double(count) * double(sum.rows())); }
   MatrixXc mean() const { return sum / double(count); }
 };
 
 void expect_rician(const ChannelStats& s, const MatrixXc& los, double k, const std::string& name) {
   const double n = double(s.count);
-  const double entries = double(s.sum.size());
-  // E|h|^2 = g.
-  const double power_se = std::sqrt((1.0 + 2.0 * k) / ((k + 1.0) * (k + 1.0)) / (n * entries));
-  EXPECT_NEAR(s.mean_power(), 1.0, kSigmas * power_se) << name;
+  const double rows = double(s.sum.rows());
+  // E|h|^2 = g, for every column (each UE has its own g).
+  const double power_se = std::sqrt((1.0 + 2.0 * k) / ((k + 1.0) * (k + 1.0)) / (n * rows));
+  for (Eigen::Index c = 0; c < s.sum.cols(); ++c) EXPECT_NEAR(s.mean_power(c), 1.0, kSigmas * power_se) << name << " column " << c;
   // E h = sqrt(g k / (k + 1)) LoS; each part of the NLoS mean has SE sqrt(1/(2(k+1)n)).
   const double mean_se = std::sqrt(1.0 / (2.0 * (k + 1.0) * n));
   const MatrixXc err = s.mean() - std::sqrt(k / (k + 1.0)) * los;
@@ -78,8 +82,9 @@ void expect_rician(const ChannelStats& s, const MatrixXc& los, double k, const s
 }
 
 void expect_rayleigh(const ChannelStats& s, const std::string& name) {
-  const double n = double(s.count), entries = double(s.sum.size());
-  EXPECT_NEAR(s.mean_power(), 1.0, kSigmas / std::sqrt(n * entries)) << name;
+  const double n = double(s.count), rows = double(s.sum.rows());
+  for (Eigen::Index c = 0; c < s.sum.cols(); ++c)
+    EXPECT_NEAR(s.mean_power(c), 1.0, kSigmas / std::sqrt(n * rows)) << name << " column " << c;
   const double mean_se = std::sqrt(0.5 / n);
   EXPECT_LT(s.mean().cwiseAbs().maxCoeff(), kSigmas * std::sqrt(2.0) * mean_se) << name;
 }
@@ -429,6 +434,80 @@ TEST(Scenario, InitialStateAndAirsMove) {
   EXPECT_NEAR(mag / draws / g, 1.0, kSigmas * se);
 }
 
+TEST(Scenario, ExtraLossScalesEachLinkExactly) {
+  // Same seed: the extra loss x dB must multiply that link's draws by
+  // 10^(-x/20) (LoS and NLoS parts alike) and touch nothing else.
+  ScenarioConfig base = small_config(1050), lossy = small_config(1050);
+  lossy.extra_loss_us_db = 3.0;
+  lossy.extra_loss_ud_db = 1.0;
+  lossy.extra_loss_ds_db = 2.0;
+  lossy.extra_loss_ua_db = 4.0;
+  lossy.extra_loss_as_db = 5.0;
+  const Scenario a(base), b(lossy);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(b.path_loss_us_db()[k] - a.path_loss_us_db()[k], 3.0, 1e-12);
+    EXPECT_NEAR(b.path_loss_ud_db()[k] - a.path_loss_ud_db()[k], 1.0, 1e-12);
+  }
+  EXPECT_NEAR(b.path_loss_ds_db() - a.path_loss_ds_db(), 2.0, 1e-12);
+  EXPECT_EQ(b.path_loss_aj_db(), a.path_loss_aj_db());
+  State sa = a.initial_state(), sb = b.initial_state();
+  EXPECT_NEAR(sb.airs.path_loss_as_db - sa.airs.path_loss_as_db, 5.0, 1e-12);
+  sa.clock.short_index = sb.clock.short_index = 2;
+  begin_interval(a, sa);
+  begin_interval(b, sb);
+  auto scaled = [](const MatrixXc& x, double db) { return MatrixXc(std::pow(10.0, -db / 20.0) * x); };
+  EXPECT_LT((sb.ch.h_us - scaled(sa.ch.h_us, 3.0)).norm(), 1e-12 * sb.ch.h_us.norm());
+  EXPECT_LT((sb.ch.h_ud - scaled(sa.ch.h_ud, 1.0)).norm(), 1e-12 * sb.ch.h_ud.norm());
+  EXPECT_LT((sb.ch.h_ds - scaled(sa.ch.h_ds, 2.0)).norm(), 1e-12 * sb.ch.h_ds.norm());
+  EXPECT_LT((sb.ch.h_ua - scaled(sa.ch.h_ua, 4.0)).norm(), 1e-12 * sb.ch.h_ua.norm());
+  EXPECT_LT((sb.ch.h_as - scaled(sa.ch.h_as, 5.0)).norm(), 1e-12 * sb.ch.h_as.norm());
+  EXPECT_EQ(sa.dirs_state, sb.dirs_state);
+  EXPECT_EQ(sa.workload_bits, sb.workload_bits);
+}
+
+TEST(Scenario, FadingCounterFollowsCoherence) {
+  ScenarioConfig c = small_config(1060);
+  c.short_per_long = 4;
+  c.long_per_episode = 3;
+  Clock clk;
+  clk.episode = 5;
+  clk.long_index = 2;
+  clk.short_index = 3;
+  c.fading_coherence = FadingCoherence::kShortInterval;
+  EXPECT_EQ(fading_counter(c, clk), (5u * 3u + 2u) * 4u + 3u);
+  c.fading_coherence = FadingCoherence::kLongInterval;
+  EXPECT_EQ(fading_counter(c, clk), 5u * 3u + 2u);
+  c.fading_coherence = FadingCoherence::kEpisode;
+  EXPECT_EQ(fading_counter(c, clk), 5u);
+}
+
+TEST(Scenario, DrawAirsChannelsMatchesAFreshIntervalAtTheNewPosition) {
+  const ScenarioConfig cfg = small_config(1070);
+  const Scenario sc(cfg);
+  const Vec3 p2 = cfg.grid.position(321);
+  State moved = sc.initial_state();
+  moved.clock.long_index = 4;
+  moved.clock.short_index = 1;
+  begin_interval(sc, moved);
+  const Channels before = moved.ch;
+  const MatrixXc jam_before = moved.jam;
+  set_airs_position(sc, moved, p2);
+  draw_airs_channels(sc, moved);
+
+  State fresh = sc.initial_state();
+  fresh.clock = moved.clock;
+  set_airs_position(sc, fresh, p2);
+  begin_interval(sc, fresh);
+  EXPECT_EQ(moved.ch.h_ua, fresh.ch.h_ua);
+  EXPECT_EQ(moved.ch.h_as, fresh.ch.h_as);
+  EXPECT_NE(moved.ch.h_as, before.h_as);
+  // The other links and the DIRS slot are untouched.
+  EXPECT_EQ(moved.ch.h_us, before.h_us);
+  EXPECT_EQ(moved.ch.h_ud, before.h_ud);
+  EXPECT_EQ(moved.ch.h_ds, before.h_ds);
+  EXPECT_EQ(moved.jam, jam_before);
+}
+
 // --- Clock --------------------------------------------------------------------
 
 TEST(Clock, StepIndexFormula) {
@@ -462,8 +541,11 @@ TEST(Clock, AdvanceWrapsAndCountsEpisodes) {
     ASSERT_EQ(st.clock.episode, e) << "n=" << n;
     EXPECT_EQ(st.clock.step_index(3, 2), static_cast<std::uint64_t>(n));
     // Previous rates carried over within an episode, cleared at its start.
-    if (n % 6 == 0) EXPECT_EQ(st.prev_rate_bps, Eigen::VectorXd::Zero(3)) << "n=" << n;
-    else EXPECT_EQ(st.prev_rate_bps, out.rate_bps) << "n=" << n;
+    if (n % 6 == 0) {
+      EXPECT_EQ(st.prev_rate_bps, Eigen::VectorXd::Zero(3)) << "n=" << n;
+    } else {
+      EXPECT_EQ(st.prev_rate_bps, out.rate_bps) << "n=" << n;
+    }
   }
 }
 
