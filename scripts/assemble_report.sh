@@ -13,7 +13,7 @@ section names the command and the CSV it comes from. The scenario is
 DISCO authors' code, or assumed, with the reason). Intervals are normal 95%
 confidence intervals over Monte-Carlo realisations.
 
-Regenerate the physics figures: `bash scripts/run_main.sh` (or
+Regenerate the physics figures: `bash scripts/run_physics.sh` (or
 `build/experiments/airs_physics all --out results`). Regenerate the speed
 section: `bash scripts/bench_env.sh`.
 

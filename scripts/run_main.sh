@@ -1,19 +1,13 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, and regenerates the physics
-# figures (Figs. 4-6) with their CSVs and results/REPORT.md.
-# Extra arguments go to airs_physics (e.g. --realisations 200 for a quick look).
+# The main job: installs what is missing, builds, and runs the service over
+# DDS with every node on this host (env_node, short_agent_node,
+# long_agent_node, learner) from launch/local.yaml, showing progress; then
+# plots the run. Extra arguments go to airs_launch (e.g. --episodes 5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 bash scripts/build.sh
-start=$(date +%s)
-./build/experiments/airs_physics all --config launch/paper.yaml --out results "$@"
-{
-  echo "command: build/experiments/airs_physics all --config launch/paper.yaml --out results $*"
-  echo "commit:  $(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet 2>/dev/null || echo ' (with local changes)')"
-  echo "date:    $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
-  echo "elapsed: $(( $(date +%s) - start )) s"
-} > results/provenance.txt
-bash scripts/assemble_report.sh
-echo "run_main: results in results/ (report: results/REPORT.md)"
+run_dir="runs/$(date -u +%Y%m%dT%H%M%SZ)_local"
+./build/tools/launch/airs_launch launch/local.yaml --run-dir "$run_dir" "$@"
+bash scripts/plot_run.sh "$run_dir"
+echo "run_main: run directory $run_dir (metrics/, plots/, logs/, run.yaml)"
