@@ -206,6 +206,8 @@ void fig4(const Context& ctx) {
   });
 
   std::ofstream csv(ctx.out / "fig4_sinr_vs_power.csv");
+
+  csv.precision(15);
   csv << "power_w";
   for (const Variant& v : variants) csv << "," << v.name << "_mean," << v.name << "_ci95";
   csv << ",dirs_limit_mean,dirs_limit_ci95\n";
@@ -314,6 +316,7 @@ void fig5(const Context& ctx) {
   }
   {
     std::ofstream csv(ctx.out / "fig5_sinr_vs_power.csv");
+    csv.precision(15);
     csv << "power_dbw";
     for (const Curve& c : curves) csv << "," << c.name << "_mean," << c.name << "_ci95";
     csv << "\n";
@@ -371,6 +374,7 @@ void fig5(const Context& ctx) {
   std::vector<std::vector<Estimate>> gain(static_cast<std::size_t>(nb));
   {
     std::ofstream csv(ctx.out / "fig5_airs_gain.csv");
+    csv.precision(15);
     csv << "airs_elements";
     for (double bd : ph.fig5_gain_blockage_db) csv << ",gain_pct_block" << bd << "_mean,gain_pct_block" << bd << "_ci95";
     csv << "\n";
@@ -515,6 +519,7 @@ void fig6(const Context& ctx) {
       });
       const std::string file = "fig6_" + plane.name + "_block" + fmt(blockage, 0) + ".csv";
       std::ofstream csv(ctx.out / file);
+      csv.precision(15);
       csv << (plane.name == "xy" ? "x_m,y_m" : "y_m,z_m") << ",utility_mean,utility_ci95\n";
       int best = 0, worst = 0;
       std::vector<Estimate> est;

@@ -33,16 +33,19 @@ std::string str(const Vec3& v) {
   return os.str();
 }
 
+// Path of the section being finalised, for error messages.
+thread_local std::string g_root = "scenario";
+
 template <typename T>
 [[noreturn]] void bad(const std::string& key, const std::string& reason, const T& value) {
-  throw ConfigError("scenario." + key + ": " + reason + " (got " + str(value) + ")");
+  throw ConfigError(g_root + "." + key + ": " + reason + " (got " + str(value) + ")");
 }
 
 void broadcast(std::vector<double>& v, int k, double fallback, const std::string& key) {
   if (v.empty()) v.assign(static_cast<std::size_t>(k), fallback);
   if (v.size() == 1) v.assign(static_cast<std::size_t>(k), v[0]);
   if (v.size() != static_cast<std::size_t>(k)) {
-    throw ConfigError("scenario." + key + ": expected one value or " + str(k) + " values (got " +
+    throw ConfigError(g_root + "." + key + ": expected one value or " + str(k) + " values (got " +
                       str(v.size()) + ")");
   }
 }
@@ -73,7 +76,8 @@ int AirsGrid::nearest_index(const Vec3& p) const {
   return (idx(p.z(), z_min_m, nz()) * ny() + idx(p.y(), y_min_m, ny())) * nx() + idx(p.x(), x_min_m, nx());
 }
 
-void ScenarioConfig::finalize() {
+void ScenarioConfig::finalize(const std::string& path) {
+  g_root = path;
   if (num_ues < 1) bad("sizes.ues", "must be >= 1", num_ues);
   if (ap_antennas < num_ues) bad("sizes.ap_antennas", "zero-forcing needs at least as many AP antennas as UEs", ap_antennas);
   if (airs_elements < 0) bad("sizes.airs_elements", "must be >= 0 (0 = no AIRS)", airs_elements);
@@ -130,7 +134,7 @@ void ScenarioConfig::finalize() {
     if (!(f > 0.0)) bad("task.f_local_hz", "must be > 0", f);
   }
   if (!(f_server_hz > 0.0)) bad("task.f_server_hz", "must be > 0", f_server_hz);
-  if (!(kappa >= 0.0)) bad("task.kappa", "must be >= 0", kappa);
+  if (!(kappa > 0.0)) bad("task.kappa", "must be > 0 (local computing costs energy)", kappa);
   if (!(t_max_s > 0.0)) bad("task.t_max_s", "must be > 0", t_max_s);
   if (!(r_min_bps >= 0.0)) bad("task.r_min_bps", "must be >= 0", r_min_bps);
   if (!std::isfinite(lambda1)) bad("reward.lambda1", "must be finite", lambda1);
@@ -291,7 +295,7 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path) {
     s.finish();
   }
   r.finish();
-  c.finalize();
+  c.finalize(path);
   return c;
 }
 

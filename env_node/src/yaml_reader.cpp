@@ -112,6 +112,7 @@ void YamlReader::read(const std::string& key, std::vector<double>& value) {
     if (!convert_scalar(n, c) || !std::isfinite(c)) fail(key, "expected a number or a list of numbers");
     out.push_back(c);
   } else if (n.IsSequence()) {
+    if (n.size() == 0) fail(key, "expected a number or a non-empty list of numbers");
     for (std::size_t i = 0; i < n.size(); ++i) {
       double c = 0.0;
       if (!convert_scalar(n[i], c) || !std::isfinite(c)) fail(key, "expected a number or a list of numbers");

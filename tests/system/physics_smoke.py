@@ -11,6 +11,7 @@ p -> infinity limit.
 """
 import csv
 import math
+import re
 import os
 import shutil
 import subprocess
@@ -71,7 +72,7 @@ def main():
         ratio = rows[-1][col[a + "_mean"]] / rows[0][col[a + "_mean"]]
         if abs(ratio - p_hi / p_lo) > 1e-9 * (p_hi / p_lo):
             fail(f"fig4 {a}: SINR ratio {ratio} != power ratio {p_hi / p_lo}")
-    dirs = [h[:-5] for h in head if h.startswith("dirs_") and h.endswith("_mean")]
+    dirs = [h[:-5] for h in head if re.fullmatch(r"dirs_\d+_mean", h)]
     big = max(dirs, key=lambda h: int(h.split("_")[1]))
     for r in rows:
         if r[col[big + "_mean"]] >= r[col["dirs_limit_mean"]]:

@@ -126,8 +126,8 @@ struct ScenarioConfig {
   int long_per_episode = 10;  // I
 
   // Fills per-UE vectors that were left empty and checks every invariant.
-  // Throws ConfigError naming the key.
-  void finalize();
+  // Throws ConfigError naming the key under `path`.
+  void finalize(const std::string& path = "scenario");
 };
 
 // Parses a `scenario:` mapping. Unknown keys, wrong types and impossible

@@ -14,8 +14,10 @@ namespace airs::env {
 // v = e^{j theta}. The objective is a convex quadratic in v, so the
 // linearisation at the current v is a lower bound that is tight there and
 // v <- exp(j arg(Q v + c)) never decreases it. Uses only CSI the AP has after
-// the pilot phase (the DIRS is silent then). Starts from zero phases plus the
-// single-best-UE alignment and returns the better local optimum.
+// the pilot phase (the DIRS is silent then). Runs from two starts (the MM step
+// taken from v = 0, which aligns each element's cascaded path with the direct
+// paths, and coherent combining for the UE with the strongest AIRS link) and
+// returns the better local optimum.
 Eigen::VectorXd optimize_airs_phases(const State& st, int iterations = 25);
 
 // Objective of optimize_airs_phases for given phases.
