@@ -1,0 +1,54 @@
+# System tests of the launcher (airs_launch): command line, strict launch
+# files, failing and hanging nodes, Ctrl-C, a complete run on fake nodes
+# (fake_node follows the node contract and misbehaves on request) and an
+# end-to-end run of the real nodes (skipped until they are built).
+# launch_test.py needs only the Python standard library.
+if(NOT TARGET airs_launch)
+  return()
+endif()
+
+add_executable(airs_fake_node fake_node.cpp)
+target_link_libraries(airs_fake_node PRIVATE airs::dds yaml-cpp CLI11::CLI11)
+airs_set_warnings(airs_fake_node)
+
+find_program(AIRS_LAUNCH_TEST_PYTHON NAMES python3 PATHS /usr/bin /usr/local/bin NO_DEFAULT_PATH)
+if(NOT AIRS_LAUNCH_TEST_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(NOT Python3_Interpreter_FOUND)
+    message(WARNING "No python3: the launcher system tests are not registered")
+    return()
+  endif()
+  set(AIRS_LAUNCH_TEST_PYTHON ${Python3_EXECUTABLE})
+endif()
+
+# Each test gets its own DDS domain in [100, 200], derived from a hash of its
+# name (probing on for the next free one among these tests).
+set(_taken)
+# airs_launch_test(CASE TIMEOUT_S)
+macro(airs_launch_test case timeout)
+  set(_name system.launch.${case})
+  string(MD5 _hash ${_name})
+  string(SUBSTRING ${_hash} 0 6 _hex)
+  math(EXPR _domain "0x${_hex} % 101 + 100")
+  while(_domain IN_LIST _taken)
+    math(EXPR _domain "(${_domain} - 99) % 101 + 100")
+  endwhile()
+  list(APPEND _taken ${_domain})
+  add_test(NAME ${_name}
+           COMMAND ${AIRS_LAUNCH_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/launch_test.py ${case}
+                   --launcher $<TARGET_FILE:airs_launch> --fake $<TARGET_FILE:airs_fake_node>
+                   --source ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR} --domain ${_domain})
+  set_tests_properties(${_name} PROPERTIES LABELS system TIMEOUT ${timeout} SKIP_RETURN_CODE 77
+                       ENVIRONMENT SKIP_DEFAULT_XML=1)
+endmacro()
+
+airs_launch_test(help 30)             # --help explains the launch file, the sequence and exit codes
+airs_launch_test(bad_key 30)          # unknown launcher / node-entry keys and sections: exit 2, key named
+airs_launch_test(dry_run_local 60)    # launch/local.yaml resolves (scenario_from, overrides) and env_node reads it
+airs_launch_test(node_fails 60)       # /bin/false, and a node exiting 3 after RUN_START: exit 1, named, log tail
+airs_launch_test(fake_run 60)         # 2 actors on fake nodes: exit 0, run.yaml, RUN_STOP ends the peers
+airs_launch_test(start_timeout 60)    # a node never ready: exit 1 naming it, bounded by start_timeout_s
+airs_launch_test(stop_escalation 60)  # a node ignoring RUN_STOP and SIGTERM gets SIGKILL
+airs_launch_test(sigint 60)           # SIGINT while running: exit 130 within seconds, no process left
+airs_launch_test(sigint_real 60)      # the same with the real nodes of local.yaml (skipped until built)
+airs_launch_test(e2e_local 120)       # the real nodes of local.yaml, one episode (skipped until built)

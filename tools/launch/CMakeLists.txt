@@ -1,0 +1,19 @@
+# airs_launch: starts a node set from a launch YAML, releases it with
+# RUN_START once every node is ready, shows progress, stops it and writes
+# run.yaml. launch_core (config resolution, child processes, progress, the run
+# report) has no DDS in it; main.cpp wires it to the heartbeat, run-control and
+# step-outcome topics.
+add_library(airs_launch_core STATIC
+  src/launch_config.cpp
+  src/process.cpp
+  src/progress.cpp
+  src/run_report.cpp
+)
+add_library(airs::launch_core ALIAS airs_launch_core)
+target_include_directories(airs_launch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(airs_launch_core PUBLIC airs::env_core yaml-cpp)
+airs_set_warnings(airs_launch_core)
+
+add_executable(airs_launch src/main.cpp)
+target_link_libraries(airs_launch PRIVATE airs::launch_core airs::dds yaml-cpp spdlog::spdlog CLI11::CLI11)
+airs_set_warnings(airs_launch)

@@ -1,0 +1,662 @@
+// airs_launch: starts the node set of a launch YAML on this host and runs it
+// to the end.
+//
+//   airs_launch launch/local.yaml --episodes 1
+//
+// Sequence: resolve the launch file into <run_dir>/config.yaml, spawn every
+// node with --wait-start, wait until each reports "ready" on airs/heartbeat and
+// has matched the run-control writer, publish RUN_START, show progress from
+// airs/step_outcome, and when every env_node has exited 0 publish RUN_STOP,
+// wait for the rest, write run.yaml. Any node failing first stops the run.
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/cfg/env.h>
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <yaml-cpp/yaml.h>
+
+#include "airs/dds/node.hpp"
+#include "airs/env/config.hpp"
+#include "launch_config.hpp"
+#include "process.hpp"
+#include "progress.hpp"
+#include "run_report.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace airs::launch;
+using Clock = std::chrono::steady_clock;
+using airs::dds::Channel;
+
+constexpr int kExitOk = 0, kExitFailed = 1, kExitUsage = 2, kExitInterrupted = 130;
+constexpr auto kPoll = std::chrono::milliseconds(50);
+constexpr double kResendS = 2.0;          // RUN_START / RUN_STOP re-sent this often while unanswered
+constexpr std::size_t kTailLines = 10;
+
+std::atomic<int> g_signals{0};
+std::atomic<int> g_last_signal{0};
+extern "C" void airs_launch_on_signal(int s) {
+  g_last_signal.store(s);
+  g_signals.fetch_add(1);
+}
+
+void install_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = airs_launch_on_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
+}
+
+struct Cli {
+  std::string launch_file;
+  std::string run_dir;
+  std::string build_dir;
+  Overrides overrides;
+  bool quiet = false;
+  bool dry_run = false;
+};
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string shell_quote(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") == std::string::npos) {
+    return s;
+  }
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::uint64_t random_run_id() {
+  std::random_device rd;
+  std::uint64_t id = 0;
+  while (id == 0) id = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  return id;
+}
+
+// Where the node executables live: airs_launch is <build>/tools/launch/airs_launch.
+fs::path default_build_root() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return fs::current_path();
+  return self.parent_path().parent_path().parent_path();
+}
+
+// The progress line and the log share stderr: a log line first clears an
+// open \r line.
+class Console {
+ public:
+  explicit Console(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
+  void progress(const std::string& line, bool force = false) {
+    if (quiet_) return;
+    const double every = tty_ ? 1.0 : 5.0;
+    if (!force && last_ != Clock::time_point{} && seconds_since(last_) < every) return;
+    last_ = Clock::now();
+    if (tty_) {
+      std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
+      open_ = true;
+    } else {
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+  }
+  // The first line comes one period after this.
+  void start() { last_ = Clock::now(); }
+  void clear() {
+    if (!open_) return;
+    std::fprintf(stderr, "\n");
+    open_ = false;
+  }
+
+ private:
+  bool quiet_;
+  bool tty_;
+  bool open_ = false;
+  Clock::time_point last_{};
+};
+
+// Newest heartbeat state per (node, actor) of this run, plus per node name
+// for nodes that run once.
+class HeartbeatTable {
+ public:
+  void on_heartbeat(const std::string& node, std::uint32_t actor, const std::string& state) {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& key : {Key{node, static_cast<long>(actor)}, Key{node, -1L}}) {
+      Seen& s = seen_[key];
+      s.state = state;
+      if (state != "starting") s.ready = true;  // ready, running, done and failed all follow ready
+      if (state == "failed") s.failed = true;
+    }
+  }
+  struct Seen {
+    std::string state;
+    bool ready = false;
+    bool failed = false;
+  };
+  Seen get(const std::string& node, std::optional<int> actor) const {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = seen_.find(Key{node, actor ? static_cast<long>(*actor) : -1L});
+    return it == seen_.end() ? Seen{} : it->second;
+  }
+  // "learner_x (actor 0): ready, ..." for diagnostics.
+  std::string heard() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::string out;
+    for (const auto& [k, s] : seen_) {
+      if (k.second < 0) continue;
+      out += (out.empty() ? "" : ", ") + k.first + " (actor " + std::to_string(k.second) + "): " + s.state;
+    }
+    return out.empty() ? "no heartbeats of this run" : out;
+  }
+
+ private:
+  using Key = std::pair<std::string, long>;
+  mutable std::mutex mu_;
+  std::map<Key, Seen> seen_;
+};
+
+class Launcher {
+ public:
+  Launcher(Cli cli, std::shared_ptr<spdlog::logger> log) : cli_(std::move(cli)), log_(std::move(log)), console_(cli_.quiet) {}
+
+  int run() {
+    wall_start_ = std::chrono::system_clock::now();
+    t_start_ = Clock::now();
+    try {
+      config_ = load_launch(cli_.launch_file, cli_.overrides);
+      resolve_executables(config_, cli_.build_dir.empty() ? default_build_root() : fs::path(cli_.build_dir));
+      check_executables();
+      make_run_dir();
+    } catch (const airs::env::ConfigError& e) {
+      log_->error("{}", e.what());
+      return kExitUsage;
+    } catch (const YAML::Exception& e) {
+      log_->error("{}: {}", cli_.launch_file, e.what());
+      return kExitUsage;
+    }
+    run_id_ = random_run_id();
+    {
+      std::ofstream out(run_dir_ / "config.yaml");
+      out << resolved_yaml(config_, run_id_);
+      if (!out) {
+        log_->error("cannot write {}", (run_dir_ / "config.yaml").string());
+        return kExitFailed;
+      }
+    }
+    build_children();
+    if (cli_.dry_run) {
+      for (const Child& c : children_) {
+        std::string line;
+        for (const auto& a : c.argv) line += (line.empty() ? "" : " ") + shell_quote(a);
+        std::printf("%s >> %s 2>&1\n", line.c_str(), shell_quote(c.log.string()).c_str());
+      }
+      log_->info("dry run: {} wrote config.yaml; nothing started", run_dir_.string());
+      return kExitOk;
+    }
+    install_signals();
+    const int rc = run_nodes();
+    finish_report(rc);
+    return rc;
+  }
+
+ private:
+  // ---- set-up -------------------------------------------------------------
+  void check_executables() {
+    for (const auto& n : config_.nodes) {
+      if (::access(n.exe.c_str(), X_OK) == 0 && fs::is_regular_file(n.exe)) continue;
+      const std::string why = "launcher.nodes: " + n.name + ": no executable " + n.exe +
+                              (n.exe.find("/" + n.name + "/" + n.name) != std::string::npos
+                                   ? " (build the target " + n.name + ", or give exe: in the node entry)"
+                                   : "");
+      if (!cli_.dry_run) throw airs::env::ConfigError(why);
+      log_->warn("{}", why);
+    }
+  }
+
+  void make_run_dir() {
+    if (!cli_.run_dir.empty()) {
+      run_dir_ = fs::absolute(cli_.run_dir);
+      if (fs::exists(run_dir_) && !fs::is_empty(run_dir_)) {
+        throw airs::env::ConfigError("--run-dir: " + run_dir_.string() + " exists and is not empty");
+      }
+    } else {
+      const fs::path base = fs::absolute(config_.runs_dir) /
+                            (utc_stamp(wall_start_) + "_" + config_.launch_file.stem().string());
+      run_dir_ = base;
+      for (int i = 2; fs::exists(run_dir_); ++i) run_dir_ = base.string() + "_" + std::to_string(i);
+    }
+    std::error_code ec;
+    fs::create_directories(run_dir_ / "logs", ec);
+    if (ec) throw airs::env::ConfigError("cannot create " + (run_dir_ / "logs").string() + ": " + ec.message());
+    run_dir_ = fs::canonical(run_dir_);
+    auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir_ / "logs" / "airs_launch.log").string());
+    file->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
+    log_->sinks().push_back(file);
+  }
+
+  void build_children() {
+    const fs::path config = run_dir_ / "config.yaml";
+    for (const auto& n : config_.nodes) {
+      const int count = n.per_actor ? config_.actors : 1;
+      for (int a = 0; a < count; ++a) {
+        Child c;
+        c.name = n.name;
+        if (n.per_actor) c.actor = a;
+        c.argv = {n.exe};
+        if (!n.subcommand.empty()) c.argv.push_back(n.subcommand);
+        for (const std::string& s : {std::string("--config"), config.string(), std::string("--run-dir"), run_dir_.string(),
+                                     std::string("--domain"), std::to_string(config_.domain), std::string("--run-id"),
+                                     std::to_string(run_id_)}) {
+          c.argv.push_back(s);
+        }
+        if (n.per_actor) c.argv.insert(c.argv.end(), {"--actor", std::to_string(a)});
+        if (n.pass_actors) c.argv.insert(c.argv.end(), {"--actors", std::to_string(config_.actors)});
+        c.argv.insert(c.argv.end(), {"--profiles", config_.profiles.string(), "--wait-start"});
+        c.argv.insert(c.argv.end(), n.args.begin(), n.args.end());
+        c.log = run_dir_ / "logs" / (n.per_actor ? n.name + "_" + std::to_string(a) + ".out" : n.name + ".out");
+        children_.push_back(std::move(c));
+      }
+    }
+  }
+
+  // ---- the run ------------------------------------------------------------
+  int run_nodes() {
+    airs::dds::NodeCli dcli;
+    dcli.config = (run_dir_ / "config.yaml").string();
+    dcli.domain = config_.domain;
+    dcli.run_id = run_id_;
+    dcli.profiles = config_.profiles.string();
+    std::unique_ptr<airs::dds::Participant> part;
+    std::unique_ptr<airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>> control;
+    std::unique_ptr<airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType>> heartbeats;
+    std::unique_ptr<airs::dds::Reader<airs::msg::StepOutcome, airs::msg::StepOutcomePubSubType>> outcomes;
+    progress_ = std::make_unique<Progress>(config_.actors, config_.episodes, config_.short_per_long, config_.long_per_episode);
+    try {
+      // Data channel in actor_*: the launcher hears every actor's outcomes.
+      part = airs::dds::make_participant(dcli, "airs_launch", airs::dds::kAllActorsPartition);
+      control = std::make_unique<airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>>(
+          *part, Channel::kControl, airs::dds::kRunControlTopic, airs::dds::kReliableProfile);
+      heartbeats = std::make_unique<airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType>>(
+          *part, Channel::kControl, airs::dds::kHeartbeatTopic, airs::dds::kHeartbeatProfile,
+          [this](airs::msg::Heartbeat& h, const eprosima::fastdds::dds::SampleInfo&) {
+            if (h.header().run_id() != run_id_) return;
+            table_.on_heartbeat(h.node(), h.header().actor_id(), h.state());
+          });
+      outcomes = std::make_unique<airs::dds::Reader<airs::msg::StepOutcome, airs::msg::StepOutcomePubSubType>>(
+          *part, Channel::kData, airs::dds::kStepOutcomeTopic, airs::dds::kReliableProfile,
+          [this](airs::msg::StepOutcome& o, const eprosima::fastdds::dds::SampleInfo&) {
+            const auto& h = o.header();
+            if (h.run_id() != run_id_ || h.contract_version() != airs::msg::AIRS_CONTRACT_VERSION) return;
+            progress_->on_outcome(h.actor_id(), h.episode(), h.long_index(), h.short_index(), o.reward(), o.episode_end());
+          });
+    } catch (const std::exception& e) {
+      log_->error("{}", e.what());
+      failure_ = e.what();
+      return kExitFailed;
+    }
+    control_ = control.get();
+
+    log_->info("run {} in {}: {} node processes, {} actor(s), {} episode(s), {} mode, domain {}", run_id_,
+               run_dir_.string(), children_.size(), config_.actors, config_.episodes, config_.mode, config_.domain);
+    for (Child& c : children_) {
+      try {
+        spawn(c);
+        log_->debug("started {} (pid {})", c.label(), c.pid);
+      } catch (const std::exception& e) {
+        log_->error("{}", e.what());
+        failure_ = e.what();
+        shutdown(0.0);
+        return kExitFailed;
+      }
+    }
+
+    int rc = wait_ready();
+    if (rc == kExitOk) rc = supervise();
+    control_ = nullptr;
+    console_.clear();
+    // Let the last RUN_STOP reach any reader still there.
+    control->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    return rc;
+  }
+
+  // Every node ready and matched with the run-control writer.
+  int wait_ready() {
+    const auto deadline = t_start_ + std::chrono::milliseconds(static_cast<long>(config_.start_timeout_s * 1000));
+    while (true) {
+      if (g_signals.load() > 0) return interrupt();
+      for (Child& c : children_) {
+        if (reap(c)) return fail(c, "it exited before it was ready");
+      }
+      std::vector<std::string> waiting;
+      for (const Child& c : children_) {
+        if (!table_.get(c.name, c.actor).ready) waiting.push_back(c.label());
+      }
+      const int matched = control_->matched();
+      if (waiting.empty() && matched >= static_cast<int>(children_.size())) break;
+      if (Clock::now() >= deadline) {
+        std::string names;
+        for (const auto& w : waiting) names += (names.empty() ? "" : ", ") + w;
+        failure_ = waiting.empty()
+                       ? "run-control writer matched by " + std::to_string(matched) + " of " +
+                             std::to_string(children_.size()) + " nodes within " + fmt_s(config_.start_timeout_s)
+                       : "not ready within " + fmt_s(config_.start_timeout_s) + ": " + names + " (heard: " +
+                             table_.heard() + ")";
+        std::fprintf(stderr, "airs_launch: %s\n", failure_.c_str());
+        log_->error("{}", failure_);
+        shutdown(0.0);
+        return kExitFailed;
+      }
+      std::this_thread::sleep_for(kPoll);
+    }
+    publish(airs::msg::RUN_START);
+    t_run_ = Clock::now();
+    started_ = true;
+    console_.start();
+    log_->info("all {} nodes ready after {:.1f} s; RUN_START sent, running", children_.size(), seconds_since(t_start_));
+    return kExitOk;
+  }
+
+  // From RUN_START until every env_node has exited 0, then the orderly stop.
+  int supervise() {
+    const bool has_env = std::any_of(children_.begin(), children_.end(), [](const Child& c) { return c.name == "env_node"; });
+    auto last_start = Clock::now();
+    std::set<std::string> reported_failed;
+    while (true) {
+      if (g_signals.load() > 0) return interrupt();
+      for (Child& c : children_) {
+        if (!reap(c)) continue;
+        if (!c.status.ok()) return fail(c, "");
+        if (c.name != "env_node") log_->warn("{} exited (exit code 0) before the run ended", c.label());
+      }
+      const bool env_done = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
+        return c.name != "env_node" || !c.running;
+      });
+      const bool all_done = std::none_of(children_.begin(), children_.end(), [](const Child& c) { return c.running; });
+      if ((has_env && env_done) || all_done) break;
+      // RUN_START again for anyone still waiting (it is idempotent).
+      bool someone_waiting = false;
+      for (const Child& c : children_) {
+        const auto seen = table_.get(c.name, c.actor);
+        if (c.running && seen.state == "ready") someone_waiting = true;
+        if (seen.failed && reported_failed.insert(c.label()).second) {
+          console_.clear();
+          log_->warn("{} reports state 'failed'", c.label());
+        }
+      }
+      if (someone_waiting && seconds_since(last_start) > kResendS) {
+        publish(airs::msg::RUN_START);
+        last_start = Clock::now();
+      }
+      console_.progress(progress_->line(seconds_since(t_run_)));
+      std::this_thread::sleep_for(kPoll);
+    }
+    run_s_ = seconds_since(t_run_);
+    console_.progress(progress_->line(run_s_), true);
+    console_.clear();
+    // Orderly stop: the others finish on RUN_STOP (the learner checkpoints).
+    log_->info("environment finished after {:.1f} s; RUN_STOP sent", run_s_);
+    shutdown(config_.stop_timeout_s);
+    if (g_signals.load() > 0) return interrupt();
+    for (Child& c : children_) {
+      if (c.status.ok()) {
+        if (c.signalled_term) log_->warn("{} needed SIGTERM to exit after RUN_STOP", c.label());
+        continue;
+      }
+      return fail(c, "after RUN_STOP");
+    }
+    const auto snap = progress_->snapshot();
+    log_->info("run {} done: {} steps in {:.1f} s ({:.1f} steps/s); {}", run_id_, snap.steps, run_s_,
+               run_s_ > 0 ? snap.steps / run_s_ : 0.0, (run_dir_ / "run.yaml").string());
+    return kExitOk;
+  }
+
+  int interrupt() {
+    console_.clear();
+    interrupted_ = true;
+    const int s = g_last_signal.load();
+    failure_ = std::string("interrupted by ") + (s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : s == SIGHUP ? "SIGHUP" : "a signal");
+    log_->warn("{}: stopping every node", failure_);
+    shutdown(0.0);
+    return kExitInterrupted;
+  }
+
+  // One clear line, the tail of the node's log, then stop the others.
+  int fail(const Child& c, const std::string& when) {
+    console_.clear();
+    failure_ = c.label() + " failed: " + c.status.describe() + "; see " + c.log.string();
+    std::fprintf(stderr, "airs_launch: %s\n", failure_.c_str());
+    if (!when.empty()) std::fprintf(stderr, "  (%s)\n", when.c_str());
+    const auto tail = tail_lines(c.log, kTailLines);
+    if (!tail.empty()) std::fprintf(stderr, "  last %zu lines of %s:\n", tail.size(), c.log.filename().c_str());
+    for (const auto& line : tail) std::fprintf(stderr, "  | %s\n", line.c_str());
+    std::fflush(stderr);
+    if (!when.empty()) failure_ += " (" + when + ")";
+    log_->error("{}", failure_);
+    if (std::any_of(children_.begin(), children_.end(), [](const Child& x) { return x.running; })) {
+      shutdown(0.0);
+    }
+    return kExitFailed;
+  }
+
+  // RUN_STOP, up to `grace_s` for the nodes to leave, SIGTERM, up to
+  // kill_timeout_s, SIGKILL. grace_s 0 (Ctrl-C, a failure): RUN_STOP and
+  // SIGTERM at once. A further signal skips straight to SIGKILL.
+  void shutdown(double grace_s) {
+    // A signal during the grace period skips to SIGTERM; a second one in all skips to SIGKILL.
+    const int signals_at_entry = g_signals.load();
+    const auto hurry = [&](bool terminating) {
+      return terminating ? g_signals.load() >= 2 : g_signals.load() > signals_at_entry;
+    };
+    auto running = [&] {
+      bool any = false;
+      for (Child& c : children_) {
+        reap(c);
+        any = any || c.running;
+      }
+      return any;
+    };
+    auto wait_for_exit = [&](double seconds, bool resend_stop) {
+      const auto until = Clock::now() + std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+      auto last = Clock::now();
+      while (running() && Clock::now() < until && !hurry(!resend_stop)) {
+        if (resend_stop && seconds_since(last) > kResendS) {
+          publish(airs::msg::RUN_STOP);
+          last = Clock::now();
+        }
+        std::this_thread::sleep_for(kPoll);
+      }
+    };
+    publish(airs::msg::RUN_STOP);
+    if (grace_s > 0) wait_for_exit(grace_s, true);
+    if (!running()) return;
+    for (Child& c : children_) {
+      if (!c.running) continue;
+      if (grace_s > 0) log_->warn("{} still running {:.0f} s after RUN_STOP: SIGTERM", c.label(), grace_s);
+      signal_child(c, SIGTERM);
+    }
+    wait_for_exit(config_.kill_timeout_s, false);
+    if (!running()) return;
+    for (Child& c : children_) {
+      if (!c.running) continue;
+      log_->warn("{} still running {:.0f} s after SIGTERM: SIGKILL", c.label(), config_.kill_timeout_s);
+      signal_child(c, SIGKILL);
+    }
+    const auto until = Clock::now() + std::chrono::seconds(5);
+    while (running() && Clock::now() < until) std::this_thread::sleep_for(kPoll);
+  }
+
+  void publish(airs::msg::RunCommand command) {
+    if (control_ == nullptr) return;
+    airs::msg::RunControl rc;
+    rc.header(airs::dds::make_header(run_id_, 0, 0, 0, 0, ++control_seq_));
+    rc.command(command);
+    rc.target("");
+    control_->write(rc);
+  }
+
+  void finish_report(int rc) {
+    RunReport r;
+    r.run_id = run_id_;
+    r.run_dir = run_dir_;
+    r.launch_file = config_.launch_file;
+    r.domain = config_.domain;
+    r.mode = config_.mode;
+    r.actors = config_.actors;
+    r.episodes = config_.episodes;
+    r.status = rc == kExitOk ? "ok" : interrupted_ ? "interrupted" : "failed";
+    r.exit_code = rc;
+    r.failure = failure_;
+    r.start_time = wall_start_;
+    r.end_time = std::chrono::system_clock::now();
+    r.wall_s = seconds_since(t_start_);
+    r.run_s = started_ ? (run_s_ > 0 ? run_s_ : seconds_since(t_run_)) : 0.0;
+    r.total_steps = progress_ ? progress_->snapshot().steps : 0;
+    r.expected_steps = expected_steps(config_);
+    r.launcher_peak_rss_kb = static_cast<long>(airs::dds::peak_rss_kb());
+    try {
+      write_run_yaml(run_dir_ / "run.yaml", r, children_);
+    } catch (const std::exception& e) {
+      log_->error("{}", e.what());
+    }
+  }
+
+  static std::string fmt_s(double s) {
+    std::ostringstream o;
+    o << s << " s";
+    return o.str();
+  }
+
+  Cli cli_;
+  std::shared_ptr<spdlog::logger> log_;
+  Console console_;
+  LaunchConfig config_;
+  fs::path run_dir_;
+  std::uint64_t run_id_ = 0;
+  std::vector<Child> children_;
+  HeartbeatTable table_;
+  std::unique_ptr<Progress> progress_;
+  airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>* control_ = nullptr;
+  std::uint64_t control_seq_ = 0;
+  std::chrono::system_clock::time_point wall_start_;
+  Clock::time_point t_start_, t_run_;
+  double run_s_ = 0.0;
+  bool started_ = false;
+  bool interrupted_ = false;
+  std::string failure_;
+};
+
+const char* kDescription =
+    "airs_launch: run a set of AIRS DDS nodes (env_node, short_agent_node, long_agent_node, learner, ...) on this host "
+    "from one launch YAML, to the end of the run.";
+
+const char* kFooter = R"(
+LAUNCH FILE
+  launcher:                  read strictly; an unknown key is an error (exit 2)
+    domain: 0                DDS domain id (--domain overrides)
+    actors: 1                env/agent pairs; per-actor nodes start once per actor (--actors)
+    mode: lockstep           lockstep | async, written to env_node.mode (--mode)
+    episodes: 2              episodes per actor, written to env_node.episodes (--episodes);
+                             default: env_node.episodes, else 2
+    start_timeout_s: 60      every node must report "ready" within this
+    stop_timeout_s: 30       after RUN_STOP, nodes must exit within this, else SIGTERM
+    kill_timeout_s: 5        after SIGTERM, before SIGKILL
+    runs_dir: runs           parent of the default run directory (relative to the cwd)
+    profiles: dds_profiles.xml   Fast DDS XML, relative to the launch file
+    nodes:                   what to start, in order
+      - {name: env_node, per_actor: true, args: []}
+        name        node name: the heartbeat's node field, the log name and the build target
+        per_actor   true (default): one process per actor, with --actor A
+        args        extra arguments, appended
+        exe         executable (default <build>/<name>/<name>, where <build> holds tools/launch/airs_launch)
+        subcommand  leading argument (default "serve" for env_node, none otherwise)
+        pass_actors add --actors N (default true for the learner only)
+  scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file); a scenario:
+                             beside it is merged on top, key by key
+  scenario:, physics:, env_node:, short_agent_node:, long_agent_node:, learner:, <node name>:
+                             node sections, copied through to config.yaml
+
+WHAT HAPPENS
+  1. The run directory (--run-dir, default <runs_dir>/<UTC time>_<launch file stem>) gets config.yaml
+     (the resolved launch file every node reads) and logs/; a random non-zero 64-bit run id is drawn.
+  2. Every node starts as
+       EXE [SUBCOMMAND] --config RUN/config.yaml --run-dir RUN --domain D --run-id R [--actor A]
+           [--actors N] --profiles XML --wait-start ARGS...
+     with stdout and stderr appended to RUN/logs/<name>[_<actor>].out.
+  3. When each has reported "ready" on airs/heartbeat and matched the airs/run_control writer,
+     RUN_START is published. A node not ready within start_timeout_s fails the run (named).
+  4. Progress on stderr from airs/step_outcome (partition actor_*): episode, steps done out of
+     actors x episodes x I x J, reward of the last completed episode, steps/s, ETA. A \r line on a
+     terminal, a line every 5 s otherwise; --quiet hides it.
+  5. When every env_node has exited 0 (with no env_node: when every node has exited), RUN_STOP is
+     published; the others get stop_timeout_s to exit, then SIGTERM, then SIGKILL.
+     A node that exits non-zero or dies of a signal first fails the run: one line
+       airs_launch: <name> (actor A) failed: exit code N; see <log>
+     and the last lines of its log; the other nodes get RUN_STOP and SIGTERM at once, SIGKILL after
+     kill_timeout_s. Ctrl-C / SIGTERM to the launcher: the same, then exit 130; a second Ctrl-C
+     sends SIGKILL at once. Nodes run in their own process groups and get SIGTERM if the
+     launcher dies.
+  6. RUN/run.yaml: run id, domain, mode, actors, episodes, start/end time, wall and run seconds,
+     steps, steps/s, and per node its pid, exit status and peak RSS (wait4 ru_maxrss, kB), with a total.
+
+EXIT STATUS
+  0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or
+  missing executable; 130 interrupted.
+Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto log = std::make_shared<spdlog::logger>("airs_launch", std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  log->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
+  spdlog::register_logger(log);
+  spdlog::cfg::load_env_levels();
+  log->flush_on(spdlog::level::info);
+
+  Cli cli;
+  CLI::App app{kDescription};
+  app.footer(kFooter);
+  app.add_option("launch_file", cli.launch_file, "Launch YAML (e.g. launch/local.yaml)")->required()->check(CLI::ExistingFile);
+  app.add_option("--run-dir", cli.run_dir, "Run directory (default <runs_dir>/<UTC time>_<launch file stem>); must be new or empty");
+  CLI::Option* episodes = app.add_option("--episodes", "Episodes per actor (overrides launcher.episodes and env_node.episodes)")
+                              ->check(CLI::PositiveNumber);
+  CLI::Option* actors = app.add_option("--actors", "Number of actors (overrides launcher.actors)")->check(CLI::Range(1, 256));
+  CLI::Option* domain = app.add_option("--domain", "DDS domain id (overrides launcher.domain)")->check(CLI::Range(0, 232));
+  CLI::Option* mode = app.add_option("--mode", "lockstep or async (overrides launcher.mode and env_node.mode)")
+                          ->check(CLI::IsMember({"lockstep", "async"}));
+  app.add_flag("--quiet", cli.quiet, "No progress line");
+  app.add_flag("--dry-run", cli.dry_run, "Write the run directory's config.yaml, print the node commands, start nothing");
+  app.add_option("--build-dir", cli.build_dir, "Where node executables are built (default: the build tree of airs_launch)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitUsage;
+  }
+  if (episodes->count() > 0) cli.overrides.episodes = episodes->as<int>();
+  if (actors->count() > 0) cli.overrides.actors = actors->as<int>();
+  if (domain->count() > 0) cli.overrides.domain = domain->as<int>();
+  if (mode->count() > 0) cli.overrides.mode = mode->as<std::string>();
+  try {
+    return Launcher(std::move(cli), log).run();
+  } catch (const std::exception& e) {
+    log->error("{}", e.what());
+    return kExitFailed;
+  }
+}

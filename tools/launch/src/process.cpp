@@ -1,0 +1,126 @@
+#include "process.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <stdexcept>
+
+namespace airs::launch {
+
+std::string ExitStatus::describe() const {
+  if (exited) return "exit code " + std::to_string(code);
+  const char* what = strsignal(signal);
+  return "signal " + std::to_string(signal) + (what != nullptr ? std::string(" (") + what + ")" : std::string());
+}
+
+std::string Child::label() const { return actor ? name + " (actor " + std::to_string(*actor) + ")" : name; }
+
+void spawn(Child& c) {
+  if (c.argv.empty()) throw std::runtime_error(c.label() + ": empty command");
+  // Everything the child needs is prepared before fork: after it, only
+  // async-signal-safe calls (the launcher has DDS threads).
+  std::vector<char*> argv;
+  for (auto& a : c.argv) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const int log_fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (log_fd < 0) throw std::runtime_error(c.label() + ": cannot open " + c.log.string() + ": " + std::strerror(errno));
+  const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+  int pipe_fd[2];
+  if (null_fd < 0 || ::pipe2(pipe_fd, O_CLOEXEC) != 0) {
+    ::close(log_fd);
+    if (null_fd >= 0) ::close(null_fd);
+    throw std::runtime_error(c.label() + ": cannot create pipe: " + std::strerror(errno));
+  }
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    const int err = errno;
+    for (int fd : {log_fd, null_fd, pipe_fd[0], pipe_fd[1]}) ::close(fd);
+    throw std::runtime_error(c.label() + ": fork failed: " + std::strerror(err));
+  }
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(127);  // the launcher died before prctl
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
+    ::dup2(null_fd, STDIN_FILENO);
+    ::dup2(log_fd, STDOUT_FILENO);
+    ::dup2(log_fd, STDERR_FILENO);
+    ::execv(argv[0], argv.data());
+    const int err = errno;
+    ssize_t ignored = ::write(pipe_fd[1], &err, sizeof err);
+    (void)ignored;
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);  // also here: no race with an early signal_child()
+  for (int fd : {log_fd, null_fd, pipe_fd[1]}) ::close(fd);
+  int err = 0;
+  ssize_t n;
+  do {
+    n = ::read(pipe_fd[0], &err, sizeof err);
+  } while (n < 0 && errno == EINTR);
+  ::close(pipe_fd[0]);
+  c.pid = pid;
+  c.running = true;
+  if (n == static_cast<ssize_t>(sizeof err)) {
+    int status = 0;
+    struct rusage ru {};
+    ::wait4(pid, &status, 0, &ru);
+    c.running = false;
+    c.status = ExitStatus{true, 127, 0};
+    throw std::runtime_error(c.label() + ": cannot execute " + c.argv[0] + ": " + std::strerror(err));
+  }
+}
+
+bool reap(Child& c) {
+  if (!c.running) return false;
+  int status = 0;
+  struct rusage ru {};
+  pid_t r;
+  do {
+    r = ::wait4(c.pid, &status, WNOHANG, &ru);
+  } while (r < 0 && errno == EINTR);
+  if (r != c.pid) return false;
+  c.running = false;
+  c.exited_at = std::chrono::steady_clock::now();
+  c.peak_rss_kb = ru.ru_maxrss;  // kB on Linux
+  if (WIFEXITED(status)) {
+    c.status = ExitStatus{true, WEXITSTATUS(status), 0};
+  } else {
+    c.status = ExitStatus{false, 0, WIFSIGNALED(status) ? WTERMSIG(status) : 0};
+  }
+  // Anything the node left behind in its group goes with it.
+  ::kill(-c.pid, SIGKILL);
+  return true;
+}
+
+void signal_child(Child& c, int sig) {
+  if (!c.running) return;
+  if (sig == SIGTERM) c.signalled_term = true;
+  if (sig == SIGKILL) c.signalled_kill = true;
+  ::kill(-c.pid, sig);
+  ::kill(c.pid, sig);
+}
+
+std::vector<std::string> tail_lines(const std::filesystem::path& file, std::size_t lines) {
+  std::ifstream in(file);
+  std::deque<std::string> last;
+  std::string line;
+  while (std::getline(in, line)) {
+    last.push_back(line);
+    if (last.size() > lines) last.pop_front();
+  }
+  return {last.begin(), last.end()};
+}
+
+}  // namespace airs::launch

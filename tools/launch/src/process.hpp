@@ -1,0 +1,59 @@
+// Child processes of the launcher: fork/exec into their own process group,
+// output appended to a log file, reaped with wait4() for the exit status and
+// peak RSS, signalled as a group.
+//
+// Each child gets its own process group, so a Ctrl-C at the terminal reaches
+// only the launcher, which then stops the nodes in order (RUN_STOP, SIGTERM,
+// SIGKILL); PR_SET_PDEATHSIG sends SIGTERM to a child whose launcher dies.
+// Not thread-safe: one thread owns the children.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace airs::launch {
+
+struct ExitStatus {
+  bool exited = false;  // returned from main or called exit
+  int code = 0;         // exit code, when exited
+  int signal = 0;       // terminating signal, when !exited
+  bool ok() const { return exited && code == 0; }
+  std::string describe() const;  // "exit code 3" or "signal 9 (Killed)"
+};
+
+struct Child {
+  std::string name;                 // node name
+  std::optional<int> actor;         // set for per-actor nodes
+  std::vector<std::string> argv;    // argv[0] is the executable
+  std::filesystem::path log;        // stdout and stderr, appended
+  pid_t pid = -1;
+  bool running = false;
+  ExitStatus status;
+  long peak_rss_kb = 0;             // ru_maxrss of the reaped child, kB
+  std::chrono::steady_clock::time_point exited_at;
+  bool signalled_term = false;      // the launcher sent SIGTERM
+  bool signalled_kill = false;      // the launcher sent SIGKILL
+
+  // "env_node (actor 0)" or "learner".
+  std::string label() const;
+};
+
+// Starts `c` (argv, log) and sets pid and running. Throws std::runtime_error
+// when fork or exec fails (exec failure is reported through a pipe).
+void spawn(Child& c);
+
+// Non-blocking: reaps `c` if it has exited. Returns true when it did now.
+bool reap(Child& c);
+
+// Sends `sig` to the child's process group (and the child itself).
+void signal_child(Child& c, int sig);
+
+// The last `lines` lines of a text file (empty if unreadable).
+std::vector<std::string> tail_lines(const std::filesystem::path& file, std::size_t lines);
+
+}  // namespace airs::launch
