@@ -48,19 +48,21 @@ constexpr char kMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '1'};
 }  // namespace
 
 ActorReplay::ActorReplay(std::size_t obs_dim, std::size_t act_dim, std::size_t capacity)
-    : obs_dim_(obs_dim),
-      act_dim_(act_dim),
-      capacity_(capacity),
-      obs_(obs_dim * capacity),
-      act_(act_dim * capacity),
-      reward_(capacity),
-      done_(capacity),
-      seq_(capacity) {
+    : obs_dim_(obs_dim), act_dim_(act_dim), capacity_(capacity) {
   if (capacity == 0) throw std::invalid_argument("replay capacity must be > 0");
 }
 
 void ActorReplay::push(const StepRecord& r) {
   if (r.obs.size() != obs_dim_ || r.action.size() != act_dim_) throw std::invalid_argument("replay: record size mismatch");
+  if (head_ >= reward_.size()) {
+    // Grow with the data (memory follows what is stored, not the capacity).
+    const std::size_t n = std::min(capacity_, std::max<std::size_t>(64, 2 * reward_.size()));
+    obs_.resize(n * obs_dim_);
+    act_.resize(n * act_dim_);
+    reward_.resize(n);
+    done_.resize(n);
+    seq_.resize(n);
+  }
   std::memcpy(&obs_[head_ * obs_dim_], r.obs.data(), obs_dim_ * sizeof(float));
   std::memcpy(&act_[head_ * act_dim_], r.action.data(), act_dim_ * sizeof(float));
   reward_[head_] = r.reward;
@@ -168,15 +170,14 @@ void SeqLedger::load(const std::uint8_t*& p, const std::uint8_t* end) {
 }
 
 void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload) {
-  std::vector<std::uint8_t> file(kMagic, kMagic + sizeof kMagic);
-  put<std::uint64_t>(file, payload.size());
-  file.insert(file.end(), payload.begin(), payload.end());
+  const std::uint64_t n = payload.size();
   const auto crc = static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), payload.data(), static_cast<uInt>(payload.size())));
-  put<std::uint32_t>(file, crc);
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (f == nullptr) throw std::runtime_error("cannot write " + tmp);
-  const bool ok = std::fwrite(file.data(), 1, file.size(), f) == file.size() && std::fflush(f) == 0 && fsync(fileno(f)) == 0;
+  const bool ok = std::fwrite(kMagic, 1, sizeof kMagic, f) == sizeof kMagic && std::fwrite(&n, sizeof n, 1, f) == 1 &&
+                  std::fwrite(payload.data(), 1, payload.size(), f) == payload.size() &&
+                  std::fwrite(&crc, sizeof crc, 1, f) == 1 && std::fflush(f) == 0 && fsync(fileno(f)) == 0;
   std::fclose(f);
   if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write checkpoint " + path);
 }

@@ -8,6 +8,9 @@ add_executable(rogue_publisher rogue_publisher.cpp)
 target_link_libraries(rogue_publisher PRIVATE airs::dds CLI11::CLI11)
 airs_set_warnings(rogue_publisher)
 
+# The launcher's own tests (standard-library Python only).
+add_subdirectory(launch)
+
 # The checker needs numpy.  The first python3 on PATH may lack it (a pyenv
 # shim, a venv), so try FindPython's interpreter and then the system one, and
 # keep the first that imports numpy.  Override with -DAIRS_CHECK_PYTHON=...
