@@ -180,7 +180,10 @@ int run_serve(const ServeOptions& o) {
       if (left <= std::chrono::nanoseconds(0)) break;
       auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
       if (!a) continue;
-      if (a->state_seq() == seq) return a;
+      if (a->state_seq() == seq) {
+        log->debug("{}: accepted the answer to state {} (sender seq {})", topic, seq, a->header().seq());
+        return a;
+      }
       rejects.count(dds::Reject::kStale, topic, "answers state " + std::to_string(a->state_seq()) + ", pending " + std::to_string(seq), log.get());
       counters.rejected.store(rejects.total());
     }

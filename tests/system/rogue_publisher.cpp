@@ -51,7 +51,9 @@ int main(int argc, char** argv) {
   std::atomic<std::uint64_t> newest_state{0};
   airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType> r_state(
       *part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
-      [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
+      [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo& info) {
+        // The env's states only: this participant's own forged states come back to it too.
+        if (info.sample_identity.writer_guid() == w_state.get()->guid()) return;
         if (s.header().run_id() == cli.run_id && s.header().seq() > newest_state.load()) newest_state.store(s.header().seq());
       });
 
@@ -103,7 +105,7 @@ int main(int argc, char** argv) {
     ++sent[4];
     if (newest_state.load() > 5) {
       good_action();
-      a.state_seq(1);  // a well-formed answer to a long-gone state
+      a.state_seq(1);  // a well-formed answer to a long-gone state (the env is past state 5)
       w_action.write(a);
       ++sent[5];
     }
