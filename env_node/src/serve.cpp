@@ -30,6 +30,7 @@ struct EnvNodeConfig {
   double action_timeout_s = 30.0;
   double start_timeout_s = 60.0;
   bool require_learner = true;
+  double spin_wait_us = 0.0;  // spin this long for an action before blocking
 };
 
 EnvNodeConfig parse_env_node(const std::string& file) {
@@ -41,6 +42,7 @@ EnvNodeConfig parse_env_node(const std::string& file) {
   r.read("action_timeout_s", c.action_timeout_s);
   r.read("start_timeout_s", c.start_timeout_s);
   r.read("require_learner", c.require_learner);
+  r.read("spin_wait_us", c.spin_wait_us);
   r.finish();
   if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
   if (c.episodes < 1) r.fail("episodes", "must be >= 1");
@@ -158,6 +160,7 @@ int run_serve(const ServeOptions& o) {
   if (!cli.run_dir.empty()) metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor);
 
   const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
+  const auto spin = std::chrono::microseconds(static_cast<long>(cfg.spin_wait_us));
   State st = sc.initial_state();
   int grid_index = grid.nearest_index(sc.config().airs_initial_position);
   set_airs_position(sc, st, grid.position(grid_index));
@@ -170,6 +173,7 @@ int run_serve(const ServeOptions& o) {
   MatrixXc g_last = MatrixXc::Zero(m, k_ues);
   double last_long_reward = 0.0;
   std::vector<double> decision_ns;  // state published -> action received
+  std::vector<double> agent_ns;     // of which inside the agent (state received -> action published)
   decision_ns.reserve(static_cast<std::size_t>(cfg.episodes) * sc.config().long_per_episode * sc.config().short_per_long);
 
   // Pops actions until one answers `seq`; older ones are stale.
@@ -178,7 +182,7 @@ int run_serve(const ServeOptions& o) {
     while (!dds::shutdown_requested() && !control.stopped()) {
       const auto left = deadline - std::chrono::steady_clock::now();
       if (left <= std::chrono::nanoseconds(0)) break;
-      auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
+      auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)), spin);
       if (!a) continue;
       if (a->state_seq() == seq) {
         log->debug("{}: accepted the answer to state {} (sender seq {})", topic, seq, a->header().seq());
@@ -238,7 +242,10 @@ int run_serve(const ServeOptions& o) {
         w_short.write(s_msg);
         counters.published.fetch_add(1);
         auto sa = await(short_actions, seq_short, dds::kShortActionTopic);
-        if (sa) decision_ns.push_back(static_cast<double>(dds::now_ns() - t_pub));
+        if (sa) {
+          decision_ns.push_back(static_cast<double>(dds::now_ns() - t_pub));
+          agent_ns.push_back(static_cast<double>(sa->decide_ns()));
+        }
         if (!sa) {
           if (dds::shutdown_requested() || control.stopped()) return 0;
           log->error("no short action for state {} within {} s", seq_short, cfg.action_timeout_s);
@@ -303,13 +310,13 @@ int run_serve(const ServeOptions& o) {
   counters.state.store(dds::kDone);
   heartbeat.publish_now();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  auto pct = [&](double q) {
-    if (decision_ns.empty()) return 0.0;
-    std::vector<double> v = decision_ns;
+  auto pct_of = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
     const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
     return v[k] / 1000.0;
   };
+  auto pct = [&](double q) { return pct_of(decision_ns, q); };
   log->info("actor {}: done, {} steps in {:.2f} s ({:.0f} steps/s), decision latency p50 {:.1f} us p99 {:.1f} us, {} "
             "samples rejected, peak RSS {} kB",
             cli.actor, steps, wall, steps / wall, pct(0.5), pct(0.99), rejects.total(), dds::peak_rss_kb());
@@ -317,7 +324,8 @@ int run_serve(const ServeOptions& o) {
     std::ofstream f(fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + "_summary.yaml"));
     f << "actor: " << cli.actor << "\nsteps: " << steps << "\nwall_s: " << wall << "\nsteps_per_s: " << steps / wall
       << "\ndecision_latency_us: {p50: " << pct(0.5) << ", p90: " << pct(0.9) << ", p99: " << pct(0.99)
-      << ", max: " << pct(1.0) << "}\nreceived: " << counters.received.load() << "\nrejected: " << rejects.total()
+      << ", max: " << pct(1.0) << "}\nagent_decide_us: {p50: " << pct_of(agent_ns, 0.5) << ", p99: " << pct_of(agent_ns, 0.99)
+      << "}\nreceived: " << counters.received.load() << "\nrejected: " << rejects.total()
       << "\nrejected_by_kind: {";
     for (int k = 1; k < static_cast<int>(dds::Reject::kCount); ++k) {
       f << (k > 1 ? ", " : "") << dds::reject_name(static_cast<dds::Reject>(k)) << ": " << rejects.of(static_cast<dds::Reject>(k));

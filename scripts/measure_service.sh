@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Measures the DDS service on this host: decision latency (state published ->
+# action received at the env) over 10 000 steps with the model-based policy,
+# over shared memory and over UDP loopback; lockstep steps/s over DDS against
+# the same loop in one process (airs_inproc); peak RSS of every node.
+# Writes results/service_speed.md. Usage: measure_service.sh [EPISODES]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+episodes=${1:-100}
+root=$(pwd)
+[ -x build/tools/launch/airs_launch ] || bash scripts/build.sh
+work=$(mktemp -d /tmp/airs_measure.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+export SKIP_DEFAULT_XML=1
+
+write_launch() {  # file, extra node args
+  cat > "$1" <<YAML
+scenario_from: $root/launch/paper.yaml
+launcher:
+  domain: 37
+  profiles: $root/launch/dds_profiles.xml
+  nodes:
+    - {name: env_node, args: [$2]}
+    - {name: short_agent_node, args: [$2]}
+    - {name: long_agent_node, args: [$2]}
+    - {name: learner, per_actor: false, args: [$2]}
+env_node: {mode: lockstep, episodes: $episodes, require_learner: true}
+short_agent_node: {policy: model_based}
+long_agent_node: {policy: fixed}
+learner: {replay_capacity: 1000}
+YAML
+}
+
+write_launch "$work/shm.yaml" ""
+write_launch "$work/udp.yaml" "--participant-profile, airs_participant_udp"
+for t in shm udp; do
+  echo "measure_service: $t, $episodes episodes"
+  ./build/tools/launch/airs_launch "$work/$t.yaml" --run-dir "$work/run_$t" --quiet
+done
+./build/experiments/airs_inproc --config "$work/shm.yaml" --run-dir "$work/run_inproc" --episodes "$episodes" >/dev/null
+cmp -s "$work/run_shm/metrics/steps_actor0.csv" "$work/run_inproc/metrics/steps_actor0.csv" && same=yes || same=no
+
+python3 - "$work" "$same" "$episodes" <<'PY'
+import re, sys
+work, same, episodes = sys.argv[1], sys.argv[2], int(sys.argv[3])
+def env(t):
+    s = open(f"{work}/run_{t}/env_node_0_summary.yaml").read()
+    lat = dict(re.findall(r"(p50|p90|p99|max): ([0-9.]+)", s))
+    return float(re.search(r"steps_per_s: ([0-9.]+)", s).group(1)), {k: float(v) for k, v in lat.items()}
+def rss(t):
+    s = open(f"{work}/run_{t}/run.yaml").read()
+    return re.findall(r"name: (\S+)\n\s+actor: (\S+)\n(?:.*\n)*?\s+peak_rss_kb: (\d+)", s)
+inproc = float(re.search(r"steps_per_s: ([0-9.]+)", open(f"{work}/run_inproc/inproc_summary.yaml").read()).group(1))
+lines = ["## Speed of the DDS service", "",
+         f"`bash scripts/measure_service.sh` ({episodes} episodes = {episodes * 100} lockstep steps of the paper's scenario, "
+         "model-based short policy, fixed AIRS, every node on this host). Decision latency is measured at the env: "
+         "state published -> matching action received.", "",
+         "| transport | steps/s | latency p50 (us) | p90 | p99 | max |", "|---|---|---|---|---|---|"]
+for t, name in (("shm", "shared memory"), ("udp", "UDP loopback")):
+    sps, lat = env(t)
+    lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} |")
+sps, _ = env("shm")
+lines += ["", f"In one process (`airs_inproc`, same loop, same policies, no DDS): {inproc:,.0f} steps/s; over DDS "
+          f"(shared memory) {sps:,.0f} steps/s, a ratio of {sps / inproc:.2f}. The DDS run's metrics file is "
+          f"{'byte-identical' if same == 'yes' else 'NOT identical'} to the in-process one.", "",
+          "| node | peak RSS (MB) |", "|---|---|"]
+total = 0
+for name, actor, kb in rss("shm"):
+    total += int(kb)
+    lines.append(f"| {name}{'' if actor in ('-', 'null', '~') else ' ' + actor} | {int(kb) / 1024:.1f} |")
+lines.append(f"| total | {total / 1024:.1f} |")
+open("results/service_speed.md", "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY
