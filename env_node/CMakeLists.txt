@@ -18,7 +18,7 @@ target_link_libraries(airs_env_core
   PRIVATE yaml-cpp)
 airs_set_warnings(airs_env_core)
 # errno-free sqrt lets the Gaussian kernel vectorise; nothing here reads errno.
-target_compile_options(airs_env_core PRIVATE -fno-math-errno)
+target_compile_options(airs_env_core PRIVATE -fno-math-errno -fopenmp-simd)
 
 add_executable(env_node src/main.cpp src/serve.cpp)
 target_link_libraries(env_node PRIVATE airs::env_core airs::dds yaml-cpp spdlog::spdlog CLI11::CLI11)

@@ -136,33 +136,6 @@ Eigen::VectorXd sqrt_gains(const Eigen::VectorXd& loss_db) {
 
 Eigen::VectorXd sqrt_gain(double loss_db) { return Eigen::VectorXd::Constant(1, std::sqrt(db_to_gain(loss_db))); }
 
-// J = H_DS^H X with X = diag(coeff) H_UD, as one real matrix product: the
-// interleaved columns of H_DS form a 2 N_D x M real matrix D, and with
-// Y = [x_1, x_1', ..., x_K, x_K'] (x' = (Im x, -Re x) interleaved),
-// D^T Y holds Re and Im of every entry of J.
-void jamming_channels(const MatrixXc& h_ds, const VectorXc& coeff, const MatrixXc& h_ud, Eigen::MatrixXd& y,
-                      Eigen::MatrixXd& r, MatrixXc& jam) {
-  const Eigen::Index nd = h_ds.rows(), m = h_ds.cols(), k_ues = h_ud.cols();
-  y.resize(2 * nd, 2 * k_ues);
-  for (Eigen::Index k = 0; k < k_ues; ++k) {
-    double* plain = y.col(2 * k).data();
-    double* turned = y.col(2 * k + 1).data();
-    for (Eigen::Index i = 0; i < nd; ++i) {
-      const Complex x = coeff[i] * h_ud(i, k);
-      plain[2 * i] = x.real();
-      plain[2 * i + 1] = x.imag();
-      turned[2 * i] = x.imag();
-      turned[2 * i + 1] = -x.real();
-    }
-  }
-  const Eigen::Map<const Eigen::MatrixXd> d(reinterpret_cast<const double*>(h_ds.data()), 2 * nd, m);
-  r.noalias() = d.transpose() * y;
-  jam.resize(m, k_ues);
-  for (Eigen::Index k = 0; k < k_ues; ++k) {
-    for (Eigen::Index j = 0; j < m; ++j) jam(j, k) = Complex(r(j, 2 * k), r(j, 2 * k + 1));
-  }
-}
-
 }  // namespace
 
 void begin_interval(const Scenario& sc, State& st) {
@@ -187,8 +160,6 @@ void begin_interval(const Scenario& sc, State& st) {
   if (cfg.jammer == JammerKind::kDirs) {
     Rng rng_ud = make_stream(cfg.seed, Stream::kFadingUD, f);
     draw_channel(rng_ud, st.ch.h_ud, nd, k_ues, nullptr, sc.sqrt_gain_ud(), 0.0);
-    Rng rng_ds = make_stream(cfg.seed, Stream::kFadingDS, f);
-    draw_channel(rng_ds, st.ch.h_ds, nd, m, &sc.los_ds(), sqrt_gain(sc.path_loss_ds_db()), cfg.rician_k_ds);
 
     // One data slot of the DIRS: every element picks a state uniformly.
     Rng rng = make_stream(cfg.seed, Stream::kDirs, t);
@@ -205,8 +176,41 @@ void begin_interval(const Scenario& sc, State& st) {
     }
     const VectorXc& coeff_of_state = sc.dirs_coefficients();
     for (int i = 0; i < nd; ++i) st.dirs_coeff[i] = coeff_of_state[st.dirs_state[i]];
-    // h_D,k = H_DS^H Theta_D H_UD[:, k]
-    jamming_channels(st.ch.h_ds, st.dirs_coeff, st.ch.h_ud, st.scratch_y, st.scratch_r, st.jam);
+
+    // H_DS column by column, each folded into h_D,k = H_DS^H Theta_D H_UD[:, k]
+    // while it is still in cache: jam(j, k) = H_DS[:, j]^H (Theta_D H_UD[:, k]).
+    // Theta_D H_UD in split real/imaginary form for the vectorised dot products.
+    st.scratch_xr.resize(nd, k_ues);
+    st.scratch_xi.resize(nd, k_ues);
+    for (int k = 0; k < k_ues; ++k) {
+      for (int i = 0; i < nd; ++i) {
+        const Complex x = st.dirs_coeff[i] * st.ch.h_ud(i, k);
+        st.scratch_xr(i, k) = x.real();
+        st.scratch_xi(i, k) = x.imag();
+      }
+    }
+    Rng rng_ds = make_stream(cfg.seed, Stream::kFadingDS, f);
+    NormalGenerator gen(rng_ds);
+    const double g = std::sqrt(db_to_gain(sc.path_loss_ds_db()));
+    const double a = g * std::sqrt(cfg.rician_k_ds / (cfg.rician_k_ds + 1.0));
+    const double b = g * std::sqrt(1.0 / (cfg.rician_k_ds + 1.0));
+    st.ch.h_ds.resize(nd, m);
+    st.jam.resize(m, k_ues);
+    for (int j = 0; j < m; ++j) {
+      gen.fill(st.ch.h_ds.col(j).data(), static_cast<std::size_t>(nd), b, sc.los_ds().col(j).data(), a);
+      const double* h = reinterpret_cast<const double*>(st.ch.h_ds.col(j).data());
+      for (int k = 0; k < k_ues; ++k) {
+        const double* xr = st.scratch_xr.col(k).data();
+        const double* xi = st.scratch_xi.col(k).data();
+        double re = 0.0, im = 0.0;
+#pragma omp simd reduction(+ : re, im)
+        for (int i = 0; i < nd; ++i) {
+          re += h[2 * i] * xr[i] + h[2 * i + 1] * xi[i];  // conj(h) x
+          im += h[2 * i] * xi[i] - h[2 * i + 1] * xr[i];
+        }
+        st.jam(j, k) = Complex(re, im);
+      }
+    }
   } else {
     st.ch.h_ud.resize(0, k_ues);
     st.ch.h_ds.resize(0, m);
