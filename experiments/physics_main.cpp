@@ -442,7 +442,7 @@ void fig5(const Context& ctx) {
                           (k_as / (k_as + 1.0)) * (k_ua / (k_ua + 1.0));
   const double direct = db_to_gain(sc0.path_loss_us_db().mean());
   md << "\nWhy the gain is small with the paper's parameters: with perfectly aligned phases the cascaded path adds at "
-        "most about N_A² g_AS g_UA K²/(K+1)² = "
+        "most about N_A² g_AS g_UA (ι/(ι+1))² = "
      << cascaded << " of power per AP antenna (N_A = " << na0 << ", LoS parts only), against g_US = " << direct
      << " for the direct Rayleigh link: a ratio of " << fmt(10.0 * std::log10(cascaded / direct), 1)
      << " dB. The paper's path-loss laws (35.6 + 20 log10 d and 32.6 + 30 log10 d) and altitudes of 100-400 m leave the "

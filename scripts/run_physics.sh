@@ -7,10 +7,11 @@ cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
 bash scripts/build.sh
 start=$(date +%s)
+commit="$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD -- . ':!results' 2>/dev/null || echo ' (with local changes)')"
 ./build/experiments/airs_physics all --config launch/paper.yaml --out results "$@"
 {
   echo "command: build/experiments/airs_physics all --config launch/paper.yaml --out results $*"
-  echo "commit:  $(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet 2>/dev/null || echo ' (with local changes)')"
+  echo "commit:  $commit"
   echo "date:    $(date -u +%Y-%m-%dT%H:%M:%SZ)"
   echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
   echo "elapsed: $(( $(date +%s) - start )) s"

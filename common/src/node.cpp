@@ -100,6 +100,9 @@ void HeartbeatPublisher::publish_now() {
   hb.lag(counters_.lag.load());
   hb.steps_per_s(counters_.steps_per_s.load());
   hb.rss_kb(peak_rss_kb());
+  hb.steps(counters_.steps.load());
+  hb.episodes_done(counters_.episodes_done.load());
+  hb.last_episode_reward(counters_.last_episode_reward.load());
   writer_.write(hb);
 }
 

@@ -287,6 +287,7 @@ int run_serve(const ServeOptions& o) {
         g_last = out.g;
         advance(sc, st, out);
         ++steps;
+        counters.steps.store(steps);
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         counters.steps_per_s.store(secs > 0 ? static_cast<double>(steps) / secs : 0.0);
       }
@@ -303,6 +304,8 @@ int run_serve(const ServeOptions& o) {
     }
     log->info("actor {} episode {}/{}: reward {:.4f}, mean sum utility {:.4g} bit/J, {:.0f} steps/s", cli.actor, e + 1,
               cfg.episodes, metrics.episode_reward(), metrics.episode_mean_utility(), counters.steps_per_s.load());
+    counters.last_episode_reward.store(metrics.episode_reward());
+    counters.episodes_done.store(e + 1);
     metrics.end_episode(e);
   }
   // Let reliable writers deliver the last samples before leaving.

@@ -108,9 +108,12 @@ int main(int argc, char** argv) {
           o.episode_end(i == i_len - 1 && j == j_len - 1);
           outcomes->write(o);
           counters.published.fetch_add(1);
+          counters.steps.store(seq);
           std::this_thread::sleep_for(std::chrono::milliseconds(step_ms));
         }
       }
+      counters.last_episode_reward.store(-0.5 * i_len * j_len);
+      counters.episodes_done.store(e + 1);
     }
     outcomes->get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0));
     counters.state.store(dds::kDone);

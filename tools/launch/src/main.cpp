@@ -285,10 +285,9 @@ class Launcher {
     std::unique_ptr<airs::dds::Participant> part;
     std::unique_ptr<airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>> control;
     std::unique_ptr<airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType>> heartbeats;
-    std::unique_ptr<airs::dds::Reader<airs::msg::StepOutcome, airs::msg::StepOutcomePubSubType>> outcomes;
     progress_ = std::make_unique<Progress>(config_.actors, config_.episodes, config_.short_per_long, config_.long_per_episode);
     try {
-      // Data channel in actor_*: the launcher hears every actor's outcomes.
+      // Control channel only: progress comes from heartbeats.
       part = airs::dds::make_participant(dcli, "airs_launch", airs::dds::kAllActorsPartition);
       control = std::make_unique<airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>>(
           *part, Channel::kControl, airs::dds::kRunControlTopic, airs::dds::kReliableProfile);
@@ -297,13 +296,10 @@ class Launcher {
           [this](airs::msg::Heartbeat& h, const eprosima::fastdds::dds::SampleInfo&) {
             if (h.header().run_id() != run_id_) return;
             table_.on_heartbeat(h.node(), h.header().actor_id(), h.state());
-          });
-      outcomes = std::make_unique<airs::dds::Reader<airs::msg::StepOutcome, airs::msg::StepOutcomePubSubType>>(
-          *part, Channel::kData, airs::dds::kStepOutcomeTopic, airs::dds::kReliableProfile,
-          [this](airs::msg::StepOutcome& o, const eprosima::fastdds::dds::SampleInfo&) {
-            const auto& h = o.header();
-            if (h.run_id() != run_id_ || h.contract_version() != airs::msg::AIRS_CONTRACT_VERSION) return;
-            progress_->on_outcome(h.actor_id(), h.episode(), h.long_index(), h.short_index(), o.reward(), o.episode_end());
+            if (h.node() == "env_node") {
+              progress_->on_heartbeat(h.header().actor_id(), static_cast<long long>(h.steps()), h.episodes_done(),
+                                      h.last_episode_reward());
+            }
           });
     } catch (const std::exception& e) {
       log_->error("{}", e.what());
@@ -600,7 +596,7 @@ WHAT HAPPENS
      with stdout and stderr appended to RUN/logs/<name>[_<actor>].out.
   3. When each has reported "ready" on airs/heartbeat and matched the airs/run_control writer,
      RUN_START is published. A node not ready within start_timeout_s fails the run (named).
-  4. Progress on stderr from airs/step_outcome (partition actor_*): episode, steps done out of
+  4. Progress on stderr from the env_nodes' heartbeats (airs/heartbeat): episode, steps done out of
      actors x episodes x I x J, reward of the last completed episode, steps/s, ETA. A \r line on a
      terminal, a line every 5 s otherwise; --quiet hides it.
   5. When every env_node has exited 0 (with no env_node: when every node has exited), RUN_STOP is

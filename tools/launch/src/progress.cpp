@@ -12,28 +12,20 @@ Progress::Progress(int actors, int episodes, int short_per_long, int long_per_ep
       long_per_episode_(long_per_episode),
       actors_(static_cast<std::size_t>(std::max(actors, 0))) {}
 
-void Progress::on_outcome(std::uint32_t actor, int episode, int long_index, int short_index, double reward,
-                          bool episode_end) {
+void Progress::on_heartbeat(std::uint32_t actor, long long steps, int episodes_done, double last_episode_reward) {
   std::lock_guard<std::mutex> lock(mu_);
-  if (actor >= actors_.size() || episode < 0) return;
+  if (actor >= actors_.size() || episodes_done < 0) return;
   Actor& a = actors_[actor];
-  if (short_per_long_ > 0 && long_per_episode_ > 0) {
-    const long long step = (static_cast<long long>(episode) * long_per_episode_ + long_index) * short_per_long_ +
-                           short_index + 1;
-    a.steps = std::max(a.steps, step);
-  } else {
-    ++a.steps;
-  }
-  a.episode = std::max(a.episode, episode);
-  a.reward[episode] += reward;
-  a.count[episode] += 1;
-  if (episode_end) {
-    Done& d = done_[episode];
-    d.reward_sum += a.reward[episode];
-    d.step_reward_sum += a.reward[episode] / a.count[episode];
+  a.steps = std::max(a.steps, steps);
+  a.episode = std::max(a.episode, episodes_done);
+  if (episodes_done > a.episodes_done) {
+    // Heartbeats are best effort: a skipped episode gets no reward entry.
+    Done& d = done_[episodes_done - 1];
+    const long long per_episode = static_cast<long long>(short_per_long_) * long_per_episode_;
+    d.reward_sum += last_episode_reward;
+    d.step_reward_sum += per_episode > 0 ? last_episode_reward / static_cast<double>(per_episode) : 0.0;
     d.actors += 1;
-    a.reward.erase(episode);
-    a.count.erase(episode);
+    a.episodes_done = episodes_done;
   }
 }
 

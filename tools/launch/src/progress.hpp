@@ -1,8 +1,9 @@
-// Run progress from step outcomes: steps done per actor (from the sample's
-// episode / long / short indices, so a missed sample does not skew the
-// count), reward of the last completed episode, rate and ETA.
+// Run progress from the environments' heartbeats: steps done per actor,
+// reward of the last completed episode, rate and ETA. Heartbeats are small and
+// arrive about once a second, so watching a run costs it nothing (reading
+// every step outcome would add a subscriber of every 16 kB sample).
 //
-// on_outcome() may be called from a DDS listener thread while the main
+// on_heartbeat() may be called from a DDS listener thread while the main
 // thread calls snapshot() / line(): both lock one mutex.
 #pragma once
 
@@ -20,7 +21,8 @@ class Progress {
   // (0: unknown; steps are then counted by samples, with no total or ETA).
   Progress(int actors, int episodes, int short_per_long, int long_per_episode);
 
-  void on_outcome(std::uint32_t actor, int episode, int long_index, int short_index, double reward, bool episode_end);
+  // An env_node heartbeat: cumulative steps, completed episodes and the last one's reward.
+  void on_heartbeat(std::uint32_t actor, long long steps, int episodes_done, double last_episode_reward);
 
   struct Snapshot {
     long long steps = 0;           // short intervals done, summed over actors
@@ -38,10 +40,9 @@ class Progress {
 
  private:
   struct Actor {
-    long long steps = 0;           // highest global step index seen + 1
-    int episode = 0;               // episode of that step
-    std::map<int, double> reward;  // running reward sum per open episode
-    std::map<int, int> count;      // short intervals seen per open episode
+    long long steps = 0;           // short intervals done
+    int episode = 0;               // 0-based episode in progress
+    int episodes_done = 0;         // completed episodes already counted in done_
   };
   struct Done {
     double reward_sum = 0.0;       // over the actors that completed the episode

@@ -62,6 +62,9 @@ struct NodeCounters {
   std::atomic<std::uint64_t> lag{0};
   std::atomic<double> steps_per_s{0.0};
   std::atomic<int> state{0};  // index into kNodeStates
+  std::atomic<std::uint64_t> steps{0};           // env: short intervals done
+  std::atomic<int> episodes_done{0};             // env: episodes completed
+  std::atomic<double> last_episode_reward{0.0};  // env: reward of the last completed episode
 };
 inline constexpr const char* kNodeStates[] = {"starting", "ready", "running", "done", "failed"};
 enum NodeState : int { kStarting = 0, kReady = 1, kRunning = 2, kDone = 3, kFailed = 4 };
