@@ -45,8 +45,11 @@ import re, sys
 work, same, episodes = sys.argv[1], sys.argv[2], int(sys.argv[3])
 def env(t):
     s = open(f"{work}/run_{t}/env_node_0_summary.yaml").read()
-    lat = dict(re.findall(r"(p50|p90|p99|max): ([0-9.]+)", s))
-    return float(re.search(r"steps_per_s: ([0-9.]+)", s).group(1)), {k: float(v) for k, v in lat.items()}
+    lat = dict(re.findall(r"(p50|p90|p99|max): ([0-9.]+)", re.search(r"decision_latency_us: \{([^}]*)\}", s).group(1)))
+    agent = dict(re.findall(r"(p50|p99): ([0-9.]+)", re.search(r"agent_decide_us: \{([^}]*)\}", s).group(1)))
+    lat = {k: float(v) for k, v in lat.items()}
+    lat["agent_p50"] = float(agent["p50"])
+    return float(re.search(r"steps_per_s: ([0-9.]+)", s).group(1)), lat
 def rss(t):
     s = open(f"{work}/run_{t}/run.yaml").read()
     return re.findall(r"name: (\S+)\n\s+actor: (\S+)\n(?:.*\n)*?\s+peak_rss_kb: (\d+)", s)
@@ -55,10 +58,10 @@ lines = ["## Speed of the DDS service", "",
          f"`bash scripts/measure_service.sh` ({episodes} episodes = {episodes * 100} lockstep steps of the paper's scenario, "
          "model-based short policy, fixed AIRS, every node on this host). Decision latency is measured at the env: "
          "state published -> matching action received.", "",
-         "| transport | steps/s | latency p50 (us) | p90 | p99 | max |", "|---|---|---|---|---|---|"]
+         "| transport | steps/s | latency p50 (us) | p90 | p99 | max | of which in the agent, p50 |", "|---|---|---|---|---|---|---|"]
 for t, name in (("shm", "shared memory"), ("udp", "UDP loopback")):
     sps, lat = env(t)
-    lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} |")
+    lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | {lat['agent_p50']:.1f} |")
 sps, _ = env("shm")
 lines += ["", f"In one process (`airs_inproc`, same loop, same policies, no DDS): {inproc:,.0f} steps/s; over DDS "
           f"(shared memory) {sps:,.0f} steps/s, a ratio of {sps / inproc:.2f}. The DDS run's metrics file is "
