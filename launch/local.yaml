@@ -30,9 +30,12 @@ env_node:
   require_learner: true            # wait for a learner reading the outcomes before starting
 
 short_agent_node:
-  policy: model_based              # how phases and ratios are chosen; the node's own keys are documented with it
+  policy: model_based              # fixed | random | model_based (coherent AIRS phases, optimal ratio for the last measured rate)
+  fixed_ratio: 0.5                 # fixed: every UE's offloading ratio (AIRS phases zero)
 
 long_agent_node:
-  policy: fixed                    # how the AIRS grid position is chosen; the node's own keys are documented with it
+  policy: fixed                    # fixed (initial_position_m) | random (a grid point per long interval) | model_based (low above the UEs)
 
-learner: {}                        # learner settings: left to the learner's defaults (its keys are documented with it)
+learner:
+  replay_capacity: 10000           # steps kept per actor (the paper's replay size)
+  checkpoint_every_episodes: 1     # checkpoint replay and ledger after every N completed episodes (0: only at the end)

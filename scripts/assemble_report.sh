@@ -15,10 +15,10 @@ confidence intervals over Monte-Carlo realisations.
 
 Regenerate the physics figures: `bash scripts/run_physics.sh` (or
 `build/experiments/airs_physics all --out results`). Regenerate the speed
-section: `bash scripts/bench_env.sh`.
+sections: `bash scripts/bench_env.sh` and `bash scripts/measure_service.sh`.
 
 HEAD
-  for f in fig4 fig5 fig6 bench_env; do
+  for f in fig4 fig5 fig6 bench_env service_speed; do
     if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
   done
   if [ -f results/provenance.txt ]; then

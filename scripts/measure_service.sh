@@ -13,9 +13,10 @@ work=$(mktemp -d /tmp/airs_measure.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 export SKIP_DEFAULT_XML=1
 
-write_launch() {  # file, extra node args
+write_launch() {  # file, extra node args, extra scenario keys
   cat > "$1" <<YAML
 scenario_from: $root/launch/paper.yaml
+${3:-}
 launcher:
   domain: 37
   profiles: $root/launch/dds_profiles.xml
@@ -33,7 +34,8 @@ YAML
 
 write_launch "$work/shm.yaml" ""
 write_launch "$work/udp.yaml" "--participant-profile, airs_participant_udp"
-for t in shm udp; do
+write_launch "$work/small.yaml" "" "scenario: {sizes: {ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}"
+for t in shm udp small; do
   echo "measure_service: $t, $episodes episodes"
   ./build/tools/launch/airs_launch "$work/$t.yaml" --run-dir "$work/run_$t" --quiet
 done
@@ -59,7 +61,8 @@ lines = ["## Speed of the DDS service", "",
          "model-based short policy, fixed AIRS, every node on this host). Decision latency is measured at the env: "
          "state published -> matching action received.", "",
          "| transport | steps/s | latency p50 (us) | p90 | p99 | max | of which in the agent, p50 |", "|---|---|---|---|---|---|---|"]
-for t, name in (("shm", "shared memory"), ("udp", "UDP loopback")):
+for t, name in (("shm", "shared memory"), ("udp", "UDP loopback"),
+                ("small", "shared memory, small state (K=2, M=4, N_A=16: 0.6 kB instead of 15 kB)")):
     sps, lat = env(t)
     lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | {lat['agent_p50']:.1f} |")
 sps, _ = env("shm")

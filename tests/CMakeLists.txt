@@ -16,3 +16,6 @@ endfunction()
 
 add_subdirectory(unit)
 add_subdirectory(system)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/learning/CMakeLists.txt)
+  add_subdirectory(learning)
+endif()
