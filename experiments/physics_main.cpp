@@ -491,8 +491,9 @@ void fig6(const Context& ctx) {
      << "Mean sum utility Σ_k U_k (bit/J) over " << ph.realisations
      << " realisations per position with the model-based optimiser at every position (MM phases; per-UE optimal "
         "ratios given the realised rates, i.e. genie-aided on this slot's DIRS configuration). The same fading, DIRS "
-        "and workload draws are used at every position (common random numbers), so differences between positions "
-        "are not sampling noise. Left: the (x, y) plane at z = "
+        "and workload draws are used at every position (common random numbers), so the spread between two "
+        "positions is estimated far more precisely than the per-position intervals suggest (its own interval is in the "
+        "table). Left: the (x, y) plane at z = "
      << planes[0].positions.front().z() << " m; right: the (y, z) plane at x = " << planes[1].positions.front().x()
      << " m. Rows: extra blockage of the UE-AP and UE-DIRS links.\n\n![Fig. 6](fig6.png)\n\n"
      << "| blockage | plane | best position (m) | best utility | worst utility | spread (best/worst - 1) |\n"
