@@ -6,7 +6,11 @@
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 
+#include <cstdio>
+#include <fstream>
+
 #include "airs/dds/validate.hpp"
+#include "airs/env/config.hpp"
 
 namespace airs::dds {
 
@@ -131,5 +135,50 @@ RunControlListener::RunControlListener(Participant& p, std::uint64_t run_id, std
                   case msg::RUN_CHECKPOINT: checkpoints_.fetch_add(1); break;
                 }
               }) {}
+
+const std::vector<std::string> kLaunchSections = {"physics", "env_node", "short_agent_node", "long_agent_node",
+                                                  "learner", "launcher"};
+
+Expected expected_for(const env::Scenario& sc, std::uint64_t run_id) {
+  Expected e;
+  e.run_id = run_id;
+  e.num_ues = static_cast<std::uint32_t>(sc.num_ues());
+  e.ap_antennas = static_cast<std::uint32_t>(sc.ap_antennas());
+  e.airs_elements = static_cast<std::uint32_t>(sc.airs_elements());
+  e.grid_size = sc.config().grid.size();
+  e.short_per_long = sc.config().short_per_long;
+  e.long_per_episode = sc.config().long_per_episode;
+  return e;
+}
+
+void write_summary(const std::string& path, const std::vector<std::pair<std::string, std::string>>& fields,
+                   const RejectCounter& rejects) {
+  std::ofstream f(path);
+  for (const auto& [k, v] : fields) f << k << ": " << v << "\n";
+  f << "rejected: " << rejects.total() << "\nrejected_by_kind: {";
+  for (int k = 1; k < static_cast<int>(Reject::kCount); ++k) {
+    f << (k > 1 ? ", " : "") << reject_name(static_cast<Reject>(k)) << ": " << rejects.of(static_cast<Reject>(k));
+  }
+  f << "}\npeak_rss_kb: " << peak_rss_kb() << "\n";
+}
+
+int node_main(CLI::App& app, int argc, char** argv, const char* node, const std::function<int()>& run) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  install_shutdown_handlers();
+  try {
+    return run();
+  } catch (const env::ConfigError& e) {
+    std::fprintf(stderr, "%s: %s\n", node, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", node, e.what());
+    return 1;
+  }
+}
 
 }  // namespace airs::dds

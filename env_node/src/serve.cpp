@@ -22,8 +22,6 @@ using dds::Channel;
 
 namespace {
 
-const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
-
 struct EnvNodeConfig {
   std::string mode = "lockstep";
   int episodes = 2;
@@ -73,7 +71,7 @@ std::array<double, 3> arr(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
 int run_serve(const ServeOptions& o) {
   const dds::NodeCli& cli = o.cli;
   auto log = dds::make_logger("env_node_" + std::to_string(cli.actor), cli.run_dir);
-  ScenarioConfig sc_cfg = load_scenario_file(cli.config, kSections);
+  ScenarioConfig sc_cfg = load_scenario_file(cli.config, dds::kLaunchSections);
   if (o.seed_set) sc_cfg.seed = o.seed;
   // Each actor sees its own realisations; actor 0 uses the configured seed.
   sc_cfg.seed += 1000003ULL * cli.actor;
@@ -83,14 +81,7 @@ int run_serve(const ServeOptions& o) {
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
   const AirsGrid& grid = sc.config().grid;
 
-  dds::Expected expect;
-  expect.run_id = cli.run_id;
-  expect.num_ues = static_cast<std::uint32_t>(k_ues);
-  expect.ap_antennas = static_cast<std::uint32_t>(m);
-  expect.airs_elements = static_cast<std::uint32_t>(na);
-  expect.grid_size = grid.size();
-  expect.short_per_long = sc.config().short_per_long;
-  expect.long_per_episode = sc.config().long_per_episode;
+  const dds::Expected expect = dds::expected_for(sc, cli.run_id);
 
   dds::NodeCounters counters;
   auto part = dds::make_participant(cli, "env_node_" + std::to_string(cli.actor), dds::partition_of(cli.actor));
@@ -324,16 +315,17 @@ int run_serve(const ServeOptions& o) {
             "samples rejected, peak RSS {} kB",
             cli.actor, steps, wall, steps / wall, pct(0.5), pct(0.99), rejects.total(), dds::peak_rss_kb());
   if (!cli.run_dir.empty()) {
-    std::ofstream f(fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + "_summary.yaml"));
-    f << "actor: " << cli.actor << "\nsteps: " << steps << "\nwall_s: " << wall << "\nsteps_per_s: " << steps / wall
-      << "\ndecision_latency_us: {p50: " << pct(0.5) << ", p90: " << pct(0.9) << ", p99: " << pct(0.99)
-      << ", max: " << pct(1.0) << "}\nagent_decide_us: {p50: " << pct_of(agent_ns, 0.5) << ", p99: " << pct_of(agent_ns, 0.99)
-      << "}\nreceived: " << counters.received.load() << "\nrejected: " << rejects.total()
-      << "\nrejected_by_kind: {";
-    for (int k = 1; k < static_cast<int>(dds::Reject::kCount); ++k) {
-      f << (k > 1 ? ", " : "") << dds::reject_name(static_cast<dds::Reject>(k)) << ": " << rejects.of(static_cast<dds::Reject>(k));
-    }
-    f << "}\npeak_rss_kb: " << dds::peak_rss_kb() << "\n";
+    const auto num = [](double v) { return fmt::format("{}", v); };
+    dds::write_summary((fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + "_summary.yaml")).string(),
+                       {{"actor", std::to_string(cli.actor)},
+                        {"steps", std::to_string(steps)},
+                        {"wall_s", num(wall)},
+                        {"steps_per_s", num(steps / wall)},
+                        {"decision_latency_us", "{p50: " + num(pct(0.5)) + ", p90: " + num(pct(0.9)) + ", p99: " +
+                                                    num(pct(0.99)) + ", max: " + num(pct(1.0)) + "}"},
+                        {"agent_decide_us", "{p50: " + num(pct_of(agent_ns, 0.5)) + ", p99: " + num(pct_of(agent_ns, 0.99)) + "}"},
+                        {"received", std::to_string(counters.received.load())}},
+                       rejects);
   }
   return 0;
 }

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
@@ -22,8 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using airs::dds::Channel;
-
-const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
 
 struct LearnerConfig {
   int replay_capacity = 10000;        // steps per actor (paper: 10 000)
@@ -125,8 +124,9 @@ class Learner {
     }
   }
 
+  // The per-actor YAML list (starting on a new line).
   void write_summary(std::ostream& f) const {
-    f << "actors:\n";
+    f << "\n";
     for (const auto& [actor, r] : replay_) {
       const auto c = ledger_.counts(actor);
       const auto lc = long_ledger_.counts(actor);
@@ -162,7 +162,7 @@ struct Options {
 int run(const Options& o) {
   const airs::dds::NodeCli& cli = o.cli;
   auto log = airs::dds::make_logger("learner", cli.run_dir);
-  const airs::env::Scenario sc(airs::env::load_scenario_file(cli.config, kSections));
+  const airs::env::Scenario sc(airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections));
   const LearnerConfig cfg = parse_config(cli.config);
   Learner learner(sc, cfg, o.actors);
   const fs::path ckpt_dir = cli.run_dir.empty() ? fs::path() : fs::path(cli.run_dir) / "checkpoints";
@@ -176,14 +176,7 @@ int run(const Options& o) {
     log->info("resumed from {} ({} steps)", ckpt, learner.total_steps());
   }
 
-  airs::dds::Expected expect;
-  expect.run_id = cli.run_id;
-  expect.num_ues = static_cast<std::uint32_t>(sc.num_ues());
-  expect.ap_antennas = static_cast<std::uint32_t>(sc.ap_antennas());
-  expect.airs_elements = static_cast<std::uint32_t>(sc.airs_elements());
-  expect.grid_size = sc.config().grid.size();
-  expect.short_per_long = sc.config().short_per_long;
-  expect.long_per_episode = sc.config().long_per_episode;
+  const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
 
   airs::dds::NodeCounters counters;
   auto part = airs::dds::make_participant(cli, "learner", airs::dds::kAllActorsPartition);
@@ -263,15 +256,11 @@ int run(const Options& o) {
   checkpoint();
   counters.state.store(airs::dds::kDone);
   if (!cli.run_dir.empty()) {
-    std::ofstream f(fs::path(cli.run_dir) / "learner_summary.yaml");
     std::lock_guard<std::mutex> lock(mu);
-    learner.write_summary(f);
-    f << "rejected: " << rejects.total() << "\nrejected_by_kind: {";
-    for (int k = 1; k < static_cast<int>(airs::dds::Reject::kCount); ++k) {
-      f << (k > 1 ? ", " : "") << airs::dds::reject_name(static_cast<airs::dds::Reject>(k)) << ": "
-        << rejects.of(static_cast<airs::dds::Reject>(k));
-    }
-    f << "}\npeak_rss_kb: " << airs::dds::peak_rss_kb() << "\n";
+    std::ostringstream actors;
+    learner.write_summary(actors);
+    airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), {{"actors", actors.str()}},
+                             rejects);
   }
   log->info("stopped: {} steps stored, {} samples rejected, peak RSS {} kB", learner.total_steps(), rejects.total(),
             airs::dds::peak_rss_kb());
@@ -286,20 +275,5 @@ int main(int argc, char** argv) {
   airs::dds::add_node_options(app, o.cli, /*with_actor=*/false);
   app.add_option("--actors", o.actors, "Number of env/agent actor pairs feeding this learner")->check(CLI::Range(1, 64));
   app.add_flag("--resume", o.resume, "Continue from <run-dir>/checkpoints/learner.ckpt");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
-  airs::dds::install_shutdown_handlers();
-  try {
-    return run(o);
-  } catch (const airs::env::ConfigError& e) {
-    std::fprintf(stderr, "learner: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "learner: %s\n", e.what());
-    return 1;
-  }
+  return airs::dds::node_main(app, argc, argv, "learner", [&] { return run(o); });
 }

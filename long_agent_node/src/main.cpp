@@ -18,8 +18,6 @@ namespace {
 
 using airs::dds::Channel;
 
-const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
-
 airs::agent::LongPolicyConfig parse_config(const std::string& file, std::uint64_t seed) {
   airs::agent::LongPolicyConfig c;
   c.seed = seed;
@@ -33,20 +31,13 @@ airs::agent::LongPolicyConfig parse_config(const std::string& file, std::uint64_
 
 int run(const airs::dds::NodeCli& cli) {
   auto log = airs::dds::make_logger("long_agent_" + std::to_string(cli.actor), cli.run_dir);
-  airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, kSections);
+  airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;
   const airs::env::Scenario sc(sc_cfg);
   auto policy = airs::agent::make_long_policy(parse_config(cli.config, sc_cfg.seed), sc);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas();
 
-  airs::dds::Expected expect;
-  expect.run_id = cli.run_id;
-  expect.num_ues = static_cast<std::uint32_t>(k_ues);
-  expect.ap_antennas = static_cast<std::uint32_t>(m);
-  expect.airs_elements = static_cast<std::uint32_t>(sc.airs_elements());
-  expect.grid_size = sc.config().grid.size();
-  expect.short_per_long = sc.config().short_per_long;
-  expect.long_per_episode = sc.config().long_per_episode;
+  const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
 
   airs::dds::NodeCounters counters;
   auto part = airs::dds::make_participant(cli, "long_agent_" + std::to_string(cli.actor), airs::dds::partition_of(cli.actor));
@@ -101,14 +92,10 @@ int run(const airs::dds::NodeCli& cli) {
   airs::dds::wait_until([&] { return control.stopped(); }, std::chrono::hours(24 * 365));
   counters.state.store(airs::dds::kDone);
   if (!cli.run_dir.empty()) {
-    std::ofstream f(cli.run_dir + "/long_agent_" + std::to_string(cli.actor) + "_summary.yaml");
-    f << "actor: " << cli.actor << "\npublished: " << seq << "\nreceived: " << counters.received.load()
-      << "\nrejected: " << rejects.total() << "\nrejected_by_kind: {";
-    for (int k = 1; k < static_cast<int>(airs::dds::Reject::kCount); ++k) {
-      f << (k > 1 ? ", " : "") << airs::dds::reject_name(static_cast<airs::dds::Reject>(k)) << ": "
-        << rejects.of(static_cast<airs::dds::Reject>(k));
-    }
-    f << "}\npeak_rss_kb: " << airs::dds::peak_rss_kb() << "\n";
+    airs::dds::write_summary(cli.run_dir + "/long_agent_" + std::to_string(cli.actor) + "_summary.yaml",
+                             {{"actor", std::to_string(cli.actor)}, {"published", std::to_string(seq)},
+                              {"received", std::to_string(counters.received.load())}},
+                             rejects);
   }
   log->info("actor {}: {} placements, {} samples rejected, peak RSS {} kB", cli.actor, seq, rejects.total(),
             airs::dds::peak_rss_kb());
@@ -121,20 +108,5 @@ int main(int argc, char** argv) {
   CLI::App app{"long_agent_node: the AIRS placement controller (a grid position every long interval)"};
   airs::dds::NodeCli cli;
   airs::dds::add_node_options(app, cli);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
-  airs::dds::install_shutdown_handlers();
-  try {
-    return run(cli);
-  } catch (const airs::env::ConfigError& e) {
-    std::fprintf(stderr, "long_agent_node: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "long_agent_node: %s\n", e.what());
-    return 1;
-  }
+  return airs::dds::node_main(app, argc, argv, "long_agent_node", [&] { return run(cli); });
 }

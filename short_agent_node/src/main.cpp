@@ -18,8 +18,6 @@ namespace {
 
 using airs::dds::Channel;
 
-const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
-
 airs::agent::ShortPolicyConfig parse_config(const std::string& file, std::uint64_t seed) {
   airs::agent::ShortPolicyConfig c;
   c.seed = seed;
@@ -42,20 +40,13 @@ Eigen::MatrixXcd complex_of(const Seq& v, Eigen::Index rows, Eigen::Index cols) 
 
 int run(const airs::dds::NodeCli& cli) {
   auto log = airs::dds::make_logger("short_agent_" + std::to_string(cli.actor), cli.run_dir);
-  airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, kSections);
+  airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;  // the same per-actor seed as env_node
   const airs::env::Scenario sc(sc_cfg);
   std::unique_ptr<airs::agent::ShortPolicy> policy = airs::agent::make_short_policy(parse_config(cli.config, sc_cfg.seed), sc);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
 
-  airs::dds::Expected expect;
-  expect.run_id = cli.run_id;
-  expect.num_ues = static_cast<std::uint32_t>(k_ues);
-  expect.ap_antennas = static_cast<std::uint32_t>(m);
-  expect.airs_elements = static_cast<std::uint32_t>(na);
-  expect.grid_size = sc.config().grid.size();
-  expect.short_per_long = sc.config().short_per_long;
-  expect.long_per_episode = sc.config().long_per_episode;
+  const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
 
   airs::dds::NodeCounters counters;
   auto part = airs::dds::make_participant(cli, "short_agent_" + std::to_string(cli.actor), airs::dds::partition_of(cli.actor));
@@ -119,14 +110,10 @@ int run(const airs::dds::NodeCli& cli) {
   airs::dds::wait_until([&] { return control.stopped(); }, std::chrono::hours(24 * 365));
   counters.state.store(airs::dds::kDone);
   if (!cli.run_dir.empty()) {
-    std::ofstream f(cli.run_dir + "/short_agent_" + std::to_string(cli.actor) + "_summary.yaml");
-    f << "actor: " << cli.actor << "\npublished: " << steps << "\nreceived: " << counters.received.load()
-      << "\nrejected: " << rejects.total() << "\nrejected_by_kind: {";
-    for (int k = 1; k < static_cast<int>(airs::dds::Reject::kCount); ++k) {
-      f << (k > 1 ? ", " : "") << airs::dds::reject_name(static_cast<airs::dds::Reject>(k)) << ": "
-        << rejects.of(static_cast<airs::dds::Reject>(k));
-    }
-    f << "}\npeak_rss_kb: " << airs::dds::peak_rss_kb() << "\n";
+    airs::dds::write_summary(cli.run_dir + "/short_agent_" + std::to_string(cli.actor) + "_summary.yaml",
+                             {{"actor", std::to_string(cli.actor)}, {"published", std::to_string(steps)},
+                              {"received", std::to_string(counters.received.load())}},
+                             rejects);
   }
   log->info("actor {}: {} actions, {} samples rejected, peak RSS {} kB", cli.actor, steps, rejects.total(), airs::dds::peak_rss_kb());
   return 0;
@@ -138,20 +125,5 @@ int main(int argc, char** argv) {
   CLI::App app{"short_agent_node: the AP's fast agent (offloading ratios and AIRS phases every short interval)"};
   airs::dds::NodeCli cli;
   airs::dds::add_node_options(app, cli);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
-  airs::dds::install_shutdown_handlers();
-  try {
-    return run(cli);
-  } catch (const airs::env::ConfigError& e) {
-    std::fprintf(stderr, "short_agent_node: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "short_agent_node: %s\n", e.what());
-    return 1;
-  }
+  return airs::dds::node_main(app, argc, argv, "short_agent_node", [&] { return run(cli); });
 }

@@ -19,6 +19,8 @@
 #include <spdlog/spdlog.h>
 
 #include "airs/dds/runtime.hpp"
+#include "airs/dds/validate.hpp"
+#include "airs/env/scenario.hpp"
 #include "airs_mec.h"
 #include "airs_mecPubSubTypes.h"
 
@@ -104,5 +106,22 @@ class RunControlListener {
   std::atomic<std::uint64_t> checkpoints_{0};
   Reader<msg::RunControl, msg::RunControlPubSubType> reader_;
 };
+
+// What every receiver of this run expects of a sample: the run id and the
+// scenario's sizes, grid and clock.
+Expected expected_for(const env::Scenario& sc, std::uint64_t run_id);
+
+// The launch-file sections every node accepts (besides scenario:).
+extern const std::vector<std::string> kLaunchSections;
+
+// Writes <path> as YAML: the given `key: value` lines, the rejection counts
+// by kind and the peak RSS.
+void write_summary(const std::string& path, const std::vector<std::pair<std::string, std::string>>& fields,
+                   const RejectCounter& rejects);
+
+// A node's main(): parses `app` (usage errors exit 2), installs the
+// shutdown handlers and runs `run`; a ConfigError exits 2 and any other
+// exception 1, each with one line naming the node.
+int node_main(CLI::App& app, int argc, char** argv, const char* node, const std::function<int()>& run);
 
 }  // namespace airs::dds
