@@ -162,6 +162,13 @@ void write_summary(const std::string& path, const std::vector<std::pair<std::str
   f << "}\npeak_rss_kb: " << peak_rss_kb() << "\n";
 }
 
+void serve_until_stopped(NodeCounters& counters, const RunControlListener& control, const std::function<bool()>& matched) {
+  wait_until(matched, std::chrono::hours(24));
+  if (!shutdown_requested()) counters.state.store(kReady);
+  wait_until([&] { return control.stopped(); }, std::chrono::hours(24 * 365));
+  counters.state.store(kDone);
+}
+
 int node_main(CLI::App& app, int argc, char** argv, const char* node, const std::function<int()>& run) {
   try {
     app.parse(argc, argv);

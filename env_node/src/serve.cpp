@@ -99,26 +99,14 @@ int run_serve(const ServeOptions& o) {
       *part, Channel::kData, dds::kShortActionTopic, dds::kReliableProfile,
       [&](msg::ShortAction& a, const eprosima::fastdds::dds::SampleInfo&) {
         if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;  // another actor's
-        counters.received.fetch_add(1);
-        const dds::Verdict v = dds::check(a, expect);
-        if (!v.ok()) {
-          rejects.count(v.kind, dds::kShortActionTopic, v.why, log.get());
-          counters.rejected.store(rejects.total());
-          return;
-        }
+        if (!dds::admit(a, expect, nullptr, rejects, counters, dds::kShortActionTopic, log.get())) return;
         short_actions.push(a);
       });
   dds::Reader<msg::LongAction, msg::LongActionPubSubType> r_long(
       *part, Channel::kData, dds::kLongActionTopic, dds::kReliableProfile,
       [&](msg::LongAction& a, const eprosima::fastdds::dds::SampleInfo&) {
         if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;
-        counters.received.fetch_add(1);
-        const dds::Verdict v = dds::check(a, expect);
-        if (!v.ok()) {
-          rejects.count(v.kind, dds::kLongActionTopic, v.why, log.get());
-          counters.rejected.store(rejects.total());
-          return;
-        }
+        if (!dds::admit(a, expect, nullptr, rejects, counters, dds::kLongActionTopic, log.get())) return;
         long_actions.push(a);
       });
 

@@ -222,15 +222,8 @@ int run(const Options& o) {
   airs::dds::Reader<airs::msg::LongOutcome, airs::msg::LongOutcomePubSubType> r_long(
       *part, Channel::kData, airs::dds::kLongOutcomeTopic, airs::dds::kReliableProfile,
       [&](airs::msg::LongOutcome& s, const eprosima::fastdds::dds::SampleInfo&) {
-        counters.received.fetch_add(1);
-        const airs::dds::Verdict v = airs::dds::check(s, expect);
         std::lock_guard<std::mutex> lock(mu);
-        if (!v.ok()) {
-          rejects.count(v.kind, airs::dds::kLongOutcomeTopic, v.why, log.get());
-          counters.rejected.store(rejects.total());
-          return;
-        }
-        learner.ingest(s);
+        if (airs::dds::admit(s, expect, nullptr, rejects, counters, airs::dds::kLongOutcomeTopic, log.get())) learner.ingest(s);
       });
 
   log->info("waiting for {} actor(s)", o.actors);

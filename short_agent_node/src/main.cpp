@@ -66,17 +66,7 @@ int run(const airs::dds::NodeCli& cli) {
       [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
         const std::uint64_t t_in = airs::dds::now_ns();
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
-        counters.received.fetch_add(1);
-        airs::dds::Verdict v = airs::dds::check(s, expect);
-        if (v.ok() && !fresh.accept(s.header().actor_id(), s.header().seq())) {
-          v = {airs::dds::Reject::kStale, "seq " + std::to_string(s.header().seq()) + " is not newer than " +
-                                        std::to_string(fresh.last(s.header().actor_id()))};
-        }
-        if (!v.ok()) {
-          rejects.count(v.kind, airs::dds::kShortStateTopic, v.why, log.get());
-          counters.rejected.store(rejects.total());
-          return;
-        }
+        if (!airs::dds::admit(s, expect, &fresh, rejects, counters, airs::dds::kShortStateTopic, log.get())) return;
         const auto& h = s.header();
         obs.episode = h.episode();
         obs.long_index = h.long_index();
@@ -103,12 +93,10 @@ int run(const airs::dds::NodeCli& cli) {
       });
 
   log->info("actor {}: policy {}, waiting for the environment", cli.actor, policy->name());
-  airs::dds::wait_until([&] { return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1); },
-                  std::chrono::hours(24));
-  if (!airs::dds::shutdown_requested()) counters.state.store(airs::dds::kReady);
-  // Serve until told to stop; the work happens in the listener.
-  airs::dds::wait_until([&] { return control.stopped(); }, std::chrono::hours(24 * 365));
-  counters.state.store(airs::dds::kDone);
+  // The work happens in the listener.
+  airs::dds::serve_until_stopped(counters, control, [&] {
+    return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1);
+  });
   if (!cli.run_dir.empty()) {
     airs::dds::write_summary(cli.run_dir + "/short_agent_" + std::to_string(cli.actor) + "_summary.yaml",
                              {{"actor", std::to_string(cli.actor)}, {"published", std::to_string(steps)},

@@ -107,6 +107,28 @@ class RunControlListener {
   Reader<msg::RunControl, msg::RunControlPubSubType> reader_;
 };
 
+// Counts one received sample and checks it (and, with `fresh`, that its seq
+// is newer than any seen from its actor). A failure is counted by kind and
+// logged once per kind. True if the sample may be used.
+template <typename T>
+bool admit(const T& s, const Expected& e, SeqTracker* fresh, RejectCounter& rejects, NodeCounters& counters,
+           const char* topic, spdlog::logger* log) {
+  counters.received.fetch_add(1);
+  Verdict v = check(s, e);
+  if (v.ok() && fresh != nullptr && !fresh->accept(s.header().actor_id(), s.header().seq())) {
+    v = {Reject::kStale, "seq " + std::to_string(s.header().seq()) + " is not newer than " +
+                             std::to_string(fresh->last(s.header().actor_id()))};
+  }
+  if (v.ok()) return true;
+  rejects.count(v.kind, topic, v.why, log);
+  counters.rejected.store(rejects.total());
+  return false;
+}
+
+// The life of a node that answers samples from its listeners (the agents):
+// "ready" once `matched` holds, then serve until RUN_STOP or a signal, then "done".
+void serve_until_stopped(NodeCounters& counters, const RunControlListener& control, const std::function<bool()>& matched);
+
 // What every receiver of this run expects of a sample: the run id and the
 // scenario's sizes, grid and clock.
 Expected expected_for(const env::Scenario& sc, std::uint64_t run_id);

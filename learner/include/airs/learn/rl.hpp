@@ -154,6 +154,7 @@ class Td3 {
   std::string save() const;
   void load(const std::string& blob);  // throws ModelFormatError; *this unchanged then
   // The actor only (what an agent needs to act; the learner publishes this).
+  // load_policy replaces the actor and keeps everything else.
   std::string save_policy() const;
   void load_policy(const std::string& blob);
 
@@ -291,7 +292,6 @@ class Vae {
   void load_policy(const std::string& blob);
 
  private:
-  friend class Td3Vae;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
