@@ -78,6 +78,7 @@ std::vector<float> to_vector(const Tensor& t) {
 }
 
 double next_draw(const std::function<double()>& f, const char* what) {
+  if (!f) throw std::invalid_argument(std::string(what) + ": no random source");
   const double v = f();
   if (!std::isfinite(v)) throw std::invalid_argument(std::string(what) + ": non-finite noise draw");
   return v;
@@ -427,7 +428,8 @@ void validate(const Td3Config& c) {
 }
 
 std::vector<std::int64_t> td3_shape(const Td3Config& c) {
-  auto s = widths_shape({c.obs_dim, c.num_ratios, c.num_phases, c.twin_critics ? 2 : 1}, c.actor_hidden);
+  auto s = widths_shape({c.obs_dim, c.num_ratios, c.num_phases, c.twin_critics ? 2 : 1, static_cast<int>(c.activation)},
+                        c.actor_hidden);
   return widths_shape(s, c.critic_hidden);
 }
 
@@ -664,7 +666,7 @@ void validate(const DqnConfig& c) {
 }
 
 std::vector<std::int64_t> dqn_shape(const DqnConfig& c) {
-  return widths_shape({c.obs_dim, c.num_actions}, c.hidden);
+  return widths_shape({c.obs_dim, c.num_actions, static_cast<int>(c.activation)}, c.hidden);
 }
 
 }  // namespace

@@ -19,9 +19,9 @@
 // load() of that string reproduces identical actions and updates. Results
 // are bit-identical run to run on CPU for the same config (whose seed fixes
 // the initial weights) and the same inputs, with a fixed LibTorch thread
-// count. Not thread-safe: use each object from one thread at a time;
-// constructing one briefly reseeds LibTorch's global generator (then
-// restores it), so do not construct while another thread draws from it.
+// count. Not thread-safe: use each object from one thread at a time.
+// Constructing or loading one briefly reseeds LibTorch's global generator
+// (then restores it), so do neither while another thread draws from it.
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,4 @@
+# Learning tests of airs::rl (TD3/DDPG, DQN, VAE, TD3-VAE): small problems
+# defined in the test, fixed seeds, each policy must beat a uniform random
+# one by a stated margin. No DDS; about a minute on 2 cores in all.
+airs_add_gtest(learning_rl learning SOURCES test_learning.cpp LIBS airs::rl)
