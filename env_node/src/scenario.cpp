@@ -183,10 +183,14 @@ void begin_interval(const Scenario& sc, State& st) {
     st.scratch_xr.resize(nd, k_ues);
     st.scratch_xi.resize(nd, k_ues);
     for (int k = 0; k < k_ues; ++k) {
+      const double* c = reinterpret_cast<const double*>(st.dirs_coeff.data());
+      const double* u = reinterpret_cast<const double*>(st.ch.h_ud.col(k).data());
+      double* xr = st.scratch_xr.col(k).data();
+      double* xi = st.scratch_xi.col(k).data();
+#pragma omp simd
       for (int i = 0; i < nd; ++i) {
-        const Complex x = st.dirs_coeff[i] * st.ch.h_ud(i, k);
-        st.scratch_xr(i, k) = x.real();
-        st.scratch_xi(i, k) = x.imag();
+        xr[i] = c[2 * i] * u[2 * i] - c[2 * i + 1] * u[2 * i + 1];
+        xi[i] = c[2 * i] * u[2 * i + 1] + c[2 * i + 1] * u[2 * i];
       }
     }
     Rng rng_ds = make_stream(cfg.seed, Stream::kFadingDS, f);
@@ -199,13 +203,35 @@ void begin_interval(const Scenario& sc, State& st) {
     for (int j = 0; j < m; ++j) {
       gen.fill(st.ch.h_ds.col(j).data(), static_cast<std::size_t>(nd), b, sc.los_ds().col(j).data(), a);
       const double* h = reinterpret_cast<const double*>(st.ch.h_ds.col(j).data());
-      for (int k = 0; k < k_ues; ++k) {
+      int k = 0;
+      // Three UEs per pass: each element of the column is loaded once and six
+      // independent sums keep the FMA units busy.
+      for (; k + 3 <= k_ues; k += 3) {
+        const double *xr0 = st.scratch_xr.col(k).data(), *xi0 = st.scratch_xi.col(k).data();
+        const double *xr1 = st.scratch_xr.col(k + 1).data(), *xi1 = st.scratch_xi.col(k + 1).data();
+        const double *xr2 = st.scratch_xr.col(k + 2).data(), *xi2 = st.scratch_xi.col(k + 2).data();
+        double re0 = 0.0, im0 = 0.0, re1 = 0.0, im1 = 0.0, re2 = 0.0, im2 = 0.0;
+#pragma omp simd reduction(+ : re0, im0, re1, im1, re2, im2)
+        for (int i = 0; i < nd; ++i) {
+          const double hr = h[2 * i], hi = h[2 * i + 1];  // conj(h) x
+          re0 += hr * xr0[i] + hi * xi0[i];
+          im0 += hr * xi0[i] - hi * xr0[i];
+          re1 += hr * xr1[i] + hi * xi1[i];
+          im1 += hr * xi1[i] - hi * xr1[i];
+          re2 += hr * xr2[i] + hi * xi2[i];
+          im2 += hr * xi2[i] - hi * xr2[i];
+        }
+        st.jam(j, k) = Complex(re0, im0);
+        st.jam(j, k + 1) = Complex(re1, im1);
+        st.jam(j, k + 2) = Complex(re2, im2);
+      }
+      for (; k < k_ues; ++k) {
         const double* xr = st.scratch_xr.col(k).data();
         const double* xi = st.scratch_xi.col(k).data();
         double re = 0.0, im = 0.0;
 #pragma omp simd reduction(+ : re, im)
         for (int i = 0; i < nd; ++i) {
-          re += h[2 * i] * xr[i] + h[2 * i + 1] * xi[i];  // conj(h) x
+          re += h[2 * i] * xr[i] + h[2 * i + 1] * xi[i];
           im += h[2 * i] * xi[i] - h[2 * i + 1] * xr[i];
         }
         st.jam(j, k) = Complex(re, im);
