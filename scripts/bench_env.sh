@@ -43,6 +43,9 @@ for s in sizes:
     lines.append(f"| {s.replace('/', ', ').replace(':', ' = ')} | {st:.1f} | {1e6 / st:,.0f} | {g:.1f} | "
                  f"{med['ratio/' + s]:.2f} ({min(rs):.2f}-{max(rs):.2f}) | {med['BM_GaussiansStdLib/' + s]:.1f} | "
                  f"{med['BM_ModelBasedAction/' + s]:.1f} |")
+import subprocess
+lines.append("")
+lines.append("Measured on commit " + subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() + ".")
 open("results/bench_env.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 PY

@@ -75,6 +75,9 @@ for name, actor, kb in rss("shm"):
     total += int(kb)
     lines.append(f"| {name}{'' if actor in ('-', 'null', '~') else ' ' + actor} | {int(kb) / 1024:.1f} |")
 lines.append(f"| total | {total / 1024:.1f} |")
+import subprocess
+lines.append("")
+lines.append("Measured on commit " + subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip() + ".")
 open("results/service_speed.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 PY
