@@ -29,11 +29,6 @@ const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_
 // What crosses the wire as float (channel estimates) is rounded the same way here.
 Eigen::MatrixXcd as_sent(const Eigen::MatrixXcd& m) { return m.cast<std::complex<float>>().cast<std::complex<double>>(); }
 
-std::string read_string(const YAML::Node& root, const char* section, const char* key, const std::string& fallback) {
-  const YAML::Node n = root[section];
-  return (n && n[key]) ? n[key].as<std::string>() : fallback;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -52,15 +47,9 @@ int main(int argc, char** argv) {
     const env::Scenario sc(sc_cfg);
     YAML::Node root = YAML::LoadFile(config);
     if (episodes < 0) episodes = (root["env_node"] && root["env_node"]["episodes"]) ? root["env_node"]["episodes"].as<int>() : 2;
-    agent::ShortPolicyConfig spc;
-    spc.kind = read_string(root, "short_agent_node", "policy", "model_based");
-    spc.seed = sc_cfg.seed;
-    if (root["short_agent_node"] && root["short_agent_node"]["fixed_ratio"]) spc.fixed_ratio = root["short_agent_node"]["fixed_ratio"].as<double>();
-    agent::LongPolicyConfig lpc;
-    lpc.kind = read_string(root, "long_agent_node", "policy", "fixed");
-    lpc.seed = sc_cfg.seed;
-    auto short_policy = agent::make_short_policy(spc, sc);
-    auto long_policy = agent::make_long_policy(lpc, sc);
+    // The same readers as the agent nodes, so both loops run the same policies.
+    auto short_policy = agent::make_short_policy(agent::parse_short_policy_config(root["short_agent_node"], sc_cfg.seed), sc);
+    auto long_policy = agent::make_long_policy(agent::parse_long_policy_config(root["long_agent_node"], sc_cfg.seed), sc);
 
     env::RunMetrics metrics;
     if (!run_dir.empty()) metrics.open((fs::path(run_dir) / "metrics").string(), actor);

@@ -54,22 +54,6 @@ struct PhysicsConfig {
   std::vector<double> fig6_blockage_db{0, 20};
 };
 
-std::vector<Vec3> read_positions(YamlReader& r, const std::string& key, std::vector<Vec3> fallback) {
-  const YAML::Node n = r.raw(key);
-  if (!n.IsDefined() || n.IsNull()) return fallback;
-  if (!n.IsSequence() || n.size() == 0) r.fail(key, "expected a list of [x, y, z]");
-  std::vector<Vec3> out;
-  for (std::size_t i = 0; i < n.size(); ++i) {
-    YAML::Node wrap;
-    wrap["p"] = n[i];
-    YamlReader one(wrap, r.key_path(key) + "[" + std::to_string(i) + "]");
-    Vec3 p;
-    one.read("p", p);
-    out.push_back(p);
-  }
-  return out;
-}
-
 PhysicsConfig parse_physics(const std::string& file) {
   PhysicsConfig c;
   YAML::Node root = YAML::LoadFile(file);
@@ -78,7 +62,8 @@ PhysicsConfig parse_physics(const std::string& file) {
   {
     YamlReader f = r.child("fig4");
     f.read("power_w", c.fig4_power_w);
-    c.fig4_aj_positions = read_positions(f, "active_jammer_positions_m", c.fig4_aj_positions);
+    f.read("active_jammer_positions_m", c.fig4_aj_positions);
+    if (c.fig4_aj_positions.empty()) f.fail("active_jammer_positions_m", "expected a list of [x, y, z]");
     f.read("dirs_elements", c.fig4_dirs_elements);
     f.finish();
   }

@@ -180,18 +180,7 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path) {
     s.read("dirs_m", c.dirs_position);
     s.read("ue_area_center_m", c.ue_area_center);
     s.read("ue_area_side_m", c.ue_area_side_m);
-    const YAML::Node ues = s.raw("ue_positions_m");
-    if (ues.IsDefined() && !ues.IsNull()) {
-      if (!ues.IsSequence()) s.fail("ue_positions_m", "expected a list of [x, y, z]");
-      for (std::size_t i = 0; i < ues.size(); ++i) {
-        YAML::Node wrap;
-        wrap["p"] = ues[i];
-        YamlReader one(wrap, s.key_path("ue_positions_m") + "[" + std::to_string(i) + "]");
-        Vec3 p;
-        one.read("p", p);
-        c.ue_positions.push_back(p);
-      }
-    }
+    s.read("ue_positions_m", c.ue_positions);
     s.finish();
   }
   {

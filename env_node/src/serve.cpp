@@ -1,6 +1,5 @@
 #include "serve.hpp"
 
-#include <cinttypes>
 #include <cstdio>
 #include <filesystem>
 #include <algorithm>
@@ -28,7 +27,6 @@ struct EnvNodeConfig {
   double action_timeout_s = 30.0;
   double start_timeout_s = 60.0;
   bool require_learner = true;
-  double spin_wait_us = 0.0;  // spin this long for an action before blocking
 };
 
 EnvNodeConfig parse_env_node(const std::string& file) {
@@ -40,7 +38,6 @@ EnvNodeConfig parse_env_node(const std::string& file) {
   r.read("action_timeout_s", c.action_timeout_s);
   r.read("start_timeout_s", c.start_timeout_s);
   r.read("require_learner", c.require_learner);
-  r.read("spin_wait_us", c.spin_wait_us);
   r.finish();
   if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
   if (c.episodes < 1) r.fail("episodes", "must be >= 1");
@@ -139,7 +136,6 @@ int run_serve(const ServeOptions& o) {
   if (!cli.run_dir.empty()) metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor);
 
   const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
-  const auto spin = std::chrono::microseconds(static_cast<long>(cfg.spin_wait_us));
   State st = sc.initial_state();
   int grid_index = grid.nearest_index(sc.config().airs_initial_position);
   set_airs_position(sc, st, grid.position(grid_index));
@@ -161,7 +157,7 @@ int run_serve(const ServeOptions& o) {
     while (!dds::shutdown_requested() && !control.stopped()) {
       const auto left = deadline - std::chrono::steady_clock::now();
       if (left <= std::chrono::nanoseconds(0)) break;
-      auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)), spin);
+      auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
       if (!a) continue;
       if (a->state_seq() == seq) {
         log->debug("{}: accepted the answer to state {} (sender seq {})", topic, seq, a->header().seq());

@@ -124,6 +124,23 @@ void YamlReader::read(const std::string& key, std::vector<double>& value) {
   value = std::move(out);
 }
 
+void YamlReader::read(const std::string& key, std::vector<Vec3>& value) {
+  known_.insert(key);
+  if (!has(key)) return;
+  const YAML::Node n = node_[key];
+  if (!n.IsSequence()) fail(key, "expected a list of [x, y, z]");
+  std::vector<Vec3> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    YAML::Node wrap;
+    wrap["p"] = n[i];
+    YamlReader one(wrap, key_path(key) + "[" + std::to_string(i) + "]");
+    Vec3 p;
+    one.read("p", p);
+    out.push_back(p);
+  }
+  value = std::move(out);
+}
+
 YamlReader YamlReader::child(const std::string& key) {
   known_.insert(key);
   return YamlReader(node_.IsMap() ? node_[key] : YAML::Node(), key_path(key));

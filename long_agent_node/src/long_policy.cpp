@@ -1,6 +1,7 @@
 #include "airs/agent/long_policy.hpp"
 
 #include "airs/env/random.hpp"
+#include "airs/env/yaml_reader.hpp"
 
 namespace airs::agent {
 
@@ -31,6 +32,16 @@ class RandomPlacement : public LongPolicy {
 };
 
 }  // namespace
+
+LongPolicyConfig parse_long_policy_config(const YAML::Node& section, std::uint64_t default_seed) {
+  LongPolicyConfig c;
+  c.seed = default_seed;
+  env::YamlReader r(section, "long_agent_node");
+  r.read("policy", c.kind);
+  r.read("seed", c.seed);
+  r.finish();
+  return c;
+}
 
 std::unique_ptr<LongPolicy> make_long_policy(const LongPolicyConfig& cfg, const env::Scenario& sc) {
   const env::AirsGrid& g = sc.config().grid;

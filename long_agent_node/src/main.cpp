@@ -18,23 +18,13 @@ namespace {
 
 using airs::dds::Channel;
 
-airs::agent::LongPolicyConfig parse_config(const std::string& file, std::uint64_t seed) {
-  airs::agent::LongPolicyConfig c;
-  c.seed = seed;
-  YAML::Node root = YAML::LoadFile(file);
-  airs::env::YamlReader r(root["long_agent_node"], "long_agent_node");
-  r.read("policy", c.kind);
-  r.read("seed", c.seed);
-  r.finish();
-  return c;
-}
-
 int run(const airs::dds::NodeCli& cli) {
   auto log = airs::dds::make_logger("long_agent_" + std::to_string(cli.actor), cli.run_dir);
   airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;
   const airs::env::Scenario sc(sc_cfg);
-  auto policy = airs::agent::make_long_policy(parse_config(cli.config, sc_cfg.seed), sc);
+  auto policy = airs::agent::make_long_policy(
+      airs::agent::parse_long_policy_config(YAML::LoadFile(cli.config)["long_agent_node"], sc_cfg.seed), sc);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas();
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);

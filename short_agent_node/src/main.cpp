@@ -18,18 +18,6 @@ namespace {
 
 using airs::dds::Channel;
 
-airs::agent::ShortPolicyConfig parse_config(const std::string& file, std::uint64_t seed) {
-  airs::agent::ShortPolicyConfig c;
-  c.seed = seed;
-  YAML::Node root = YAML::LoadFile(file);
-  airs::env::YamlReader r(root["short_agent_node"], "short_agent_node");
-  r.read("policy", c.kind);
-  r.read("fixed_ratio", c.fixed_ratio);
-  r.read("seed", c.seed);
-  r.finish();
-  return c;
-}
-
 template <typename Seq>
 Eigen::MatrixXcd complex_of(const Seq& v, Eigen::Index rows, Eigen::Index cols) {
   Eigen::MatrixXcd m(rows, cols);
@@ -43,7 +31,8 @@ int run(const airs::dds::NodeCli& cli) {
   airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;  // the same per-actor seed as env_node
   const airs::env::Scenario sc(sc_cfg);
-  std::unique_ptr<airs::agent::ShortPolicy> policy = airs::agent::make_short_policy(parse_config(cli.config, sc_cfg.seed), sc);
+  std::unique_ptr<airs::agent::ShortPolicy> policy = airs::agent::make_short_policy(
+      airs::agent::parse_short_policy_config(YAML::LoadFile(cli.config)["short_agent_node"], sc_cfg.seed), sc);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);

@@ -4,6 +4,7 @@
 
 #include "airs/env/offload.hpp"
 #include "airs/env/random.hpp"
+#include "airs/env/yaml_reader.hpp"
 
 namespace airs::agent {
 
@@ -80,6 +81,17 @@ Eigen::VectorXd coherent_phases(const Eigen::MatrixXcd& h_as, const Eigen::Matri
   h_ua.colwise().squaredNorm().maxCoeff(&best);
   for (Eigen::Index n = 0; n < na; ++n) phase[n] = wrap(std::arg(h_as(n, 0)) - std::arg(h_ua(n, best)));
   return phase;
+}
+
+ShortPolicyConfig parse_short_policy_config(const YAML::Node& section, std::uint64_t default_seed) {
+  ShortPolicyConfig c;
+  c.seed = default_seed;
+  env::YamlReader r(section, "short_agent_node");
+  r.read("policy", c.kind);
+  r.read("fixed_ratio", c.fixed_ratio);
+  r.read("seed", c.seed);
+  r.finish();
+  return c;
 }
 
 std::unique_ptr<ShortPolicy> make_short_policy(const ShortPolicyConfig& cfg, const env::Scenario& sc) {

@@ -185,22 +185,13 @@ class BlockingQueue {
     {
       std::lock_guard<std::mutex> lock(mu_);
       q_.push_back(std::move(v));
-      size_.fetch_add(1, std::memory_order_release);
     }
     cv_.notify_one();
   }
   // Waits up to `timeout`; empty optional on timeout.
-  // Spins for up to `spin` first: a thread that blocks is woken tens of
-  // microseconds after the notify, which dominates a lockstep round trip.
-  std::optional<T> pop(std::chrono::nanoseconds timeout, std::chrono::nanoseconds spin = std::chrono::nanoseconds(0)) {
-    if (spin.count() > 0) {
-      const auto until = std::chrono::steady_clock::now() + spin;
-      while (size_.load(std::memory_order_acquire) == 0 && std::chrono::steady_clock::now() < until) {
-      }
-    }
+  std::optional<T> pop(std::chrono::nanoseconds timeout) {
     std::unique_lock<std::mutex> lock(mu_);
     if (!cv_.wait_for(lock, timeout, [this] { return !q_.empty(); })) return std::nullopt;
-    size_.fetch_sub(1, std::memory_order_release);
     T v = std::move(q_.front());
     q_.pop_front();
     return v;
@@ -214,7 +205,6 @@ class BlockingQueue {
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<T> q_;
-  std::atomic<std::size_t> size_{0};
 };
 
 // SIGINT/SIGTERM set a flag that long loops poll.

@@ -35,6 +35,8 @@ class YamlReader {
   void read(const std::string& key, Vec3& value);
   // Accepts a scalar (broadcast later) or a sequence of numbers.
   void read(const std::string& key, std::vector<double>& value);
+  // A (possibly empty) sequence of [x, y, z]; each bad entry is named key[i].
+  void read(const std::string& key, std::vector<Vec3>& value);
 
   // A nested mapping; the child must be finished by the caller.
   YamlReader child(const std::string& key);

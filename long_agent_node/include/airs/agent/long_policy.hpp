@@ -11,6 +11,10 @@
 
 #include "airs/env/scenario.hpp"
 
+namespace YAML {
+class Node;
+}
+
 namespace airs::agent {
 
 struct LongObservation {
@@ -35,6 +39,10 @@ struct LongPolicyConfig {
   std::string kind = "fixed";  // fixed | random | model_based
   std::uint64_t seed = 1;
 };
+
+// Reads the launch file's `long_agent_node:` mapping (policy, seed) strictly;
+// `seed` defaults to `default_seed`. Throws env::ConfigError.
+LongPolicyConfig parse_long_policy_config(const YAML::Node& section, std::uint64_t default_seed);
 
 // fixed: the grid point nearest scenario.airs.initial_position_m.
 // random: a uniform grid point per long interval (stream keyed by the step).

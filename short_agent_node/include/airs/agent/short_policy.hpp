@@ -13,6 +13,10 @@
 
 #include "airs/env/scenario.hpp"
 
+namespace YAML {
+class Node;
+}
+
 namespace airs::agent {
 
 struct ShortObservation {
@@ -44,6 +48,10 @@ struct ShortPolicyConfig {
   double fixed_ratio = 0.5;          // fixed: every UE's ratio (phases zero)
   std::uint64_t seed = 1;            // random: stream seed
 };
+
+// Reads the launch file's `short_agent_node:` mapping (policy, fixed_ratio,
+// seed) strictly; `seed` defaults to `default_seed`. Throws env::ConfigError.
+ShortPolicyConfig parse_short_policy_config(const YAML::Node& section, std::uint64_t default_seed);
 
 // Throws env::ConfigError for an unknown kind or a ratio outside [0, 1].
 std::unique_ptr<ShortPolicy> make_short_policy(const ShortPolicyConfig& cfg, const env::Scenario& sc);
