@@ -199,7 +199,7 @@ std::uint32_t crc32_of(const std::vector<std::uint8_t>& bytes) {
 
 Verdict check(const msg::PolicyWeights& w, const Expected& e) {
   AIRS_CHECK(check_header(w.header(), e));
-  if (w.policy() != "short" && w.policy() != "long") return bad(Reject::kRange, "unknown policy '" + w.policy() + "'");
+  if (w.policy() != "short_actor" && w.policy() != "short_encoder" && w.policy() != "long") return bad(Reject::kRange, "unknown policy '" + w.policy() + "'");
   if (crc32_of(w.blob()) != w.crc32()) return bad(Reject::kRange, "weights checksum mismatch");
   return {};
 }
