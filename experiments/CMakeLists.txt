@@ -10,3 +10,5 @@ if(TARGET airs_short_agent_core AND TARGET airs_long_agent_core)
   target_link_libraries(airs_inproc PRIVATE airs::short_agent_core airs::long_agent_core airs::env_core yaml-cpp CLI11::CLI11)
   airs_set_warnings(airs_inproc)
 endif()
+
+add_subdirectory(sweep)
