@@ -1,5 +1,6 @@
 #include "airs/env/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -135,6 +136,133 @@ Eigen::VectorXd sqrt_gains(const Eigen::VectorXd& loss_db) {
 }
 
 Eigen::VectorXd sqrt_gain(double loss_db) { return Eigen::VectorXd::Constant(1, std::sqrt(db_to_gain(loss_db))); }
+
+// Elements of H per pass of add_conj_product: a block of the three X arrays
+// for three UEs (18 KiB) stays in L1 while every column of H streams past it.
+constexpr Eigen::Index kProductBlock = 256;
+
+// out(j, k) += sum_i conj(h(i, j)) x(i, k) for h (n x m, complex) and x
+// (n x K) given as xr = Re x, xi = Im x and xs = xr + xi. Three real products
+// per complex one (Gauss): with P1 = sum hr xr, P2 = sum hi xi and
+// P3 = sum (hr - hi) xs, the sum is (P1 + P2) + j (P3 - P1 + P2).
+void add_conj_product(const MatrixXc& h, const Eigen::MatrixXd& xr, const Eigen::MatrixXd& xi,
+                      const Eigen::MatrixXd& xs, MatrixXc& out) {
+  const Eigen::Index n = h.rows(), m = h.cols(), k_ues = xr.cols();
+  for (Eigen::Index i0 = 0; i0 < n; i0 += kProductBlock) {
+    const Eigen::Index len = std::min(kProductBlock, n - i0);
+    Eigen::Index k = 0;
+    // Three UEs per pass: each element of h is loaded once for nine sums.
+    for (; k + 3 <= k_ues; k += 3) {
+      const double *r0 = xr.col(k).data() + i0, *q0 = xi.col(k).data() + i0, *s0 = xs.col(k).data() + i0;
+      const double *r1 = xr.col(k + 1).data() + i0, *q1 = xi.col(k + 1).data() + i0, *s1 = xs.col(k + 1).data() + i0;
+      const double *r2 = xr.col(k + 2).data() + i0, *q2 = xi.col(k + 2).data() + i0, *s2 = xs.col(k + 2).data() + i0;
+      for (Eigen::Index j = 0; j < m; ++j) {
+        const double* hp = reinterpret_cast<const double*>(h.col(j).data()) + 2 * i0;
+        double a0 = 0.0, b0 = 0.0, c0 = 0.0, a1 = 0.0, b1 = 0.0, c1 = 0.0, a2 = 0.0, b2 = 0.0, c2 = 0.0;
+#pragma omp simd reduction(+ : a0, b0, c0, a1, b1, c1, a2, b2, c2)
+        for (Eigen::Index i = 0; i < len; ++i) {
+          const double hr = hp[2 * i], hi = hp[2 * i + 1], hd = hr - hi;
+          a0 += hr * r0[i];
+          b0 += hi * q0[i];
+          c0 += hd * s0[i];
+          a1 += hr * r1[i];
+          b1 += hi * q1[i];
+          c1 += hd * s1[i];
+          a2 += hr * r2[i];
+          b2 += hi * q2[i];
+          c2 += hd * s2[i];
+        }
+        out(j, k) += Complex(a0 + b0, c0 - a0 + b0);
+        out(j, k + 1) += Complex(a1 + b1, c1 - a1 + b1);
+        out(j, k + 2) += Complex(a2 + b2, c2 - a2 + b2);
+      }
+    }
+    for (; k < k_ues; ++k) {
+      const double *r0 = xr.col(k).data() + i0, *q0 = xi.col(k).data() + i0, *s0 = xs.col(k).data() + i0;
+      for (Eigen::Index j = 0; j < m; ++j) {
+        const double* hp = reinterpret_cast<const double*>(h.col(j).data()) + 2 * i0;
+        double a0 = 0.0, b0 = 0.0, c0 = 0.0;
+#pragma omp simd reduction(+ : a0, b0, c0)
+        for (Eigen::Index i = 0; i < len; ++i) {
+          const double hr = hp[2 * i], hi = hp[2 * i + 1];
+          a0 += hr * r0[i];
+          b0 += hi * q0[i];
+          c0 += (hr - hi) * s0[i];
+        }
+        out(j, k) += Complex(a0 + b0, c0 - a0 + b0);
+      }
+    }
+  }
+}
+
+// x = diag(c) u in the split form add_conj_product takes; c is interleaved
+// complex (n), u is n x K.
+void scale_rows_split(const Complex* c, const MatrixXc& u, Eigen::MatrixXd& xr, Eigen::MatrixXd& xi,
+                      Eigen::MatrixXd& xs) {
+  const Eigen::Index n = u.rows(), k_ues = u.cols();
+  xr.resize(n, k_ues);
+  xi.resize(n, k_ues);
+  xs.resize(n, k_ues);
+  const double* cp = reinterpret_cast<const double*>(c);
+  for (Eigen::Index k = 0; k < k_ues; ++k) {
+    const double* up = reinterpret_cast<const double*>(u.col(k).data());
+    double* r = xr.col(k).data();
+    double* q = xi.col(k).data();
+    double* sm = xs.col(k).data();
+#pragma omp simd
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double re = cp[2 * i] * up[2 * i] - cp[2 * i + 1] * up[2 * i + 1];
+      const double im = cp[2 * i] * up[2 * i + 1] + cp[2 * i + 1] * up[2 * i];
+      r[i] = re;
+      q[i] = im;
+      sm[i] = re + im;
+    }
+  }
+}
+
+// e^{j theta} for every theta, vectorised: theta = q pi/2 + r with |r| <= pi/4
+// (Cody-Waite with two parts of pi/2, exact enough for |theta| <= 2^20), and
+// the fdlibm kernels for sin r and cos r (error below 1e-16). Larger or
+// non-finite angles go through std::polar.
+void unit_phasors(const Eigen::VectorXd& theta, VectorXc& v) {
+  constexpr double kTwoOverPi = 0.63661977236758134308;
+  constexpr double kPio2Hi = 1.57079632679489655800e+00;  // pi/2 rounded to double
+  constexpr double kPio2Lo = 6.12323399573676603587e-17;  // pi/2 - kPio2Hi
+  constexpr double kMaxReduced = 1048576.0;
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const Eigen::Index n = theta.size();
+  v.resize(n);
+  const double* x = theta.data();
+  double* out = reinterpret_cast<double*>(v.data());
+  int unreduced = 0;
+#pragma omp simd reduction(+ : unreduced)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const bool ok = std::abs(x[i]) <= kMaxReduced;
+    unreduced += ok ? 0 : 1;
+    const double xi = ok ? x[i] : 0.0;
+    const double q = std::nearbyint(xi * kTwoOverPi);
+    const double r = std::fma(-q, kPio2Lo, std::fma(-q, kPio2Hi, xi));
+    const double z = r * r;
+    const double sr = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    const double cr = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    const int quadrant = static_cast<int>(q) & 3;
+    const bool swap = (quadrant & 1) != 0;
+    const double sn = swap ? cr : sr;
+    const double cs = swap ? sr : cr;
+    out[2 * i] = (quadrant == 1 || quadrant == 2) ? -cs : cs;
+    out[2 * i + 1] = (quadrant & 2) != 0 ? -sn : sn;
+  }
+  if (unreduced > 0) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (!(std::abs(x[i]) <= kMaxReduced)) v[i] = std::polar(1.0, x[i]);
+    }
+  }
+}
 
 }  // namespace
 
@@ -286,9 +414,12 @@ void draw_airs_channels(const Scenario& sc, State& st) {
 void effective_channel(const State& st, const Eigen::VectorXd& airs_phase, MatrixXc& g) {
   g = st.ch.h_us;
   if (st.ch.h_ua.rows() == 0) return;
-  VectorXc v(airs_phase.size());
-  for (Eigen::Index n = 0; n < airs_phase.size(); ++n) v[n] = std::polar(1.0, airs_phase[n]);
-  g.noalias() += st.ch.h_as.adjoint() * (v.asDiagonal() * st.ch.h_ua);
+  // Per-thread scratch: the State is shared read-only by callers that search phases.
+  thread_local VectorXc v;
+  thread_local Eigen::MatrixXd xr, xi, xs;
+  unit_phasors(airs_phase, v);
+  scale_rows_split(v.data(), st.ch.h_ua, xr, xi, xs);
+  add_conj_product(st.ch.h_as, xr, xi, xs, g);  // += H_AS^H Theta_A H_UA
 }
 
 void evaluate(const Scenario& sc, const State& st, const ShortAction& action, Outcome& out) {

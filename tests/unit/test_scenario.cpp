@@ -327,6 +327,77 @@ TEST(Evaluate, SmallScenariosMatchIndependentRecomputation) {
   }
 }
 
+// The AIRS phasors e^{j theta} of effective_channel(), one per AP antenna:
+// with H_AS = I, H_UA = 1 and H_US = 0, g_j = e^{j theta_j}. Angles cover
+// every quadrant boundary, large multiples of pi/2 and magnitudes past the
+// range of the fast argument reduction.
+TEST(EffectiveChannel, PhasorsMatchStdPolar) {
+  std::vector<double> theta = {0.0, -0.0, 1e-300, M_PI / 4, M_PI / 2, 3 * M_PI / 4, M_PI, -M_PI / 2, -M_PI,
+                               2 * M_PI, 6.283185307179586, 100.0 * M_PI, -1e3, 12345.678, 1048575.9,
+                               1048576.0, -1048577.0, 3e6, 1e12, -7.5e15};
+  Rng rng = make_stream(77, Stream::kExperiment, 0);
+  for (int i = 0; i < 101; ++i) theta.push_back(rng.uniform(-40.0, 40.0));
+  const int n = static_cast<int>(theta.size());
+  State st;
+  st.ch.h_us = MatrixXc::Zero(n, 1);
+  st.ch.h_as = MatrixXc::Identity(n, n);
+  st.ch.h_ua = MatrixXc::Ones(n, 1);
+  MatrixXc g;
+  effective_channel(st, Eigen::Map<const Eigen::VectorXd>(theta.data(), n), g);
+  ASSERT_EQ(g.rows(), n);
+  for (int j = 0; j < n; ++j) {
+    EXPECT_LT(std::abs(g(j, 0) - std::polar(1.0, theta[j])), 4e-16) << "theta=" << theta[j];
+  }
+}
+
+// Jamming channels and the effective channel against direct sums for sizes
+// that leave remainders everywhere: UEs not a multiple of three, element
+// counts not a multiple of the vector width or of the product block.
+TEST(EffectiveChannel, ProductsMatchDirectSumsForUnevenSizes) {
+  struct Size {
+    int k, m, na, nd;
+  };
+  for (const Size z : {Size{1, 2, 1, 9}, Size{2, 3, 5, 25}, Size{4, 5, 7, 49}, Size{5, 6, 130, 300},
+                       Size{7, 8, 257, 529}}) {
+    ScenarioConfig cfg = small_config(900 + z.k);
+    cfg.num_ues = z.k;
+    cfg.ap_antennas = z.m;
+    cfg.airs_elements = z.na;
+    cfg.dirs_elements = z.nd;
+    cfg.tx_power_w.assign(z.k, 1.0);
+    cfg.f_local_hz.assign(z.k, 4e9);
+    const Scenario sc(cfg);
+    State st = sc.initial_state();
+    begin_interval(sc, st);
+    SCOPED_TRACE(::testing::Message() << "K " << z.k << " M " << z.m << " N_A " << z.na << " N_D " << z.nd);
+    ASSERT_EQ(st.jam.rows(), z.m);
+    ASSERT_EQ(st.jam.cols(), z.k);
+    const ShortAction a = action_for(sc, 0.5, 31);
+    MatrixXc g;
+    effective_channel(st, a.airs_phase, g);
+    for (int k = 0; k < z.k; ++k) {
+      for (int j = 0; j < z.m; ++j) {
+        Complex jam(0.0, 0.0), gain(0.0, 0.0);
+        double jam_scale = 0.0, gain_scale = std::abs(st.ch.h_us(j, k));
+        for (int i = 0; i < z.nd; ++i) {
+          const Complex t = std::conj(st.ch.h_ds(i, j)) * st.dirs_coeff[i] * st.ch.h_ud(i, k);
+          jam += t;
+          jam_scale += std::abs(t);
+        }
+        for (int n = 0; n < z.na; ++n) {
+          const Complex t = std::conj(st.ch.h_as(n, j)) * std::polar(1.0, a.airs_phase[n]) * st.ch.h_ua(n, k);
+          gain += t;
+          gain_scale += std::abs(t);
+        }
+        gain += st.ch.h_us(j, k);
+        // Rounding is bounded by the sum of the magnitudes of the terms.
+        EXPECT_LT(std::abs(st.jam(j, k) - jam), 1e-13 * jam_scale) << "j=" << j << " k=" << k;
+        EXPECT_LT(std::abs(g(j, k) - gain), 1e-13 * gain_scale) << "j=" << j << " k=" << k;
+      }
+    }
+  }
+}
+
 TEST(Evaluate, WhGIsIdentityAfterEvaluate) {
   const Scenario sc(ScenarioConfig{});
   State st = sc.initial_state();
