@@ -17,3 +17,10 @@ airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_cor
 foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
 endforeach()
+
+# The experiment sweep's core (plan expansion, skip and resume, statistics over
+# seeds): no process is started.
+if(TARGET airs_sweep_core)
+  airs_add_gtest(unit_sweep unit SOURCES test_sweep.cpp LIBS airs::sweep_core airs::launch_core yaml-cpp)
+  target_compile_definitions(unit_sweep PRIVATE ${AIRS_UNIT_DEFS})
+endif()
