@@ -1,0 +1,21 @@
+# System test of airs_sweep: the miniature plan mini_plan.yaml end to end on
+# the real nodes (run, aggregate, skip everything on a rerun, rerun one run
+# whose run.yaml is gone, Ctrl-C). sweep_test.py needs only the Python
+# standard library; DDS domains 171-174.
+if(NOT TARGET airs_sweep OR NOT TARGET airs_launch OR NOT TARGET env_node OR NOT TARGET short_agent_node
+   OR NOT TARGET long_agent_node OR NOT TARGET learner)
+  return()
+endif()
+
+find_program(AIRS_SWEEP_TEST_PYTHON NAMES python3 PATHS /usr/bin /usr/local/bin NO_DEFAULT_PATH)
+if(NOT AIRS_SWEEP_TEST_PYTHON)
+  message(WARNING "No python3: the sweep system test is not registered")
+  return()
+endif()
+
+add_test(NAME system.sweep.mini
+         COMMAND ${AIRS_SWEEP_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py
+                 --sweep $<TARGET_FILE:airs_sweep> --plan ${CMAKE_CURRENT_SOURCE_DIR}/mini_plan.yaml
+                 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mini --domain 171)
+set_tests_properties(system.sweep.mini PROPERTIES LABELS system TIMEOUT 240
+                     ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
