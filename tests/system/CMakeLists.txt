@@ -11,6 +11,7 @@ airs_set_warnings(rogue_publisher)
 # The launcher's own tests (standard-library Python only).
 add_subdirectory(launch)
 add_subdirectory(sweep)   # airs_sweep: a miniature plan end to end
+add_subdirectory(record)  # airs_record, airs_replay, airs_monitor against the real nodes
 
 # The checker needs numpy.  The first python3 on PATH may lack it (a pyenv
 # shim, a venv), so try FindPython's interpreter and then the system one, and

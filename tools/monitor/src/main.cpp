@@ -280,6 +280,19 @@ const airs::ops::TopicSpec& topic_of(const Options& o) {
 
 int main(int argc, char** argv) {
   CLI::App app{"airs_monitor: topics, samples and rates of a running AIRS DDS service"};
+  app.footer(R"(
+EXAMPLES
+  airs_monitor list --domain 7 --profiles launch/dds_profiles.xml
+  airs_monitor echo airs/step_outcome --count 3 --domain 7      one JSON object per sample
+  airs_monitor echo heartbeat --partition actor_0 --full         the airs/ prefix may be left out
+  airs_monitor hz short_state --window 500 --json                rate (Hz) and latency (us) once a second
+
+  Data topics are read in the partition actor_* (every actor) unless --partition says otherwise.
+  hz's latency is this host's steady clock at receipt minus header.stamp_ns: same host only.
+
+EXIT STATUS
+  0 done (--count reached, --duration over, or Ctrl-C); 1 DDS error; 2 bad command line or topic.
+)");
   app.require_subcommand(1);
   Options o;
   CLI::App* list = app.add_subcommand("list", "Topics seen by discovery, with their type, publishers and subscribers");
