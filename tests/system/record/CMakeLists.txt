@@ -2,6 +2,12 @@
 # nodes of launch/local.yaml, through the launcher (record_test.py: Python
 # standard library and its sqlite3 module only). Each case has its own DDS
 # domain; they run serially, like the service tests, on a small machine.
+# The recording file on its own (no DDS): a unit test.
+if(TARGET airs_bag)
+  find_package(SQLite3 REQUIRED)
+  airs_add_gtest(airs_bag_test unit SOURCES bag_test.cpp LIBS airs::bag SQLite::SQLite3)
+endif()
+
 set(_airs_record_targets airs_record airs_replay airs_monitor airs_launch env_node short_agent_node long_agent_node learner)
 foreach(_t IN LISTS _airs_record_targets)
   if(NOT TARGET ${_t})
