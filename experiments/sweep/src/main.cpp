@@ -9,8 +9,10 @@
 // --jobs launchers going, each on its own DDS domain. Progress is one line
 // every few seconds; Ctrl-C sends SIGINT to every launcher (each stops its
 // nodes) and leaves the finished runs as they are.
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,6 +21,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -126,8 +129,12 @@ class Sweep {
     if (cli_.dry_run) return dry_run();
     try {
       fs::create_directories(out_);
+      lock_out_dir();
       write_file_atomically(out_ / "plan.yaml", expanded_plan_yaml(plan_));
       write_status("running");
+    } catch (const airs::env::ConfigError& e) {
+      log_->error("{}", e.what());
+      return kExitUsage;
     } catch (const std::exception& e) {
       log_->error("{}", e.what());
       return kExitFailed;
@@ -163,6 +170,16 @@ class Sweep {
       } catch (const YAML::Exception& e) {
         throw airs::env::ConfigError("run " + r.rel_dir.string() + ": " + e.what());
       }
+    }
+  }
+
+  // One airs_sweep per directory: another one would clean this one's runs.
+  void lock_out_dir() {
+    const fs::path lock = out_ / ".airs_sweep.lock";
+    lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0) throw std::runtime_error("cannot open " + lock.string() + ": " + std::strerror(errno));
+    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+      throw airs::env::ConfigError("--out: another airs_sweep is running on " + out_.string() + " (" + lock.string() + " is locked)");
     }
   }
 
@@ -260,11 +277,16 @@ class Sweep {
       return;
     }
     rec.status = RunStatus::kFailed;
-    std::string last;
-    for (const auto& line : airs::launch::tail_lines(out_ / r.rel_log(), 20)) {
-      if (line.find("failed") != std::string::npos || line.find("error") != std::string::npos) last = line;
+    // The launcher's one-line verdict ("airs_launch: <node> failed: ...") and
+    // the last line it quotes from that node's log, else its last error.
+    std::string verdict, quoted, error;
+    for (const auto& line : airs::launch::tail_lines(out_ / r.rel_log(), 30)) {
+      if (line.rfind("airs_launch: ", 0) == 0) verdict = line.substr(13);
+      if (line.rfind("  | ", 0) == 0) quoted = line.substr(4);
+      if (line.find("[error]") != std::string::npos) error = line;
     }
-    rec.note = a.child.status.describe() + (a.child.status.ok() ? " but " + x.why : "") + (last.empty() ? "" : ": " + last);
+    std::string why = verdict.empty() ? error : verdict + (quoted.empty() ? "" : " | " + quoted);
+    rec.note = a.child.status.describe() + (a.child.status.ok() ? " but " + x.why : "") + (why.empty() ? "" : ": " + why);
     log_->error("FAILED {} ({}); see {}", r.rel_dir.string(), rec.note, (out_ / r.rel_log()).string());
   }
 
@@ -379,6 +401,7 @@ class Sweep {
   std::vector<double> finished_s_;
   std::vector<Active> active_;
   bool stopping_ = false;
+  int lock_fd_ = -1;  // held (flock) until exit
   Clock::time_point t_start_;
 };
 

@@ -413,8 +413,9 @@ ExpandedPlan expand(const Plan& plan, const std::string& profile) {
           }
         }
         run.rel_dir = rel / ("seed" + std::to_string(seed));
-        run.launch_yaml = "# Derived by airs_sweep from " + p.file.string() + (profile.empty() ? "" : " (profile " + profile + ")") +
-                          "\n# run " + run.rel_dir.string() + "; a launch file for airs_launch.\n" + emit(launch);
+        // The header names no plan file: a renamed plan with the same content keeps its runs.
+        run.launch_yaml = "# Derived by airs_sweep for run " + run.rel_dir.string() + "; a launch file for airs_launch.\n" +
+                          emit(launch);
         x.runs.push_back(std::move(run));
       }
     }
