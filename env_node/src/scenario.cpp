@@ -137,85 +137,79 @@ Eigen::VectorXd sqrt_gains(const Eigen::VectorXd& loss_db) {
 
 Eigen::VectorXd sqrt_gain(double loss_db) { return Eigen::VectorXd::Constant(1, std::sqrt(db_to_gain(loss_db))); }
 
-// Elements of H per pass of add_conj_product: a block of the three X arrays
-// for three UEs (18 KiB) stays in L1 while every column of H streams past it.
+// Elements per pass of add_conj_product: the split block of diag(c) u for
+// three UEs (18 KiB) stays in L1 while every column of h streams past it.
 constexpr Eigen::Index kProductBlock = 256;
 
-// out(j, k) += sum_i conj(h(i, j)) x(i, k) for h (n x m, complex) and x
-// (n x K) given as xr = Re x, xi = Im x and xs = xr + xi. Three real products
-// per complex one (Gauss): with P1 = sum hr xr, P2 = sum hi xi and
-// P3 = sum (hr - hi) xs, the sum is (P1 + P2) + j (P3 - P1 + P2).
-void add_conj_product(const MatrixXc& h, const Eigen::MatrixXd& xr, const Eigen::MatrixXd& xi,
-                      const Eigen::MatrixXd& xs, MatrixXc& out) {
-  const Eigen::Index n = h.rows(), m = h.cols(), k_ues = xr.cols();
+// out(j, k) += sum_i conj(h(i, j)) c_i u(i, k), i.e. out += h^H diag(c) u,
+// for h n x m, c n, u n x K. x = diag(c) u is formed block by block in split
+// form and each complex product takes three real ones (Gauss): with
+// P1 = sum hr xr, P2 = sum hi xi and P3 = sum (hr - hi)(xr + xi), the sum is
+// (P1 + P2) + j (P3 - P1 + P2).
+void add_conj_product(const MatrixXc& h, const Complex* c, const MatrixXc& u, MatrixXc& out) {
+  const Eigen::Index n = h.rows(), m = h.cols(), k_ues = u.cols();
+  alignas(64) double xr[3][kProductBlock];
+  alignas(64) double xi[3][kProductBlock];
+  alignas(64) double xs[3][kProductBlock];
+  const double* cp = reinterpret_cast<const double*>(c);
   for (Eigen::Index i0 = 0; i0 < n; i0 += kProductBlock) {
     const Eigen::Index len = std::min(kProductBlock, n - i0);
-    Eigen::Index k = 0;
-    // Three UEs per pass: each element of h is loaded once for nine sums.
-    for (; k + 3 <= k_ues; k += 3) {
-      const double *r0 = xr.col(k).data() + i0, *q0 = xi.col(k).data() + i0, *s0 = xs.col(k).data() + i0;
-      const double *r1 = xr.col(k + 1).data() + i0, *q1 = xi.col(k + 1).data() + i0, *s1 = xs.col(k + 1).data() + i0;
-      const double *r2 = xr.col(k + 2).data() + i0, *q2 = xi.col(k + 2).data() + i0, *s2 = xs.col(k + 2).data() + i0;
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const double* hp = reinterpret_cast<const double*>(h.col(j).data()) + 2 * i0;
-        double a0 = 0.0, b0 = 0.0, c0 = 0.0, a1 = 0.0, b1 = 0.0, c1 = 0.0, a2 = 0.0, b2 = 0.0, c2 = 0.0;
-#pragma omp simd reduction(+ : a0, b0, c0, a1, b1, c1, a2, b2, c2)
-        for (Eigen::Index i = 0; i < len; ++i) {
-          const double hr = hp[2 * i], hi = hp[2 * i + 1], hd = hr - hi;
-          a0 += hr * r0[i];
-          b0 += hi * q0[i];
-          c0 += hd * s0[i];
-          a1 += hr * r1[i];
-          b1 += hi * q1[i];
-          c1 += hd * s1[i];
-          a2 += hr * r2[i];
-          b2 += hi * q2[i];
-          c2 += hd * s2[i];
-        }
-        out(j, k) += Complex(a0 + b0, c0 - a0 + b0);
-        out(j, k + 1) += Complex(a1 + b1, c1 - a1 + b1);
-        out(j, k + 2) += Complex(a2 + b2, c2 - a2 + b2);
-      }
-    }
-    for (; k < k_ues; ++k) {
-      const double *r0 = xr.col(k).data() + i0, *q0 = xi.col(k).data() + i0, *s0 = xs.col(k).data() + i0;
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const double* hp = reinterpret_cast<const double*>(h.col(j).data()) + 2 * i0;
-        double a0 = 0.0, b0 = 0.0, c0 = 0.0;
-#pragma omp simd reduction(+ : a0, b0, c0)
-        for (Eigen::Index i = 0; i < len; ++i) {
-          const double hr = hp[2 * i], hi = hp[2 * i + 1];
-          a0 += hr * r0[i];
-          b0 += hi * q0[i];
-          c0 += (hr - hi) * s0[i];
-        }
-        out(j, k) += Complex(a0 + b0, c0 - a0 + b0);
-      }
-    }
-  }
-}
-
-// x = diag(c) u in the split form add_conj_product takes; c is interleaved
-// complex (n), u is n x K.
-void scale_rows_split(const Complex* c, const MatrixXc& u, Eigen::MatrixXd& xr, Eigen::MatrixXd& xi,
-                      Eigen::MatrixXd& xs) {
-  const Eigen::Index n = u.rows(), k_ues = u.cols();
-  xr.resize(n, k_ues);
-  xi.resize(n, k_ues);
-  xs.resize(n, k_ues);
-  const double* cp = reinterpret_cast<const double*>(c);
-  for (Eigen::Index k = 0; k < k_ues; ++k) {
-    const double* up = reinterpret_cast<const double*>(u.col(k).data());
-    double* r = xr.col(k).data();
-    double* q = xi.col(k).data();
-    double* sm = xs.col(k).data();
+    const double* cb = cp + 2 * i0;
+    for (Eigen::Index k = 0; k < k_ues; k += 3) {
+      const int nu = static_cast<int>(std::min<Eigen::Index>(3, k_ues - k));
+      for (int t = 0; t < nu; ++t) {
+        const double* ub = reinterpret_cast<const double*>(u.col(k + t).data()) + 2 * i0;
+        double *r = xr[t], *q = xi[t], *sm = xs[t];
 #pragma omp simd
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double re = cp[2 * i] * up[2 * i] - cp[2 * i + 1] * up[2 * i + 1];
-      const double im = cp[2 * i] * up[2 * i + 1] + cp[2 * i + 1] * up[2 * i];
-      r[i] = re;
-      q[i] = im;
-      sm[i] = re + im;
+        for (Eigen::Index i = 0; i < len; ++i) {
+          const double re = cb[2 * i] * ub[2 * i] - cb[2 * i + 1] * ub[2 * i + 1];
+          const double im = cb[2 * i] * ub[2 * i + 1] + cb[2 * i + 1] * ub[2 * i];
+          r[i] = re;
+          q[i] = im;
+          sm[i] = re + im;
+        }
+      }
+      if (nu == 3) {
+        // Three UEs per pass: each element of h is loaded once for nine sums.
+        const double *r0 = xr[0], *q0 = xi[0], *s0 = xs[0], *r1 = xr[1], *q1 = xi[1], *s1 = xs[1];
+        const double *r2 = xr[2], *q2 = xi[2], *s2 = xs[2];
+        for (Eigen::Index j = 0; j < m; ++j) {
+          const double* hp = reinterpret_cast<const double*>(h.col(j).data()) + 2 * i0;
+          double a0 = 0.0, b0 = 0.0, c0 = 0.0, a1 = 0.0, b1 = 0.0, c1 = 0.0, a2 = 0.0, b2 = 0.0, c2 = 0.0;
+#pragma omp simd reduction(+ : a0, b0, c0, a1, b1, c1, a2, b2, c2)
+          for (Eigen::Index i = 0; i < len; ++i) {
+            const double hr = hp[2 * i], hi = hp[2 * i + 1], hd = hr - hi;
+            a0 += hr * r0[i];
+            b0 += hi * q0[i];
+            c0 += hd * s0[i];
+            a1 += hr * r1[i];
+            b1 += hi * q1[i];
+            c1 += hd * s1[i];
+            a2 += hr * r2[i];
+            b2 += hi * q2[i];
+            c2 += hd * s2[i];
+          }
+          out(j, k) += Complex(a0 + b0, c0 - a0 + b0);
+          out(j, k + 1) += Complex(a1 + b1, c1 - a1 + b1);
+          out(j, k + 2) += Complex(a2 + b2, c2 - a2 + b2);
+        }
+        continue;
+      }
+      for (int t = 0; t < nu; ++t) {
+        const double *r0 = xr[t], *q0 = xi[t], *s0 = xs[t];
+        for (Eigen::Index j = 0; j < m; ++j) {
+          const double* hp = reinterpret_cast<const double*>(h.col(j).data()) + 2 * i0;
+          double a0 = 0.0, b0 = 0.0, c0 = 0.0;
+#pragma omp simd reduction(+ : a0, b0, c0)
+          for (Eigen::Index i = 0; i < len; ++i) {
+            const double hr = hp[2 * i], hi = hp[2 * i + 1];
+            a0 += hr * r0[i];
+            b0 += hi * q0[i];
+            c0 += (hr - hi) * s0[i];
+          }
+          out(j, k + t) += Complex(a0 + b0, c0 - a0 + b0);
+        }
+      }
     }
   }
 }
@@ -294,77 +288,48 @@ void begin_interval(const Scenario& sc, State& st) {
     const auto n_states = static_cast<std::uint64_t>(cfg.dirs_states.size());
     st.dirs_state.resize(nd);
     st.dirs_coeff.resize(nd);
+    const VectorXc& coeff_of_state = sc.dirs_coefficients();
     if (n_states == 2) {
+      // Bit b of draw w is element 64 w + b. The coefficient is a select, not
+      // a branch: the states are coin flips.
+      const double c0r = coeff_of_state[0].real(), c0i = coeff_of_state[0].imag();
+      const double c1r = coeff_of_state[1].real(), c1i = coeff_of_state[1].imag();
       for (int base = 0; base < nd; base += 64) {
-        std::uint64_t bits = rng.next();
-        for (int i = base; i < std::min(nd, base + 64); ++i, bits >>= 1) st.dirs_state[i] = static_cast<int>(bits & 1U);
+        const std::uint64_t bits = rng.next();
+        int* state = st.dirs_state.data() + base;
+        for (int half = 0; half < 2 && base + 32 * half < nd; ++half) {
+          const auto word = static_cast<std::uint32_t>(bits >> (32 * half));
+          const int len = std::min(32, nd - base - 32 * half);
+          int* out = state + 32 * half;
+#pragma omp simd
+          for (int b = 0; b < len; ++b) out[b] = static_cast<int>((word >> b) & 1U);
+        }
+      }
+      const int* state = st.dirs_state.data();
+      double* coeff = reinterpret_cast<double*>(st.dirs_coeff.data());
+#pragma omp simd
+      for (int i = 0; i < nd; ++i) {
+        const bool one = state[i] != 0;
+        coeff[2 * i] = one ? c1r : c0r;
+        coeff[2 * i + 1] = one ? c1i : c0i;
       }
     } else {
       for (int i = 0; i < nd; ++i) st.dirs_state[i] = static_cast<int>(rng.below(n_states));
+      for (int i = 0; i < nd; ++i) st.dirs_coeff[i] = coeff_of_state[st.dirs_state[i]];
     }
-    const VectorXc& coeff_of_state = sc.dirs_coefficients();
-    for (int i = 0; i < nd; ++i) st.dirs_coeff[i] = coeff_of_state[st.dirs_state[i]];
 
-    // H_DS column by column, each folded into h_D,k = H_DS^H Theta_D H_UD[:, k]
-    // while it is still in cache: jam(j, k) = H_DS[:, j]^H (Theta_D H_UD[:, k]).
-    // Theta_D H_UD in split real/imaginary form for the vectorised dot products.
-    st.scratch_xr.resize(nd, k_ues);
-    st.scratch_xi.resize(nd, k_ues);
-    for (int k = 0; k < k_ues; ++k) {
-      const double* c = reinterpret_cast<const double*>(st.dirs_coeff.data());
-      const double* u = reinterpret_cast<const double*>(st.ch.h_ud.col(k).data());
-      double* xr = st.scratch_xr.col(k).data();
-      double* xi = st.scratch_xi.col(k).data();
-#pragma omp simd
-      for (int i = 0; i < nd; ++i) {
-        xr[i] = c[2 * i] * u[2 * i] - c[2 * i + 1] * u[2 * i + 1];
-        xi[i] = c[2 * i] * u[2 * i + 1] + c[2 * i + 1] * u[2 * i];
-      }
-    }
+    // h_D,k = H_DS^H Theta_D H_UD[:, k], once all of H_DS is drawn.
     Rng rng_ds = make_stream(cfg.seed, Stream::kFadingDS, f);
     NormalGenerator gen(rng_ds);
     const double g = std::sqrt(db_to_gain(sc.path_loss_ds_db()));
     const double a = g * std::sqrt(cfg.rician_k_ds / (cfg.rician_k_ds + 1.0));
     const double b = g * std::sqrt(1.0 / (cfg.rician_k_ds + 1.0));
     st.ch.h_ds.resize(nd, m);
-    st.jam.resize(m, k_ues);
     for (int j = 0; j < m; ++j) {
       gen.fill(st.ch.h_ds.col(j).data(), static_cast<std::size_t>(nd), b, sc.los_ds().col(j).data(), a);
-      const double* h = reinterpret_cast<const double*>(st.ch.h_ds.col(j).data());
-      int k = 0;
-      // Three UEs per pass: each element of the column is loaded once and six
-      // independent sums keep the FMA units busy.
-      for (; k + 3 <= k_ues; k += 3) {
-        const double *xr0 = st.scratch_xr.col(k).data(), *xi0 = st.scratch_xi.col(k).data();
-        const double *xr1 = st.scratch_xr.col(k + 1).data(), *xi1 = st.scratch_xi.col(k + 1).data();
-        const double *xr2 = st.scratch_xr.col(k + 2).data(), *xi2 = st.scratch_xi.col(k + 2).data();
-        double re0 = 0.0, im0 = 0.0, re1 = 0.0, im1 = 0.0, re2 = 0.0, im2 = 0.0;
-#pragma omp simd reduction(+ : re0, im0, re1, im1, re2, im2)
-        for (int i = 0; i < nd; ++i) {
-          const double hr = h[2 * i], hi = h[2 * i + 1];  // conj(h) x
-          re0 += hr * xr0[i] + hi * xi0[i];
-          im0 += hr * xi0[i] - hi * xr0[i];
-          re1 += hr * xr1[i] + hi * xi1[i];
-          im1 += hr * xi1[i] - hi * xr1[i];
-          re2 += hr * xr2[i] + hi * xi2[i];
-          im2 += hr * xi2[i] - hi * xr2[i];
-        }
-        st.jam(j, k) = Complex(re0, im0);
-        st.jam(j, k + 1) = Complex(re1, im1);
-        st.jam(j, k + 2) = Complex(re2, im2);
-      }
-      for (; k < k_ues; ++k) {
-        const double* xr = st.scratch_xr.col(k).data();
-        const double* xi = st.scratch_xi.col(k).data();
-        double re = 0.0, im = 0.0;
-#pragma omp simd reduction(+ : re, im)
-        for (int i = 0; i < nd; ++i) {
-          re += h[2 * i] * xr[i] + h[2 * i + 1] * xi[i];
-          im += h[2 * i] * xi[i] - h[2 * i + 1] * xr[i];
-        }
-        st.jam(j, k) = Complex(re, im);
-      }
     }
+    st.jam.setZero(m, k_ues);
+    add_conj_product(st.ch.h_ds, st.dirs_coeff.data(), st.ch.h_ud, st.jam);
   } else {
     st.ch.h_ud.resize(0, k_ues);
     st.ch.h_ds.resize(0, m);
@@ -414,12 +379,9 @@ void draw_airs_channels(const Scenario& sc, State& st) {
 void effective_channel(const State& st, const Eigen::VectorXd& airs_phase, MatrixXc& g) {
   g = st.ch.h_us;
   if (st.ch.h_ua.rows() == 0) return;
-  // Per-thread scratch: the State is shared read-only by callers that search phases.
-  thread_local VectorXc v;
-  thread_local Eigen::MatrixXd xr, xi, xs;
+  thread_local VectorXc v;  // per thread: callers may share one State read-only
   unit_phasors(airs_phase, v);
-  scale_rows_split(v.data(), st.ch.h_ua, xr, xi, xs);
-  add_conj_product(st.ch.h_as, xr, xi, xs, g);  // += H_AS^H Theta_A H_UA
+  add_conj_product(st.ch.h_as, v.data(), st.ch.h_ua, g);  // += H_AS^H Theta_A H_UA
 }
 
 void evaluate(const Scenario& sc, const State& st, const ShortAction& action, Outcome& out) {

@@ -65,7 +65,6 @@ struct State {
   MatrixXc jam;                    // M x K, column k = h_D,k = H_DS^H Theta_D H_UD[:,k]
   Eigen::VectorXd workload_bits;   // K, L_k of this interval
   Eigen::VectorXd prev_rate_bps;   // K, R_k of the previous interval (0 at start)
-  Eigen::MatrixXd scratch_xr, scratch_xi;  // N_D x K, Theta_D H_UD of this slot (real, imaginary)
 };
 
 struct ShortAction {
