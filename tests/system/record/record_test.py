@@ -56,12 +56,20 @@ def contract_version(source):
     return int(re.search(r"AIRS_CONTRACT_VERSION\s*=\s*(\d+)", text).group(1))
 
 
-def write_launch(args, name, recorder_args=None, learner=None):
+# The model-based agents: a learner that only stores (no training), whatever local.yaml's agents are.
+NOT_LEARNED = {"short_agent_node": {"policy": "model_based"}, "long_agent_node": {"policy": "fixed"}}
+
+
+def write_launch(args, name, recorder_args=None, sections=None):
     """launch/local.yaml with an absolute scenario_from and, optionally, airs_record as a node
-    and other values of learner: keys."""
+    and other values for some keys of its node sections ({section: {key: value}})."""
     text = open(os.path.join(args.source, "launch", "local.yaml")).read()
-    for key, value in (learner or {}).items():
-        text = re.sub(rf"(?m)^(learner:\n(?:[ #].*\n)*?  {key}:)\s*\S+", rf"\g<1> {value}", text)
+    for section, values in (sections or {}).items():
+        for key, value in values.items():
+            text, n = re.subn(rf"(?m)^({section}:\n(?:(?:[ #].*)?\n)*?  {key}:)[ \t]*[^ \t\n#]+",
+                              rf"\g<1> {value}", text)
+            if n != 1:
+                fail(f"launch/local.yaml has no {section}.{key} to set")
     paper = os.path.join(args.source, "launch", "paper.yaml")
     text, n = re.subn(r"(?m)^scenario_from:\s*\S+", "scenario_from: " + paper, text)
     if n != 1:
@@ -385,17 +393,10 @@ class Reader:
         return n, bytes(v)
 
 
-def read_checkpoint(path):
-    """learner/src/replay.cpp: magic, u64 n, payload, crc32; the payload starts with the step ledger,
-    the long ledger and the per-actor replay buffers (anything after them is not compared)."""
-    b = open(path, "rb").read()
-    if b[:8] != b"AIRSCKP1":
-        fail(f"{path}: magic {b[:8]!r}")
-    n = struct.unpack_from("<Q", b, 8)[0]
-    payload = b[16:16 + n]
-    if len(payload) != n or struct.unpack_from("<I", b, 16 + n)[0] != zlib.crc32(payload):
-        fail(f"{path}: truncated or bad CRC")
-    r = Reader(payload)
+def parse_replay_section(section):
+    """The learner's replay state: the step ledger, the long ledger and the per-actor replay buffers
+    (learner/src/replay.cpp); returns it and the bytes it took."""
+    r = Reader(section)
     out = {}
     for name in ("step_ledger", "long_ledger"):
         ledger = {}
@@ -411,11 +412,37 @@ def read_checkpoint(path):
             rep[k] = r.vec(fmt)
         replay[actor] = rep
     out["replay"] = replay
-    return out
+    return out, r.p
+
+
+def read_checkpoint(path):
+    """learner/src/replay.cpp's file: magic, u64 n, payload, crc32. The payload is either the replay
+    state itself or a u64 length, the replay state and the trainer's state (not compared)."""
+    b = open(path, "rb").read()
+    if b[:8] != b"AIRSCKP1":
+        fail(f"{path}: magic {b[:8]!r}")
+    n = struct.unpack_from("<Q", b, 8)[0]
+    payload = b[16:16 + n]
+    if len(payload) != n or struct.unpack_from("<I", b, 16 + n)[0] != zlib.crc32(payload):
+        fail(f"{path}: truncated or bad CRC")
+    m = struct.unpack_from("<Q", payload, 0)[0] if len(payload) >= 8 else 0
+    if 8 + m <= len(payload):
+        try:
+            state, used = parse_replay_section(payload[8:8 + m])
+            if used == m:
+                return state
+        except (ValueError, struct.error):
+            pass
+    try:
+        state, _ = parse_replay_section(payload)
+        return state
+    except (ValueError, struct.error) as e:
+        fail(f"{path}: the replay state does not parse ({e})")
 
 
 def case_replay_learner(args):
-    lf = write_launch(args, "replay.yaml", ["--wait-topics", WAIT_TOPICS])
+    # The replay buffer is what is compared: the agents need not learn.
+    lf = write_launch(args, "replay.yaml", ["--wait-topics", WAIT_TOPICS], sections=NOT_LEARNED)
     rd = os.path.join(args.workdir, "replay_orig")
     run_launch(args, lf, rd, episodes=2)
     rid = run_id_of(rd)
@@ -475,7 +502,8 @@ def json_lines(text, what):
 
 def case_monitor(args):
     # A long run: the learner keeps a small replay and checkpoints only at the end.
-    lf = write_launch(args, "monitor.yaml", learner={"replay_capacity": 500, "checkpoint_every_episodes": 0})
+    lf = write_launch(args, "monitor.yaml", sections=dict(
+        NOT_LEARNED, learner={"replay_capacity": 500, "checkpoint_every_episodes": 0}))
     rd = os.path.join(args.workdir, "monitor_run")
     shutil.rmtree(rd, ignore_errors=True)
     launch = subprocess.Popen(launch_cmd(args, lf, rd, episodes=100000), stdout=subprocess.DEVNULL,
