@@ -21,5 +21,5 @@ airs_set_warnings(airs_env_core)
 target_compile_options(airs_env_core PRIVATE -fno-math-errno -fopenmp-simd)
 
 add_executable(env_node src/main.cpp src/serve.cpp)
-target_link_libraries(env_node PRIVATE airs::env_core airs::dds yaml-cpp spdlog::spdlog CLI11::CLI11)
+target_link_libraries(env_node PRIVATE airs::env_core airs::dds airs::learn_schedule yaml-cpp spdlog::spdlog CLI11::CLI11)
 airs_set_warnings(env_node)

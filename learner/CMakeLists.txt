@@ -8,7 +8,7 @@ target_link_libraries(airs_learner_core PRIVATE ZLIB::ZLIB)
 airs_set_warnings(airs_learner_core)
 
 add_executable(learner src/main.cpp)
-target_link_libraries(learner PRIVATE airs::learner_core airs::env_core airs::dds yaml-cpp CLI11::CLI11)
+target_link_libraries(learner PRIVATE airs::learner_core airs::trainer airs::env_core airs::dds yaml-cpp CLI11::CLI11)
 airs_set_warnings(learner)
 
 # airs_rl: TD3/DDPG, DQN, VAE and TD3-VAE on LibTorch (no DDS, no env). Its
@@ -26,5 +26,25 @@ endforeach()
 add_library(airs_rl src/rl.cpp)
 add_library(airs::rl ALIAS airs_rl)
 target_include_directories(airs_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} PRIVATE ZLIB::ZLIB)
+target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} airs::learning PRIVATE ZLIB::ZLIB)
 airs_set_warnings(airs_rl)
+
+# airs_learning (no LibTorch): the learning: section, the networks' features
+# and LibTorch-free inference from published weights, for the learned agents.
+add_library(airs_learning src/learning.cpp src/inference.cpp)
+add_library(airs::learning ALIAS airs_learning)
+target_include_directories(airs_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(airs_learning PUBLIC airs::env_core PRIVATE yaml-cpp)
+airs_set_warnings(airs_learning)
+
+# airs_trainer: the learner's training core (transitions, VAE pre-training,
+# updates, weights to publish) on airs_rl.
+add_library(airs_trainer src/trainer.cpp)
+add_library(airs::trainer ALIAS airs_trainer)
+target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning)
+airs_set_warnings(airs_trainer)
+
+# The header-only lockstep schedule (schedule.hpp), for env_node.
+add_library(airs_learn_schedule INTERFACE)
+add_library(airs::learn_schedule ALIAS airs_learn_schedule)
+target_include_directories(airs_learn_schedule INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)

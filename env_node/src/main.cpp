@@ -118,6 +118,9 @@ int main(int argc, char** argv) {
   CLI::App* serve_cmd = app.add_subcommand("serve", "Serve the environment over DDS (docs/topics.md)");
   airs::dds::add_node_options(*serve_cmd, serve.cli);
   serve_cmd->add_option("--episodes", serve.episodes, "Episodes to run (overrides env_node.episodes)")->check(CLI::PositiveNumber);
+  serve_cmd->add_option("--start-episode", serve.start_episode,
+                        "Resume: start at this episode (sequence numbers, policy versions and metrics files continue)")
+      ->check(CLI::NonNegativeNumber);
   CLI::Option* serve_seed = serve_cmd->add_option("--seed", serve.seed, "Seed (overrides scenario.seed)");
 
   try {

@@ -2,6 +2,8 @@
 
 #include <cinttypes>
 #include <filesystem>
+#include <fstream>
+#include <string>
 #include <stdexcept>
 
 namespace airs::env {
@@ -9,10 +11,24 @@ namespace airs::env {
 namespace fs = std::filesystem;
 
 namespace {
-std::FILE* open_csv(const fs::path& p, const char* header) {
+// A new file with `header`; or, from episode `first` > 0 on, the existing
+// file cut after its last row of an episode before `first` and opened for
+// appending (a resumed run continues its files).
+std::FILE* open_csv(const fs::path& p, const char* header, int first) {
+  std::string keep = std::string(header) + "\n";
+  if (first > 0) {
+    std::ifstream in(p);
+    if (!in) throw std::runtime_error("cannot resume " + p.string() + ": no such file");
+    std::string line;
+    std::getline(in, line);
+    if (line != header) throw std::runtime_error("cannot resume " + p.string() + ": another header");
+    while (std::getline(in, line)) {
+      if (!line.empty() && std::stoi(line.substr(0, line.find(','))) < first) keep += line + "\n";
+    }
+  }
   std::FILE* f = std::fopen(p.string().c_str(), "w");
   if (f == nullptr) throw std::runtime_error("cannot write " + p.string());
-  std::fprintf(f, "%s\n", header);
+  std::fputs(keep.c_str(), f);
   return f;
 }
 }  // namespace
@@ -22,14 +38,15 @@ RunMetrics::~RunMetrics() {
   if (episodes_ != nullptr) std::fclose(episodes_);
 }
 
-void RunMetrics::open(const std::string& dir, std::uint32_t actor) {
+void RunMetrics::open(const std::string& dir, std::uint32_t actor, int first_episode) {
   fs::create_directories(dir);
   const std::string a = std::to_string(actor);
   steps_ = open_csv(fs::path(dir) / ("steps_actor" + a + ".csv"),
                     "episode,long_index,short_index,airs_grid_index,reward,sum_utility,sum_energy_j,mean_sinr,"
-                    "mean_rate_bps,mean_offload_ratio,deadline_met,policy_version");
+                    "mean_rate_bps,mean_offload_ratio,deadline_met,policy_version", first_episode);
   episodes_ = open_csv(fs::path(dir) / ("episodes_actor" + a + ".csv"),
-                       "episode,reward,mean_step_reward,mean_sum_utility,mean_sum_energy_j,mean_sinr,deadline_met_fraction");
+                       "episode,reward,mean_step_reward,mean_sum_utility,mean_sum_energy_j,mean_sinr,deadline_met_fraction",
+                       first_episode);
 }
 
 void RunMetrics::step(const Clock& c, int grid_index, const ShortAction& action, const Outcome& out,

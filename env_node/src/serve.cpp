@@ -12,6 +12,7 @@
 #include "airs/env/metrics.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/env/yaml_reader.hpp"
+#include "airs/learn/schedule.hpp"
 
 namespace airs::env_node {
 
@@ -41,6 +42,7 @@ EnvNodeConfig parse_env_node(const std::string& file) {
   r.finish();
   if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
   if (c.episodes < 1) r.fail("episodes", "must be >= 1");
+  if (!(c.start_timeout_s > 0.0)) r.fail("start_timeout_s", "must be > 0");
   if (!(c.action_timeout_s > 0.0)) r.fail("action_timeout_s", "must be > 0");
   return c;
 }
@@ -75,6 +77,20 @@ int run_serve(const ServeOptions& o) {
   EnvNodeConfig cfg = parse_env_node(cli.config);
   if (o.episodes >= 0) cfg.episodes = o.episodes;
   const Scenario sc(sc_cfg);
+  if (o.start_episode >= cfg.episodes) {
+    throw ConfigError("--start-episode " + std::to_string(o.start_episode) + ": must be below the episode count " +
+                      std::to_string(cfg.episodes));
+  }
+  // Lockstep with learned policies: each state asks for the weights that
+  // include every transition before it (learning.hpp's version schedule).
+  const YAML::Node root = YAML::LoadFile(cli.config);
+  const bool sync = cfg.mode == "lockstep";
+  const bool sync_short = sync && learn::short_learned(root);
+  const bool sync_long = sync && learn::long_learned(root);
+  std::uint64_t exploration_states = learn::kDefaultExplorationStates;
+  if (root["learning"] && root["learning"]["exploration_states"]) {
+    exploration_states = root["learning"]["exploration_states"].as<std::uint64_t>();
+  }
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
   const AirsGrid& grid = sc.config().grid;
 
@@ -133,13 +149,18 @@ int run_serve(const ServeOptions& o) {
   counters.state.store(dds::kRunning);
 
   RunMetrics metrics;
-  if (!cli.run_dir.empty()) metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor);
+  if (!cli.run_dir.empty()) metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor, o.start_episode);
 
   const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
   State st = sc.initial_state();
   int grid_index = grid.nearest_index(sc.config().airs_initial_position);
   set_airs_position(sc, st, grid.position(grid_index));
-  std::uint64_t seq_short = 0, seq_long = 0, seq_outcome = 0, seq_long_out = 0;
+  // Everything below is a function of the episode index, so a run resumed at
+  // start_episode continues exactly where an uninterrupted one would be.
+  const auto per_episode = static_cast<std::uint64_t>(sc.config().long_per_episode) * sc.config().short_per_long;
+  const auto done_short = static_cast<std::uint64_t>(o.start_episode) * per_episode;
+  const auto done_long = static_cast<std::uint64_t>(o.start_episode) * sc.config().long_per_episode;
+  std::uint64_t seq_short = done_short, seq_long = done_long, seq_outcome = done_short, seq_long_out = done_long;
   std::uint64_t steps = 0;
   const auto t0 = std::chrono::steady_clock::now();
   msg::ShortState s_msg;
@@ -169,9 +190,12 @@ int run_serve(const ServeOptions& o) {
     return std::nullopt;
   };
 
-  for (int e = 0; e < cfg.episodes; ++e) {
+  for (int e = o.start_episode; e < cfg.episodes; ++e) {
     g_last.setZero();
     last_long_reward = 0.0;
+    // Every episode starts with the AIRS at its initial position.
+    grid_index = grid.nearest_index(sc.config().airs_initial_position);
+    set_airs_position(sc, st, grid.position(grid_index));
     for (int i = 0; i < sc.config().long_per_episode; ++i) {
       // Long timescale: ask the placement controller where the AIRS goes.
       msg::LongState ls;
@@ -183,6 +207,7 @@ int run_serve(const ServeOptions& o) {
       ls.grid_size(grid.size());
       put_complex(g_last, ls.g_last());
       ls.last_long_reward(last_long_reward);
+      ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1) : 0);
       w_long.write(ls);
       counters.published.fetch_add(1);
       auto la = await(long_actions, seq_long, dds::kLongActionTopic);
@@ -212,7 +237,7 @@ int run_serve(const ServeOptions& o) {
         put_vec(st.prev_rate_bps, s_msg.prev_rate_bps());
         s_msg.airs_position_m(arr(st.airs.position));
         s_msg.airs_grid_index(grid_index);
-        s_msg.min_policy_version(0);
+        s_msg.min_policy_version(sync_short ? learn::required_short_version(exploration_states, seq_short - 1) : 0);
         const std::uint64_t t_pub = dds::now_ns();
         w_short.write(s_msg);
         counters.published.fetch_add(1);

@@ -10,6 +10,7 @@ namespace airs::env_node {
 struct ServeOptions {
   dds::NodeCli cli;
   int episodes = -1;  // overrides env_node.episodes when >= 0
+  int start_episode = 0;  // resume: run episodes start_episode .. episodes-1
   std::uint64_t seed = 0;
   bool seed_set = false;
 };

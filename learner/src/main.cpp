@@ -1,13 +1,21 @@
 // learner: ingests every actor's step and long outcomes into replay buffers
 // (one per actor), proves by sequence numbers that each arrived exactly once,
-// checkpoints, and (with learning on) trains and publishes policy weights.
+// checkpoints, and, when the launch file's agents are learned, trains them
+// (airs::learn::Trainer) and publishes versioned policy weights.
+//
+// DDS listeners only validate and queue; one worker thread ingests, trains,
+// publishes and checkpoints in arrival order, so a checkpoint is always taken
+// between two inputs.
 //
 //   learner --config launch/local.yaml --actors 4 --run-dir runs/x
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
+#include <variant>
 
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
@@ -17,7 +25,9 @@
 #include "airs/env/config.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/env/yaml_reader.hpp"
+#include "airs/learn/learning.hpp"
 #include "airs/learn/replay.hpp"
+#include "airs/learn/trainer.hpp"
 
 namespace {
 
@@ -51,7 +61,9 @@ struct LongRecord {
 class Learner {
  public:
   Learner(const airs::env::Scenario& sc, const LearnerConfig& cfg, int actors)
-      : k_(static_cast<std::size_t>(sc.num_ues())), m_(static_cast<std::size_t>(sc.ap_antennas())),
+      : per_episode_(static_cast<std::uint64_t>(sc.config().short_per_long) * sc.config().long_per_episode),
+        long_per_episode_(static_cast<std::uint64_t>(sc.config().long_per_episode)),
+        k_(static_cast<std::size_t>(sc.num_ues())), m_(static_cast<std::size_t>(sc.ap_antennas())),
         na_(static_cast<std::size_t>(sc.airs_elements())) {
     const std::size_t obs_dim = k_ + 2 * na_ * m_ + 2 * na_ * k_ + k_;
     const std::size_t act_dim = k_ + na_;
@@ -60,7 +72,7 @@ class Learner {
     }
   }
 
-  // Returns true if the outcome ended an episode.
+  // Returns false for a duplicate (or an actor not configured).
   bool ingest(const airs::msg::StepOutcome& o) {
     const std::uint32_t actor = o.header().actor_id();
     auto it = replay_.find(actor);
@@ -81,14 +93,32 @@ class Learner {
     rec_.reward = static_cast<float>(o.reward());
     rec_.episode_end = o.episode_end();
     it->second.push(rec_);
-    return o.episode_end();
+    return true;
   }
 
-  void ingest(const airs::msg::LongOutcome& o) {
+  bool ingest(const airs::msg::LongOutcome& o) {
     const std::uint32_t actor = o.header().actor_id();
-    if (!long_ledger_.record(actor, o.header().seq())) return;
+    if (replay_.count(actor) == 0 || !long_ledger_.record(actor, o.header().seq())) return false;
     long_[actor].push_back({o.header().seq(), o.header().episode(), o.header().long_index(), o.airs_grid_index(),
                             static_cast<float>(o.reward()), o.episode_end()});
+    return true;
+  }
+
+  // Episodes whose every short and long outcome has arrived, over all actors.
+  std::uint64_t episodes_done() const {
+    std::uint64_t n = 0;
+    for (const auto& kv : replay_) {
+      n += std::min(ledger_.counts(kv.first).unique / per_episode_, long_ledger_.counts(kv.first).unique / long_per_episode_);
+    }
+    return n;
+  }
+  // Whether every actor's outcomes so far make whole episodes.
+  bool at_episode_boundary() const {
+    for (const auto& kv : replay_) {
+      const auto s = ledger_.counts(kv.first).unique, l = long_ledger_.counts(kv.first).unique;
+      if (s % per_episode_ != 0 || l % long_per_episode_ != 0 || s / per_episode_ != l / long_per_episode_) return false;
+    }
+    return true;
   }
 
   std::vector<std::uint8_t> serialise() const {
@@ -146,6 +176,7 @@ class Learner {
   }
 
  private:
+  std::uint64_t per_episode_, long_per_episode_;
   std::size_t k_, m_, na_;
   std::map<std::uint32_t, airs::learn::ActorReplay> replay_;
   std::map<std::uint32_t, std::vector<LongRecord>> long_;
@@ -159,111 +190,269 @@ struct Options {
   bool resume = false;
 };
 
+using Event = std::variant<airs::msg::StepOutcome, airs::msg::ShortState, airs::msg::LongOutcome, airs::msg::LongState>;
+
+// Checkpoint payload: the replay/ledger bytes, then the trainer's (if any).
+std::vector<std::uint8_t> pack(const std::vector<std::uint8_t>& replay, const std::string& trainer) {
+  std::vector<std::uint8_t> out;
+  const std::uint64_t n = replay.size();
+  out.insert(out.end(), reinterpret_cast<const std::uint8_t*>(&n), reinterpret_cast<const std::uint8_t*>(&n) + 8);
+  out.insert(out.end(), replay.begin(), replay.end());
+  out.insert(out.end(), trainer.begin(), trainer.end());
+  return out;
+}
+
+std::string percent(double part, double whole) { return whole > 0 ? fmt::format("{:.1f}", 100.0 * part / whole) : "0"; }
+
 int run(const Options& o) {
   const airs::dds::NodeCli& cli = o.cli;
   auto log = airs::dds::make_logger("learner", cli.run_dir);
   const airs::env::Scenario sc(airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections));
   const LearnerConfig cfg = parse_config(cli.config);
+  const YAML::Node root = YAML::LoadFile(cli.config);
+  const bool train_short = airs::learn::short_learned(root), train_long = airs::learn::long_learned(root);
+  const bool training = train_short || train_long;
   Learner learner(sc, cfg, o.actors);
   const fs::path ckpt_dir = cli.run_dir.empty() ? fs::path() : fs::path(cli.run_dir) / "checkpoints";
   const std::string ckpt = cli.run_dir.empty() ? std::string() : (ckpt_dir / "learner.ckpt").string();
+  std::unique_ptr<airs::learn::Trainer> trainer;
+  airs::learn::LearningConfig lcfg;
+  if (training) {
+    airs::learn::set_torch_threads(1);
+    lcfg = airs::learn::parse_learning_config(root["learning"], sc);
+    const fs::path store = cli.run_dir.empty() ? fs::temp_directory_path() / ("airs_learner_" + std::to_string(::getpid()))
+                                               : fs::path(cli.run_dir) / "learner";
+    trainer = std::make_unique<airs::learn::Trainer>(lcfg, sc, train_short, train_long, store.string(), o.resume);
+  }
+  std::uint64_t episodes_done = 0;
   if (o.resume) {
     if (ckpt.empty() || !fs::exists(ckpt)) {
       log->error("--resume: no checkpoint at {}", ckpt.empty() ? "(no --run-dir)" : ckpt);
       return 1;
     }
-    learner.restore(airs::learn::read_checkpoint(ckpt));
-    log->info("resumed from {} ({} steps)", ckpt, learner.total_steps());
+    const std::vector<std::uint8_t> bytes = airs::learn::read_checkpoint(ckpt);
+    std::uint64_t n = 0;
+    if (bytes.size() < 8) throw std::runtime_error("checkpoint truncated");
+    std::memcpy(&n, bytes.data(), 8);
+    if (bytes.size() < 8 + n) throw std::runtime_error("checkpoint truncated");
+    learner.restore(std::vector<std::uint8_t>(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n)));
+    const std::string rest(bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n), bytes.end());
+    if (trainer) {
+      trainer->load(rest);
+    } else if (!rest.empty()) {
+      throw std::runtime_error("checkpoint holds a trainer but no policy of this launch file is learned");
+    }
+    episodes_done = learner.episodes_done();
+    log->info("resumed from {} ({} steps, {} episodes)", ckpt, learner.total_steps(), episodes_done);
   }
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
+  const std::uint64_t per_episode = static_cast<std::uint64_t>(sc.config().short_per_long) * sc.config().long_per_episode;
+  auto short_step = [&](const airs::msg::SampleHeader& h) {
+    return static_cast<std::uint64_t>(h.episode()) * per_episode +
+           static_cast<std::uint64_t>(h.long_index()) * sc.config().short_per_long + h.short_index();
+  };
+  auto long_step = [&](const airs::msg::SampleHeader& h) {
+    return static_cast<std::uint64_t>(h.episode()) * sc.config().long_per_episode + h.long_index();
+  };
 
   airs::dds::NodeCounters counters;
   auto part = airs::dds::make_participant(cli, "learner", airs::dds::kAllActorsPartition);
   airs::dds::HeartbeatPublisher heartbeat(*part, "learner", cli.run_id, 0, counters);
   airs::dds::RunControlListener control(*part, cli.run_id, "learner");
   airs::dds::RejectCounter rejects;
-  std::mutex mu;
-  std::uint64_t episodes_done = 0, last_ckpt_episodes = 0;
-  bool want_ckpt = false;
+  std::mutex reject_mu;  // rejects is shared by the listener threads
+  airs::dds::BlockingQueue<Event> events;
+  std::optional<airs::dds::Writer<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType>> w_weights;
+  if (training) w_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile);
+  std::uint64_t weights_seq = 0, last_ckpt_episodes = episodes_done;
+  double ckpt_ms_total = 0.0;
+  airs::msg::PolicyWeights wmsg;
 
   auto checkpoint = [&] {
     if (ckpt.empty()) return;
+    const auto t0 = std::chrono::steady_clock::now();
     fs::create_directories(ckpt_dir);
-    std::vector<std::uint8_t> bytes;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      bytes = learner.serialise();
+    airs::learn::write_checkpoint(ckpt, pack(learner.serialise(), trainer ? trainer->save() : std::string()));
+    std::ofstream meta(ckpt_dir / "learner.yaml.tmp");
+    meta << "# The state learner.ckpt holds (written with it).\nepisodes_done: " << learner.episodes_done()
+         << "\nsteps: " << learner.total_steps() << "\n";
+    meta.close();
+    fs::rename(ckpt_dir / "learner.yaml.tmp", ckpt_dir / "learner.yaml");
+    ckpt_ms_total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  auto publish = [&](const std::vector<airs::learn::Publication>& pubs) {
+    for (const auto& p : pubs) {
+      wmsg.header(airs::dds::make_header(cli.run_id, 0, 0, 0, 0, ++weights_seq));
+      wmsg.policy(p.policy);
+      wmsg.version(p.version);
+      wmsg.format("airs-libtorch/1");
+      wmsg.blob().assign(p.blob.begin(), p.blob.end());
+      wmsg.crc32(airs::dds::crc32_of(wmsg.blob()));
+      w_weights->write(wmsg);
+      counters.published.fetch_add(1);
     }
-    airs::learn::write_checkpoint(ckpt, bytes);
+  };
+  auto reject = [&](const airs::dds::Verdict& v, const char* topic) {
+    std::lock_guard<std::mutex> lock(reject_mu);
+    rejects.count(v.kind, topic, v.why, log.get());
+    counters.rejected.store(rejects.total());
+  };
+  auto accept = [&](const auto& s, const char* topic) {
+    counters.received.fetch_add(1);
+    airs::dds::Verdict v = airs::dds::check(s, expect);
+    if (v.ok() && s.header().actor_id() >= static_cast<std::uint32_t>(o.actors)) {
+      v = {airs::dds::Reject::kRange, "actor id " + std::to_string(s.header().actor_id()) + " not configured"};
+    }
+    if (!v.ok()) reject(v, topic);
+    return v.ok();
+  };
+
+  // The worker: everything that touches the learner and the trainer.
+  airs::learn::ShortStepIn sin;
+  airs::learn::LongStepIn lin;
+  std::vector<float> buf;
+  auto handle = [&](Event& ev) {
+    if (auto* s = std::get_if<airs::msg::StepOutcome>(&ev)) {
+      if (!learner.ingest(*s)) return;  // a duplicate
+      if (trainer) {
+        sin.actor = s->header().actor_id();
+        sin.step = short_step(s->header());
+        airs::learn::short_state(s->workload_bits(), s->h_as(), s->h_ua(), s->prev_rate_bps(), sin.state);
+        sin.action.assign(s->offload_ratio().begin(), s->offload_ratio().end());
+        sin.action.insert(sin.action.end(), s->airs_phase().begin(), s->airs_phase().end());
+        sin.reward = static_cast<float>(s->reward());
+        sin.episode_end = s->episode_end();
+        trainer->on_step_outcome(sin);
+      }
+    } else if (auto* st = std::get_if<airs::msg::ShortState>(&ev)) {
+      airs::learn::short_state(st->workload_bits(), st->h_as(), st->h_ua(), st->prev_rate_bps(), buf);
+      trainer->on_short_state(st->header().actor_id(), short_step(st->header()), buf);
+    } else if (auto* lo = std::get_if<airs::msg::LongOutcome>(&ev)) {
+      if (!learner.ingest(*lo)) return;
+      if (trainer) {
+        lin.actor = lo->header().actor_id();
+        lin.step = long_step(lo->header());
+        lin.action = lo->airs_grid_index();
+        lin.reward = static_cast<float>(lo->reward());
+        lin.episode_end = lo->episode_end();
+        trainer->on_long_outcome(lin);
+      }
+    } else if (auto* ls = std::get_if<airs::msg::LongState>(&ev)) {
+      airs::learn::long_obs(sc, ls->airs_position_m(), ls->g_last().data(), ls->g_last().size(), buf);
+      trainer->on_long_state(ls->header().actor_id(), long_step(ls->header()), buf);
+    }
+    if (trainer) publish(trainer->take_publications());
+    // Checkpoint once every actor's episode has fully arrived (both of its
+    // terminal outcomes): the state between two episodes.
+    if (learner.episodes_done() != episodes_done) {
+      episodes_done = learner.episodes_done();
+      if (cfg.checkpoint_every_episodes > 0 &&
+          episodes_done - last_ckpt_episodes >= static_cast<std::uint64_t>(cfg.checkpoint_every_episodes)) {
+        last_ckpt_episodes = episodes_done;
+        checkpoint();
+      }
+    }
+    if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
   };
 
   airs::dds::Reader<airs::msg::StepOutcome, airs::msg::StepOutcomePubSubType> r_out(
       *part, Channel::kData, airs::dds::kStepOutcomeTopic, airs::dds::kReliableProfile,
       [&](airs::msg::StepOutcome& s, const eprosima::fastdds::dds::SampleInfo&) {
-        counters.received.fetch_add(1);
-        const airs::dds::Verdict v = airs::dds::check(s, expect);
-        std::lock_guard<std::mutex> lock(mu);
-        if (!v.ok() || s.header().actor_id() >= static_cast<std::uint32_t>(o.actors)) {
-          rejects.count(v.ok() ? airs::dds::Reject::kRange : v.kind, airs::dds::kStepOutcomeTopic,
-                        v.ok() ? "actor id " + std::to_string(s.header().actor_id()) + " not configured" : v.why, log.get());
-          counters.rejected.store(rejects.total());
-          return;
-        }
-        if (learner.ingest(s)) {
-          ++episodes_done;
-          if (cfg.checkpoint_every_episodes > 0 && episodes_done - last_ckpt_episodes >= static_cast<std::uint64_t>(cfg.checkpoint_every_episodes)) {
-            last_ckpt_episodes = episodes_done;
-            want_ckpt = true;
-          }
-        }
-        if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+        if (accept(s, airs::dds::kStepOutcomeTopic)) events.push(std::move(s));
       });
   airs::dds::Reader<airs::msg::LongOutcome, airs::msg::LongOutcomePubSubType> r_long(
       *part, Channel::kData, airs::dds::kLongOutcomeTopic, airs::dds::kReliableProfile,
       [&](airs::msg::LongOutcome& s, const eprosima::fastdds::dds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (airs::dds::admit(s, expect, nullptr, rejects, counters, airs::dds::kLongOutcomeTopic, log.get())) learner.ingest(s);
+        if (accept(s, airs::dds::kLongOutcomeTopic)) events.push(std::move(s));
       });
+  // Successor states, needed only to train.
+  std::optional<airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType>> r_short_state;
+  std::optional<airs::dds::Reader<airs::msg::LongState, airs::msg::LongStatePubSubType>> r_long_state;
+  if (training) {
+    r_short_state.emplace(*part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
+                          [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
+                            if (accept(s, airs::dds::kShortStateTopic)) events.push(std::move(s));
+                          });
+    r_long_state.emplace(*part, Channel::kData, airs::dds::kLongStateTopic, airs::dds::kReliableProfile,
+                         [&](airs::msg::LongState& s, const eprosima::fastdds::dds::SampleInfo&) {
+                           if (accept(s, airs::dds::kLongStateTopic)) events.push(std::move(s));
+                         });
+  }
+  if (trainer) publish(trainer->current_publications());  // a restarted learner's newest weights
 
-  log->info("waiting for {} actor(s)", o.actors);
+  log->info("waiting for {} actor(s){}", o.actors,
+            training ? fmt::format(" (training{}{})", train_short ? " short " + lcfg.short_algorithm + "-vae" : "",
+                                   train_long ? " long dqn" : "")
+                     : "");
   airs::dds::wait_until([&] { return r_out.matched() >= o.actors && r_long.matched() >= o.actors &&
+                                     (!training || (r_short_state->matched() >= o.actors && r_long_state->matched() >= o.actors)) &&
                                      (!cli.wait_start || control.matched() >= 1); },
                         std::chrono::hours(24));
   if (!airs::dds::shutdown_requested()) counters.state.store(airs::dds::kReady);
-  std::uint64_t seen_ckpt_requests = 0;
+  std::uint64_t seen_ckpt_requests = 0, handled = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_log = t0;
   while (!airs::dds::shutdown_requested() && !control.stopped()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    bool now = false;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      now = want_ckpt;
-      want_ckpt = false;
+    auto ev = events.pop(std::chrono::milliseconds(20));
+    if (ev) {
+      handle(*ev);
+      ++handled;
+      counters.lag.store(events.size());
     }
     if (control.checkpoints() != seen_ckpt_requests) {
       seen_ckpt_requests = control.checkpoints();
-      now = true;
+      checkpoint();
     }
-    if (now) checkpoint();
+    const auto now = std::chrono::steady_clock::now();
+    if (trainer && now - last_log > std::chrono::seconds(10)) {
+      last_log = now;
+      const auto& st = trainer->stats();
+      counters.steps.store(st.short_transitions);
+      log->info("{} short / {} long transitions, {} / {} updates, critic loss {:.4g}, q {:.4g}, dqn loss {:.4g}",
+                st.short_transitions, st.long_transitions, st.short_updates, st.long_updates, st.last_critic_loss,
+                st.last_q, st.last_dqn_loss);
+    }
   }
-  checkpoint();
+  // What is queued already arrived: take it in before the final checkpoint.
+  while (auto ev = events.pop(std::chrono::milliseconds(0))) handle(*ev);
+  if (learner.at_episode_boundary()) {
+    checkpoint();
+  } else {
+    log->warn("stopped inside an episode: {} keeps the state after episode {}", ckpt, last_ckpt_episodes);
+  }
   counters.state.store(airs::dds::kDone);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!cli.run_dir.empty()) {
-    std::lock_guard<std::mutex> lock(mu);
     std::ostringstream actors;
     learner.write_summary(actors);
-    airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), {{"actors", actors.str()}},
-                             rejects);
+    std::vector<std::pair<std::string, std::string>> fields = {{"actors", actors.str()}};
+    if (trainer) {
+      const auto& st = trainer->stats();
+      const auto num = [](double v) { return fmt::format("{}", v); };
+      fields.push_back({"training", fmt::format(
+          "\n  short_transitions: {}\n  long_transitions: {}\n  short_updates: {}\n  long_updates: {}\n"
+          "  encoder_trained: {}\n  vae_pretrain_s: {}\n  vae_loss_first_epoch: {}\n  vae_loss_last_epoch: {}\n"
+          "  update_ms_mean: {}\n  update_share_percent: {}\n  publish_ms_total: {}\n  checkpoint_ms_total: {}\n"
+          "  wall_s: {}\n  last_critic_loss: {}\n  last_actor_loss: {}\n  last_dqn_loss: {}",
+          st.short_transitions, st.long_transitions, st.short_updates, st.long_updates, st.encoder_trained ? "true" : "false",
+          num(st.pretrain_s), num(st.vae_first_loss), num(st.vae_last_loss),
+          num(st.short_updates + st.long_updates > 0 ? st.update_ms_total / static_cast<double>(st.short_updates + st.long_updates) : 0.0),
+          percent(st.update_ms_total / 1000.0, wall), num(st.publish_ms_total), num(ckpt_ms_total), num(wall),
+          num(st.last_critic_loss), num(st.last_actor_loss), num(st.last_dqn_loss))});
+    }
+    airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), fields, rejects);
   }
-  log->info("stopped: {} steps stored, {} samples rejected, peak RSS {} kB", learner.total_steps(), rejects.total(),
-            airs::dds::peak_rss_kb());
+  log->info("stopped: {} steps stored, {} events, {} samples rejected, peak RSS {} kB", learner.total_steps(), handled,
+            rejects.total(), airs::dds::peak_rss_kb());
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"learner: replay buffers per actor, checkpoints, and (with learning) TD3/DQN updates and policy weights"};
+  CLI::App app{"learner: replay buffers per actor, checkpoints, and (with learned agents) VAE pre-training, TD3/DDPG and DQN "
+               "updates and versioned policy weights"};
   Options o;
   airs::dds::add_node_options(app, o.cli, /*with_actor=*/false);
   app.add_option("--actors", o.actors, "Number of env/agent actor pairs feeding this learner")->check(CLI::Range(1, 64));

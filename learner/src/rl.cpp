@@ -23,6 +23,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "airs/learn/inference.hpp"
 #include "airs/learn/mlp.hpp"
 
 namespace airs::learn {
@@ -136,6 +137,28 @@ Mlp make_mlp(int in, int out, const std::vector<int>& hidden, Activation act, do
   c.leaky_slope = slope;
   c.activate_output = activate_output;
   return Mlp(c);
+}
+
+// The network as an airs-mlp/1 DenseNet (inference.hpp).
+DenseNet to_dense(const Mlp& m, NetKind kind, std::uint32_t k, std::uint32_t n) {
+  torch::NoGradGuard ng;
+  DenseNet d;
+  d.kind = kind;
+  d.activation = m->config().activation;
+  d.leaky_slope = m->config().leaky_slope;
+  d.activate_output = m->config().activate_output;
+  d.k = k;
+  d.n = n;
+  for (const auto& l : m->layers()) {
+    const Tensor w = l->weight.detach().contiguous();
+    const Tensor bias = l->bias.detach().contiguous();
+    DenseLayer dl;
+    dl.w = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        w.data_ptr<float>(), w.size(0), w.size(1));
+    dl.b = Eigen::Map<const Eigen::VectorXf>(bias.data_ptr<float>(), bias.size(0));
+    d.layers.push_back(std::move(dl));
+  }
+  return d;
 }
 
 // A copy of `src` with its weights and no gradients (target networks).
@@ -393,13 +416,6 @@ Tensor MlpImpl::forward(Tensor x) {
 
 // -------------------------------------------------------------- TD3 / DDPG
 
-Td3Config ddpg(Td3Config base) {
-  base.twin_critics = false;
-  base.policy_delay = 1;
-  base.target_noise = 0.0;
-  base.target_noise_clip = 0.0;
-  return base;
-}
 
 namespace {
 
@@ -622,6 +638,9 @@ Metrics Td3::update(const ContinuousBatch& batch) { return impl_->update(batch);
 std::uint64_t Td3::updates() const { return impl_->updates; }
 std::string Td3::save() const { return impl_->save(true); }
 std::string Td3::save_policy() const { return impl_->save(false); }
+std::string Td3::export_actor() const {
+  return serialise(to_dense(impl_->actor, NetKind::kActor, static_cast<std::uint32_t>(impl_->K), static_cast<std::uint32_t>(impl_->N)));
+}
 // Loads into a fresh copy and swaps, so a failed load leaves *this unchanged.
 void Td3::load(const std::string& blob) {
   auto fresh = std::make_unique<Impl>(impl_->cfg);
@@ -638,12 +657,6 @@ void Td3::load_policy(const std::string& blob) {
 
 // -------------------------------------------------------------------- DQN
 
-double EpsilonSchedule::at(std::uint64_t step) const {
-  const double t = static_cast<double>(step);
-  if (kind == Kind::kExponential) return end + (start - end) * std::exp(-t / steps);
-  if (t >= steps) return end;
-  return start + (end - start) * (t / steps);
-}
 
 namespace {
 
@@ -793,6 +806,7 @@ Metrics Dqn::update(const DiscreteBatch& batch) { return impl_->update(batch); }
 std::uint64_t Dqn::updates() const { return impl_->updates; }
 std::string Dqn::save() const { return impl_->save(true); }
 std::string Dqn::save_policy() const { return impl_->save(false); }
+std::string Dqn::export_q() const { return serialise(to_dense(impl_->q, NetKind::kQ, 0, 0)); }
 void Dqn::load(const std::string& blob) {
   auto fresh = std::make_unique<Impl>(impl_->cfg);
   fresh->load(blob, true);
@@ -1012,6 +1026,16 @@ std::vector<float> Vae::reconstruct(const std::vector<float>& obs) const {
 bool Vae::normaliser_fitted() const { return impl_->fitted; }
 std::string Vae::save() const { return impl_->save(true); }
 std::string Vae::save_policy() const { return impl_->save(false); }
+std::string Vae::export_encoder() const {
+  DenseNet d = to_dense(impl_->encoder, NetKind::kEncoder, 0, static_cast<std::uint32_t>(impl_->L));
+  if (impl_->cfg.normalize_input && impl_->fitted) {
+    torch::NoGradGuard ng;
+    const Tensor mean = impl_->mean.reshape({-1}).contiguous(), scale = impl_->scale.reshape({-1}).contiguous();
+    d.in_mean = Eigen::Map<const Eigen::VectorXf>(mean.data_ptr<float>(), mean.size(0));
+    d.in_scale = Eigen::Map<const Eigen::VectorXf>(scale.data_ptr<float>(), scale.size(0));
+  }
+  return serialise(d);
+}
 void Vae::load(const std::string& blob) {
   auto fresh = std::make_unique<Impl>(impl_->cfg);
   fresh->load(blob, true);

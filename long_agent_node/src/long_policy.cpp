@@ -53,7 +53,7 @@ std::unique_ptr<LongPolicy> make_long_policy(const LongPolicyConfig& cfg, const 
     centre /= static_cast<double>(sc.ue_positions().size());
     return std::make_unique<FixedPlacement>(g.nearest_index({centre.x(), centre.y(), g.z_min_m}));
   }
-  throw env::ConfigError("long_agent_node.policy: expected fixed, random or model_based (got '" + cfg.kind + "')");
+  throw env::ConfigError("long_agent_node.policy: expected fixed, random, model_based or learned (got '" + cfg.kind + "')");
 }
 
 }  // namespace airs::agent

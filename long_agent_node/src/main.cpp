@@ -4,10 +4,13 @@
 //   long_agent_node --config launch/local.yaml --actor 0
 #include <cstdio>
 #include <fstream>
+#include <mutex>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "airs/agent/learned_long_policy.hpp"
 #include "airs/agent/long_policy.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/dds/validate.hpp"
@@ -23,8 +26,17 @@ int run(const airs::dds::NodeCli& cli) {
   airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;
   const airs::env::Scenario sc(sc_cfg);
-  auto policy = airs::agent::make_long_policy(
-      airs::agent::parse_long_policy_config(YAML::LoadFile(cli.config)["long_agent_node"], sc_cfg.seed), sc);
+  const YAML::Node root = YAML::LoadFile(cli.config);
+  const airs::agent::LongPolicyConfig pcfg = airs::agent::parse_long_policy_config(root["long_agent_node"], sc_cfg.seed);
+  std::unique_ptr<airs::agent::LongPolicy> policy;
+  airs::agent::LearnedLongPolicy* learned = nullptr;
+  if (pcfg.kind == "learned") {
+    auto p = std::make_unique<airs::agent::LearnedLongPolicy>(airs::learn::parse_learning_config(root["learning"], sc), sc, pcfg.seed);
+    learned = p.get();
+    policy = std::move(p);
+  } else {
+    policy = airs::agent::make_long_policy(pcfg, sc);
+  }
   const int k_ues = sc.num_ues(), m = sc.ap_antennas();
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
@@ -41,38 +53,80 @@ int run(const airs::dds::NodeCli& cli) {
   airs::agent::LongObservation obs;
   airs::msg::LongAction a;
 
+  std::mutex mu;                                // policy, pending state
+  std::optional<airs::msg::LongState> pending;  // waits for newer weights
+  std::uint64_t weights_loaded = 0;
+
+  // Answers `s`; mu held.
+  auto answer = [&](const airs::msg::LongState& s) {
+    const auto& h = s.header();
+    obs.episode = h.episode();
+    obs.long_index = h.long_index();
+    obs.long_step = static_cast<std::uint64_t>(h.episode()) * sc.config().long_per_episode + h.long_index();
+    obs.airs_position = {s.airs_position_m()[0], s.airs_position_m()[1], s.airs_position_m()[2]};
+    obs.airs_grid_index = s.airs_grid_index();
+    obs.g_last.resize(m, k_ues);
+    for (Eigen::Index i = 0; i < obs.g_last.size(); ++i) {
+      obs.g_last.data()[i] = {s.g_last()[static_cast<std::size_t>(2 * i)], s.g_last()[static_cast<std::size_t>(2 * i + 1)]};
+    }
+    obs.last_long_reward = s.last_long_reward();
+    a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), 0, ++seq));
+    a.state_seq(h.seq());
+    a.airs_grid_index(policy->act(obs));
+    a.policy_version(policy->version());
+    w_action.write(a);
+    counters.published.fetch_add(1);
+    if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+  };
+
   airs::dds::Reader<airs::msg::LongState, airs::msg::LongStatePubSubType> r_state(
       *part, Channel::kData, airs::dds::kLongStateTopic, airs::dds::kReliableProfile,
       [&](airs::msg::LongState& s, const eprosima::fastdds::dds::SampleInfo&) {
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
         if (!airs::dds::admit(s, expect, &fresh, rejects, counters, airs::dds::kLongStateTopic, log.get())) return;
-        const auto& h = s.header();
-        obs.episode = h.episode();
-        obs.long_index = h.long_index();
-        obs.long_step = static_cast<std::uint64_t>(h.episode()) * sc.config().long_per_episode + h.long_index();
-        obs.airs_position = {s.airs_position_m()[0], s.airs_position_m()[1], s.airs_position_m()[2]};
-        obs.airs_grid_index = s.airs_grid_index();
-        obs.g_last.resize(m, k_ues);
-        for (Eigen::Index i = 0; i < obs.g_last.size(); ++i) {
-          obs.g_last.data()[i] = {s.g_last()[static_cast<std::size_t>(2 * i)], s.g_last()[static_cast<std::size_t>(2 * i + 1)]};
+        std::lock_guard<std::mutex> lock(mu);
+        if (learned != nullptr && (!learned->has_weights() || s.min_policy_version() > learned->version())) {
+          pending = s;
+          counters.lag.store(s.min_policy_version() - learned->version());
+          return;
         }
-        obs.last_long_reward = s.last_long_reward();
-        a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), 0, ++seq));
-        a.state_seq(h.seq());
-        a.airs_grid_index(policy->act(obs));
-        a.policy_version(policy->version());
-        w_action.write(a);
-        counters.published.fetch_add(1);
-        if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+        answer(s);
       });
+
+  std::optional<airs::dds::Reader<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType>> r_weights;
+  if (learned != nullptr) {
+    r_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile,
+                      [&](airs::msg::PolicyWeights& w, const eprosima::fastdds::dds::SampleInfo&) {
+                        if (w.policy() != airs::learn::kLongPolicy && w.header().run_id() == cli.run_id) return;
+                        if (!airs::dds::admit(w, expect, nullptr, rejects, counters, airs::dds::kPolicyWeightsTopic, log.get())) return;
+                        std::lock_guard<std::mutex> lock(mu);
+                        try {
+                          learned->load(w.version(), std::string(reinterpret_cast<const char*>(w.blob().data()), w.blob().size()));
+                        } catch (const std::exception& e) {
+                          rejects.count(airs::dds::Reject::kRange, airs::dds::kPolicyWeightsTopic, e.what(), log.get());
+                          counters.rejected.store(rejects.total());
+                          return;
+                        }
+                        ++weights_loaded;
+                        if (pending && learned->has_weights() && pending->min_policy_version() <= learned->version()) {
+                          const airs::msg::LongState s = std::move(*pending);
+                          pending.reset();
+                          counters.lag.store(0);
+                          answer(s);
+                        }
+                      });
+  }
 
   log->info("actor {}: placement policy {}, waiting for the environment", cli.actor, policy->name());
   airs::dds::serve_until_stopped(counters, control, [&] {
-    return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1);
+    return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1) &&
+           (!r_weights || r_weights->matched() >= 1);
   });
+  std::lock_guard<std::mutex> lock(mu);
   if (!cli.run_dir.empty()) {
     airs::dds::write_summary(cli.run_dir + "/long_agent_" + std::to_string(cli.actor) + "_summary.yaml",
-                             {{"actor", std::to_string(cli.actor)}, {"published", std::to_string(seq)},
+                             {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()}, {"published", std::to_string(seq)},
+                              {"weights_loaded", std::to_string(weights_loaded)}, {"policy_version", std::to_string(policy->version())},
                               {"received", std::to_string(counters.received.load())}},
                              rejects);
   }

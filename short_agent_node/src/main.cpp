@@ -1,13 +1,20 @@
 // short_agent_node: the AP's fast agent. Answers every ShortState of its
 // actor with a ShortAction chosen by the configured policy (docs/topics.md).
+// A learned policy takes its weights from airs/policy_weights; a state that
+// asks for a newer version than loaded waits (without blocking any DDS
+// thread) and is answered the moment those weights arrive.
 //
 //   short_agent_node --config launch/local.yaml --actor 0
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "airs/agent/learned_short_policy.hpp"
 #include "airs/agent/short_policy.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/dds/validate.hpp"
@@ -26,13 +33,30 @@ Eigen::MatrixXcd complex_of(const Seq& v, Eigen::Index rows, Eigen::Index cols) 
   return m;
 }
 
+double percentile_us(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k] / 1000.0;
+}
+
 int run(const airs::dds::NodeCli& cli) {
   auto log = airs::dds::make_logger("short_agent_" + std::to_string(cli.actor), cli.run_dir);
   airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;  // the same per-actor seed as env_node
   const airs::env::Scenario sc(sc_cfg);
-  std::unique_ptr<airs::agent::ShortPolicy> policy = airs::agent::make_short_policy(
-      airs::agent::parse_short_policy_config(YAML::LoadFile(cli.config)["short_agent_node"], sc_cfg.seed), sc);
+  const YAML::Node root = YAML::LoadFile(cli.config);
+  const airs::agent::ShortPolicyConfig pcfg = airs::agent::parse_short_policy_config(root["short_agent_node"], sc_cfg.seed);
+  std::unique_ptr<airs::agent::ShortPolicy> policy;
+  airs::agent::LearnedShortPolicy* learned = nullptr;
+  if (pcfg.kind == "learned") {
+    auto p = std::make_unique<airs::agent::LearnedShortPolicy>(airs::learn::parse_learning_config(root["learning"], sc), sc,
+                                                               pcfg.phases, pcfg.seed);
+    learned = p.get();
+    policy = std::move(p);
+  } else {
+    policy = airs::agent::make_short_policy(pcfg, sc);
+  }
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
@@ -47,8 +71,45 @@ int run(const airs::dds::NodeCli& cli) {
   airs::agent::ShortObservation obs;
   airs::agent::ShortDecision dec;
   airs::msg::ShortAction a;
-  std::uint64_t seq = 0, steps = 0;
+  std::uint64_t seq = 0, steps = 0, weights_loaded = 0;
   const std::uint64_t per_episode = static_cast<std::uint64_t>(sc.config().short_per_long) * sc.config().long_per_episode;
+  std::mutex mu;                                   // policy, pending state, counters below
+  std::optional<airs::msg::ShortState> pending;    // waits for newer weights
+  std::uint64_t pending_in_ns = 0;
+  std::vector<double> select_ns, wait_ns;          // policy selection; waiting for weights
+  select_ns.reserve(1 << 16);
+
+  // Answers `s` (received at t_in; `waited` for weights); mu held.
+  auto answer = [&](const airs::msg::ShortState& s, std::uint64_t t_in, bool waited) {
+    const auto& h = s.header();
+    const std::uint64_t t_sel = airs::dds::now_ns();
+    if (waited) wait_ns.push_back(static_cast<double>(t_sel - t_in));
+    obs.episode = h.episode();
+    obs.long_index = h.long_index();
+    obs.short_index = h.short_index();
+    obs.step = static_cast<std::uint64_t>(h.episode()) * per_episode +
+               static_cast<std::uint64_t>(h.long_index()) * sc.config().short_per_long + h.short_index();
+    obs.workload_bits = Eigen::Map<const Eigen::VectorXd>(s.workload_bits().data(), k_ues);
+    obs.prev_rate_bps = Eigen::Map<const Eigen::VectorXd>(s.prev_rate_bps().data(), k_ues);
+    obs.h_as = complex_of(s.h_as(), na, m);
+    obs.h_ua = complex_of(s.h_ua(), na, k_ues);
+    obs.airs_position = {s.airs_position_m()[0], s.airs_position_m()[1], s.airs_position_m()[2]};
+    obs.airs_grid_index = s.airs_grid_index();
+    policy->act(obs, dec);
+    a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), h.short_index(), ++seq));
+    a.state_seq(h.seq());
+    a.offload_ratio().assign(dec.offload_ratio.data(), dec.offload_ratio.data() + dec.offload_ratio.size());
+    a.airs_phase().assign(dec.airs_phase.data(), dec.airs_phase.data() + dec.airs_phase.size());
+    a.policy_version(dec.policy_version);
+    const std::uint64_t t_out = airs::dds::now_ns();
+    select_ns.push_back(static_cast<double>(t_out - t_sel));
+    a.decide_ns(t_out - t_in);
+    w_action.write(a);
+    counters.published.fetch_add(1);
+    ++steps;
+    if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+  };
+  auto loaded_version = [&] { return learned != nullptr ? learned->version() : 0; };
 
   airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType> r_state(
       *part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
@@ -56,43 +117,64 @@ int run(const airs::dds::NodeCli& cli) {
         const std::uint64_t t_in = airs::dds::now_ns();
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
         if (!airs::dds::admit(s, expect, &fresh, rejects, counters, airs::dds::kShortStateTopic, log.get())) return;
-        const auto& h = s.header();
-        obs.episode = h.episode();
-        obs.long_index = h.long_index();
-        obs.short_index = h.short_index();
-        obs.step = static_cast<std::uint64_t>(h.episode()) * per_episode +
-                   static_cast<std::uint64_t>(h.long_index()) * sc.config().short_per_long + h.short_index();
-        obs.workload_bits = Eigen::Map<const Eigen::VectorXd>(s.workload_bits().data(), k_ues);
-        obs.prev_rate_bps = Eigen::Map<const Eigen::VectorXd>(s.prev_rate_bps().data(), k_ues);
-        obs.h_as = complex_of(s.h_as(), na, m);
-        obs.h_ua = complex_of(s.h_ua(), na, k_ues);
-        obs.airs_position = {s.airs_position_m()[0], s.airs_position_m()[1], s.airs_position_m()[2]};
-        obs.airs_grid_index = s.airs_grid_index();
-        policy->act(obs, dec);
-        a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), h.short_index(), ++seq));
-        a.state_seq(h.seq());
-        a.offload_ratio().assign(dec.offload_ratio.data(), dec.offload_ratio.data() + dec.offload_ratio.size());
-        a.airs_phase().assign(dec.airs_phase.data(), dec.airs_phase.data() + dec.airs_phase.size());
-        a.policy_version(dec.policy_version);
-        a.decide_ns(airs::dds::now_ns() - t_in);
-        w_action.write(a);
-        counters.published.fetch_add(1);
-        ++steps;
-        if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+        std::lock_guard<std::mutex> lock(mu);
+        if (learned != nullptr && s.min_policy_version() > loaded_version()) {
+          pending = s;  // a newer state supersedes an older one still waiting
+          pending_in_ns = t_in;
+          counters.lag.store(s.min_policy_version() - loaded_version());
+          return;
+        }
+        answer(s, t_in, false);
       });
 
+  std::optional<airs::dds::Reader<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType>> r_weights;
+  if (learned != nullptr) {
+    r_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile,
+                      [&](airs::msg::PolicyWeights& w, const eprosima::fastdds::dds::SampleInfo&) {
+                        if (w.policy() == airs::learn::kLongPolicy && w.header().run_id() == cli.run_id) return;
+                        if (!airs::dds::admit(w, expect, nullptr, rejects, counters, airs::dds::kPolicyWeightsTopic, log.get())) return;
+                        std::lock_guard<std::mutex> lock(mu);
+                        try {
+                          learned->load(w.policy(), w.version(),
+                                        std::string(reinterpret_cast<const char*>(w.blob().data()), w.blob().size()));
+                        } catch (const std::exception& e) {
+                          rejects.count(airs::dds::Reject::kRange, airs::dds::kPolicyWeightsTopic, e.what(), log.get());
+                          counters.rejected.store(rejects.total());
+                          return;
+                        }
+                        ++weights_loaded;
+                        if (pending && pending->min_policy_version() <= loaded_version()) {
+                          const airs::msg::ShortState s = std::move(*pending);
+                          pending.reset();
+                          counters.lag.store(0);
+                          answer(s, pending_in_ns, true);
+                        }
+                      });
+  }
+
   log->info("actor {}: policy {}, waiting for the environment", cli.actor, policy->name());
-  // The work happens in the listener.
   airs::dds::serve_until_stopped(counters, control, [&] {
-    return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1);
+    return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1) &&
+           (!r_weights || r_weights->matched() >= 1);
   });
+  std::lock_guard<std::mutex> lock(mu);
+  const auto num = [](double v) { return fmt::format("{}", v); };
   if (!cli.run_dir.empty()) {
     airs::dds::write_summary(cli.run_dir + "/short_agent_" + std::to_string(cli.actor) + "_summary.yaml",
-                             {{"actor", std::to_string(cli.actor)}, {"published", std::to_string(steps)},
-                              {"received", std::to_string(counters.received.load())}},
+                             {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()},
+                              {"published", std::to_string(steps)},
+                              {"received", std::to_string(counters.received.load())},
+                              {"weights_loaded", std::to_string(weights_loaded)},
+                              {"policy_version", std::to_string(loaded_version())},
+                              {"policy_selection_us", "{p50: " + num(percentile_us(select_ns, 0.5)) + ", p99: " +
+                                                          num(percentile_us(select_ns, 0.99)) + "}"},
+                              {"weights_wait_us", "{count: " + std::to_string(wait_ns.size()) + ", p50: " +
+                                                      num(percentile_us(wait_ns, 0.5)) + ", p99: " +
+                                                      num(percentile_us(wait_ns, 0.99)) + "}"}},
                              rejects);
   }
-  log->info("actor {}: {} actions, {} samples rejected, peak RSS {} kB", cli.actor, steps, rejects.total(), airs::dds::peak_rss_kb());
+  log->info("actor {}: {} actions, policy selection p50 {:.1f} us, {} samples rejected, peak RSS {} kB", cli.actor, steps,
+            percentile_us(select_ns, 0.5), rejects.total(), airs::dds::peak_rss_kb());
   return 0;
 }
 

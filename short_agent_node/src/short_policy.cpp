@@ -89,6 +89,7 @@ ShortPolicyConfig parse_short_policy_config(const YAML::Node& section, std::uint
   env::YamlReader r(section, "short_agent_node");
   r.read("policy", c.kind);
   r.read("fixed_ratio", c.fixed_ratio);
+  r.read("phases", c.phases);
   r.read("seed", c.seed);
   r.finish();
   return c;
@@ -103,7 +104,7 @@ std::unique_ptr<ShortPolicy> make_short_policy(const ShortPolicyConfig& cfg, con
   }
   if (cfg.kind == "random") return std::make_unique<RandomPolicy>(sc.num_ues(), sc.airs_elements(), cfg.seed);
   if (cfg.kind == "model_based") return std::make_unique<ModelBasedPolicy>(sc);
-  throw env::ConfigError("short_agent_node.policy: expected fixed, random or model_based (got '" + cfg.kind + "')");
+  throw env::ConfigError("short_agent_node.policy: expected fixed, random, model_based or learned (got '" + cfg.kind + "')");
 }
 
 }  // namespace airs::agent

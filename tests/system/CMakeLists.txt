@@ -129,3 +129,19 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# Learning through the DDS nodes: lockstep determinism and the version
+# schedule, resume from a checkpoint, and DDADSO against Random AIRS.
+if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
+  set(_domain 140)
+  foreach(_case determinism resume beats_random)
+    math(EXPR _domain "${_domain} + 1")
+    add_test(NAME system.learning.${_case}
+             COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py ${_case}
+                     --launch $<TARGET_FILE:airs_launch>
+                     --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                     --workdir ${CMAKE_CURRENT_BINARY_DIR}/learning_${_case} --domain ${_domain})
+    set_tests_properties(system.learning.${_case} PROPERTIES LABELS "system;learning" TIMEOUT 900
+                         ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+  endforeach()
+endif()

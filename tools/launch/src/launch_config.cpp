@@ -18,7 +18,7 @@ namespace {
 
 // Sections the launcher knows belong to nodes; a section named like an entry
 // of launcher.nodes is accepted too.
-const std::vector<std::string> kNodeSections = {"scenario", "physics", "env_node", "short_agent_node",
+const std::vector<std::string> kNodeSections = {"scenario", "physics", "env_node", "learning", "short_agent_node",
                                                 "long_agent_node", "learner"};
 
 YAML::Node load_yaml(const fs::path& file) {
@@ -171,7 +171,7 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
         std::find(kNodeSections.begin(), kNodeSections.end(), key) != kNodeSections.end()) {
       continue;
     }
-    throw ConfigError(key + ": unknown section (expected launcher, scenario, scenario_from, physics or a node name)");
+    throw ConfigError(key + ": unknown section (expected launcher, scenario, scenario_from, physics, learning or a node name)");
   }
 
   // scenario_from: inline the other file's scenario, then merge ours on top.

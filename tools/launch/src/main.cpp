@@ -70,6 +70,7 @@ struct Cli {
   Overrides overrides;
   bool quiet = false;
   bool dry_run = false;
+  bool resume = false;
 };
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -230,7 +231,27 @@ class Launcher {
   }
 
   void make_run_dir() {
-    if (!cli_.run_dir.empty()) {
+    if (cli_.resume) {
+      // Continue a run from the learner's last checkpoint (the state between
+      // two episodes): the env starts at the next episode, the learner loads.
+      run_dir_ = fs::absolute(cli_.run_dir);
+      const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
+      if (!fs::is_regular_file(meta)) throw airs::env::ConfigError("--resume: no checkpoint in " + meta.string());
+      resume_episode_ = YAML::LoadFile(meta.string())["episodes_done"].as<int>();
+      if (resume_episode_ % std::max(config_.actors, 1) != 0) {
+        throw airs::env::ConfigError("--resume: the checkpoint holds " + std::to_string(resume_episode_) +
+                                     " episodes, not a whole number per actor");
+      }
+      resume_episode_ /= std::max(config_.actors, 1);
+      if (resume_episode_ >= config_.episodes) {
+        throw airs::env::ConfigError("--resume: the checkpoint already holds " + std::to_string(resume_episode_) +
+                                     " episodes per actor (asked for " + std::to_string(config_.episodes) + ")");
+      }
+      std::error_code ec;
+      if (fs::exists(run_dir_ / "run.yaml")) {
+        fs::rename(run_dir_ / "run.yaml", run_dir_ / ("run.until_episode_" + std::to_string(resume_episode_) + ".yaml"), ec);
+      }
+    } else if (!cli_.run_dir.empty()) {
       run_dir_ = fs::absolute(cli_.run_dir);
       if (fs::exists(run_dir_) && !fs::is_empty(run_dir_)) {
         throw airs::env::ConfigError("--run-dir: " + run_dir_.string() + " exists and is not empty");
@@ -268,6 +289,10 @@ class Launcher {
         if (n.per_actor) c.argv.insert(c.argv.end(), {"--actor", std::to_string(a)});
         if (n.pass_actors) c.argv.insert(c.argv.end(), {"--actors", std::to_string(config_.actors)});
         c.argv.insert(c.argv.end(), {"--profiles", config_.profiles.string(), "--wait-start"});
+        if (resume_episode_ > 0 && n.name == "env_node") {
+          c.argv.insert(c.argv.end(), {"--start-episode", std::to_string(resume_episode_)});
+        }
+        if (cli_.resume && n.name == "learner") c.argv.push_back("--resume");
         c.argv.insert(c.argv.end(), n.args.begin(), n.args.end());
         c.log = run_dir_ / "logs" / (n.per_actor ? n.name + "_" + std::to_string(a) + ".out" : n.name + ".out");
         children_.push_back(std::move(c));
@@ -543,6 +568,7 @@ class Launcher {
   Console console_;
   LaunchConfig config_;
   fs::path run_dir_;
+  int resume_episode_ = 0;  // --resume: episodes per actor already done
   std::uint64_t run_id_ = 0;
   std::vector<Child> children_;
   HeartbeatTable table_;
@@ -637,6 +663,9 @@ int main(int argc, char** argv) {
   CLI::Option* mode = app.add_option("--mode", "lockstep or async (overrides launcher.mode and env_node.mode)")
                           ->check(CLI::IsMember({"lockstep", "async"}));
   app.add_flag("--quiet", cli.quiet, "No progress line");
+  app.add_flag("--resume", cli.resume,
+               "Continue the run in --run-dir from its learner checkpoint (checkpoints/learner.yaml): env_node starts at the "
+               "next episode, the learner loads its state; give the total --episodes");
   app.add_flag("--dry-run", cli.dry_run, "Write the run directory's config.yaml, print the node commands, start nothing");
   app.add_option("--build-dir", cli.build_dir, "Where node executables are built (default: the build tree of airs_launch)");
   try {
@@ -644,6 +673,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : kExitUsage;
+  }
+  if (cli.resume && cli.run_dir.empty()) {
+    log->error("--resume needs --run-dir");
+    return kExitUsage;
   }
   if (episodes->count() > 0) cli.overrides.episodes = episodes->as<int>();
   if (actors->count() > 0) cli.overrides.actors = actors->as<int>();

@@ -19,8 +19,10 @@ class RunMetrics {
   RunMetrics(const RunMetrics&) = delete;
   RunMetrics& operator=(const RunMetrics&) = delete;
 
-  // Opens <dir>/steps_actor<a>.csv and <dir>/episodes_actor<a>.csv.
-  void open(const std::string& dir, std::uint32_t actor);
+  // Opens <dir>/steps_actor<a>.csv and <dir>/episodes_actor<a>.csv, new;
+  // with first_episode > 0, continues existing files, dropping their rows of
+  // episodes from first_episode on. Throws std::runtime_error.
+  void open(const std::string& dir, std::uint32_t actor, int first_episode = 0);
   bool is_open() const { return steps_ != nullptr; }
 
   void step(const Clock& clock, int grid_index, const ShortAction& action, const Outcome& out,

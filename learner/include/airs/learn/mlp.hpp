@@ -29,6 +29,7 @@ class MlpImpl : public torch::nn::Module {
   explicit MlpImpl(const MlpConfig& cfg);
   torch::Tensor forward(torch::Tensor x);
   const MlpConfig& config() const { return cfg_; }
+  const std::vector<torch::nn::Linear>& layers() const { return layers_; }
 
  private:
   MlpConfig cfg_;

@@ -157,6 +157,8 @@ class Td3 {
   // load_policy replaces the actor and keeps everything else.
   std::string save_policy() const;
   void load_policy(const std::string& blob);
+  // The actor as airs-mlp/1 (inference.hpp), for agents without LibTorch.
+  std::string export_actor() const;
 
  private:
   struct Impl;
@@ -231,6 +233,7 @@ class Dqn {
   void load(const std::string& blob);
   std::string save_policy() const;  // online network only
   void load_policy(const std::string& blob);
+  std::string export_q() const;     // online network as airs-mlp/1
 
  private:
   struct Impl;
@@ -290,6 +293,7 @@ class Vae {
   void load(const std::string& blob);
   std::string save_policy() const;  // normaliser + encoder
   void load_policy(const std::string& blob);
+  std::string export_encoder() const;  // normaliser + encoder as airs-mlp/1
 
  private:
   struct Impl;

@@ -44,16 +44,18 @@ class ShortPolicy {
 };
 
 struct ShortPolicyConfig {
-  std::string kind = "model_based";  // fixed | random | model_based
+  std::string kind = "model_based";  // fixed | random | model_based | learned
   double fixed_ratio = 0.5;          // fixed: every UE's ratio (phases zero)
+  std::string phases = "random";     // learned, ratios only: AIRS phases random | zero | coherent
   std::uint64_t seed = 1;            // random: stream seed
 };
 
 // Reads the launch file's `short_agent_node:` mapping (policy, fixed_ratio,
-// seed) strictly; `seed` defaults to `default_seed`. Throws env::ConfigError.
+// phases, seed) strictly; `seed` defaults to `default_seed`. Throws env::ConfigError.
 ShortPolicyConfig parse_short_policy_config(const YAML::Node& section, std::uint64_t default_seed);
 
 // Throws env::ConfigError for an unknown kind or a ratio outside [0, 1].
+// `learned` is built by the node (LearnedShortPolicy), not here.
 std::unique_ptr<ShortPolicy> make_short_policy(const ShortPolicyConfig& cfg, const env::Scenario& sc);
 
 // Phases that add every AIRS element's path coherently for the UE with the

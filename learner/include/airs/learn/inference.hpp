@@ -1,0 +1,73 @@
+// Policy inference without LibTorch: the networks the agents act with,
+// evaluated with Eigen from the weights the learner publishes (format
+// "airs-mlp/1"). An agent that links only this stays small (no LibTorch in
+// its address space) and selects an action in microseconds.
+//
+// Format airs-mlp/1 (little-endian): u32 magic 'AMLP', u32 version 1,
+// u32 kind (1 actor, 2 encoder, 3 q), u32 activation (0 ReLU, 1 LeakyReLU),
+// f64 leaky slope, u32 activate_output, u32 K, u32 N (actor: ratios and
+// phases; encoder: latent size; q: 0), u32 number of layers, then per layer
+// u32 out, u32 in, out*in f32 weights (row-major, as torch::nn::Linear
+// stores them), out f32 biases; an encoder then carries u32 D and D f32 means
+// and D f32 scales of its input normaliser (D = 0: none).
+//
+// The output heads repeat rl.cpp's: ratio = sigmoid(logit + noise), phase =
+// atan2(sin, cos) + noise wrapped to [0, 2 pi); the encoder's latent mean is
+// the first half of its output; a Q-network's action is the argmax.
+//
+// Objects are immutable after parse and safe to share between threads.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "airs/learn/rl.hpp"
+
+namespace airs::learn {
+
+inline constexpr const char* kMlpFormat = "airs-mlp/1";
+
+enum class NetKind : std::uint32_t { kActor = 1, kEncoder = 2, kQ = 3 };
+
+struct DenseLayer {
+  Eigen::MatrixXf w;  // out x in
+  Eigen::VectorXf b;  // out
+};
+
+struct DenseNet {
+  NetKind kind = NetKind::kActor;
+  Activation activation = Activation::kLeakyReLU;
+  double leaky_slope = 0.01;
+  bool activate_output = false;
+  std::uint32_t k = 0, n = 0;
+  std::vector<DenseLayer> layers;
+  Eigen::VectorXf in_mean, in_scale;  // encoder normaliser (empty: none)
+
+  int in_dim() const { return layers.empty() ? 0 : static_cast<int>(layers.front().w.cols()); }
+  int out_dim() const { return layers.empty() ? 0 : static_cast<int>(layers.back().w.rows()); }
+  // Throws std::invalid_argument for a wrong input size.
+  Eigen::VectorXf forward(const Eigen::VectorXf& x) const;
+};
+
+// Serialises / parses airs-mlp/1. parse throws ModelFormatError naming the
+// problem (bad magic, truncated, inconsistent shapes, non-finite values).
+std::string serialise(const DenseNet& net);
+DenseNet parse_dense_net(const std::string& blob);
+
+// The actor's action for `obs`; with `normal`, adds explore_ratio /
+// explore_phase times its draws (K then N of them) before the squashing.
+ContinuousAction actor_act(const DenseNet& actor, const std::vector<float>& obs, double explore_ratio,
+                           double explore_phase, const NormalSource* normal);
+// The encoder's latent mean of a raw state.
+std::vector<float> encoder_mean(const DenseNet& encoder, const std::vector<float>& state);
+// epsilon-greedy at `step` as Dqn::act: one uniform, if below epsilon a
+// second picks a uniform action; otherwise the argmax of the Q-values.
+int q_act(const DenseNet& q, const std::vector<float>& obs, const EpsilonSchedule* epsilon, std::uint64_t step,
+          const UniformSource& uniform);
+
+}  // namespace airs::learn

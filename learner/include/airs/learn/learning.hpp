@@ -1,0 +1,85 @@
+// What the learner and the two learned agents share: the `learning:` section
+// of the launch file (algorithms, network sizes, rates, schedules) and the
+// features the networks see. The lockstep version schedule, which the
+// environment shares too, is in schedule.hpp.
+//
+// No LibTorch, no DDS. Plain functions and structs; thread-compatible.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "airs/env/scenario.hpp"
+#include "airs/learn/rl.hpp"
+#include "airs/learn/schedule.hpp"
+
+namespace YAML {
+class Node;
+}
+
+namespace airs::learn {
+
+struct LearningConfig {
+  // Short timescale: td3 (DDADSO) or ddpg (DDPG-based DDADSO).
+  std::string short_algorithm = "td3";
+  // true: the actor picks ratios and AIRS phases; false: ratios only, and
+  // the phases come from short_agent_node.phases (Fixed / Random AIRS).
+  bool learn_phases = true;
+  // States explored with uniform random actions before the VAE is
+  // pre-trained on them and TD3 starts (paper: about 80 000).
+  int exploration_states = kDefaultExplorationStates;
+  int updates_per_transition = 1;       // TD3 updates per completed short transition
+  int long_updates_per_transition = 1;  // DQN updates per completed long transition
+  int long_warmup_transitions = 32;     // DQN updates start with this many long transitions stored
+  // Training adds exploration noise (TD3) and epsilon-greedy moves (DQN);
+  // false evaluates the deterministic / greedy policies.
+  bool explore = true;
+  // Scales of the scalar features next to the latent state: rates are
+  // divided by rate_scale_bps; workloads map [min, max] to [-1, 1].
+  double rate_scale_bps = 2.0e7;
+  VaeConfig vae;
+  Td3Config td3;
+  DqnConfig dqn;
+};
+
+// Reads `section` (the launch file's learning: mapping; null gives the
+// defaults) strictly and fills the sizes that follow from the scenario
+// (VAE input, TD3 observation and action widths, DQN observation and grid).
+// Seeds derive from the scenario seed. Throws env::ConfigError naming the key.
+LearningConfig parse_learning_config(const YAML::Node& section, const env::Scenario& sc);
+
+// VAE input: s = [L (K), H_AS (2 N_A M), H_UA (2 N_A K), R_prev (K)] (paper
+// eq. 21), the complex matrices as the interleaved floats of the topics.
+std::size_t short_state_dim(const env::Scenario& sc);
+template <typename SeqD, typename SeqF>
+void short_state(const SeqD& workload, const SeqF& h_as, const SeqF& h_ua, const SeqD& prev_rate, std::vector<float>& out) {
+  out.clear();
+  out.insert(out.end(), workload.begin(), workload.end());
+  out.insert(out.end(), h_as.begin(), h_as.end());
+  out.insert(out.end(), h_ua.begin(), h_ua.end());
+  out.insert(out.end(), prev_rate.begin(), prev_rate.end());
+}
+
+// The actor's and critics' observation: the VAE latent mean followed by the
+// normalised workloads and previous rates (2K scalars the 4-dimensional
+// latent of a ~4000-dimensional state cannot be relied on to keep).
+std::size_t short_obs_dim(const LearningConfig& cfg, const env::Scenario& sc);
+void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& latent,
+               const std::vector<float>& state, std::vector<float>& out);
+
+// The DQN's observation s_long = [AIRS position, G of the last interval]
+// (paper): the position mapped to [-1, 1]^3 over the grid box, G divided by
+// its RMS, and the RMS in dB (offset by +100, over 20).
+std::size_t long_obs_dim(const env::Scenario& sc);
+void long_obs(const env::Scenario& sc, const std::array<double, 3>& position, const float* g, std::size_t g_len,
+              std::vector<float>& out);
+
+// Exploration streams of the agents, apart from the random policies' ones.
+inline constexpr std::uint64_t kShortExploreSalt = 0x5354'4558'504cULL;  // "STEXPL"
+inline constexpr std::uint64_t kLongExploreSalt = 0x4c47'4558'504cULL;   // "LGEXPL"
+
+}  // namespace airs::learn

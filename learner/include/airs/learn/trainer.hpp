@@ -1,0 +1,176 @@
+// The learner's training core (no DDS): assembles transitions from the
+// states and outcomes of each actor, pre-trains the VAE on the exploratory
+// rollouts, runs the TD3 (or DDPG) and DQN updates and produces the policy
+// weights to publish, following the version schedule of schedule.hpp.
+//
+// Inputs may arrive in any order across topics: a short transition t of an
+// actor is complete once its outcome and either the state of step t + 1 or
+// its episode end are known, and complete transitions are processed in step
+// order per actor (likewise for long transitions). Every update draws its
+// minibatch from the trainer's own generator, so a checkpoint (save/load)
+// taken between two inputs continues bit-identically.
+//
+// The VAE pre-training states go to a file in `store_dir` (about 15 kB per
+// state at the paper's sizes: 80 000 of them would not fit the memory
+// budget), read back in shuffled minibatches.
+//
+// Not thread-safe: one thread feeds a Trainer.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "airs/env/scenario.hpp"
+#include "airs/learn/learning.hpp"
+#include "airs/learn/rl.hpp"
+
+namespace airs::learn {
+
+struct ShortStepIn {
+  std::uint32_t actor = 0;
+  std::uint64_t step = 0;     // global short-interval index of the actor
+  std::vector<float> state;   // s_t (short_state layout)
+  std::vector<float> action;  // K ratios, then N_A phases (rad)
+  float reward = 0.0f;
+  bool episode_end = false;
+};
+
+struct LongStepIn {
+  std::uint32_t actor = 0;
+  std::uint64_t step = 0;  // global long-interval index of the actor
+  int action = 0;          // grid index chosen
+  float reward = 0.0f;
+  bool episode_end = false;
+};
+
+struct Publication {
+  std::string policy;  // kShortActorPolicy, kShortEncoderPolicy or kLongPolicy
+  std::uint64_t version = 0;
+  std::string blob;
+};
+
+struct TrainerStats {
+  std::uint64_t short_transitions = 0, long_transitions = 0;
+  std::uint64_t short_updates = 0, long_updates = 0;
+  bool encoder_trained = false;
+  double vae_first_loss = 0.0, vae_last_loss = 0.0;  // ELBO per sample, first and last pre-training epoch
+  double last_critic_loss = 0.0, last_actor_loss = 0.0, last_q = 0.0, last_dqn_loss = 0.0;
+  double update_ms_total = 0.0, pretrain_s = 0.0, publish_ms_total = 0.0;
+};
+
+// Raw pre-training states in a file of float rows; an existing file is
+// reopened with the rows it holds.
+class StateStore {
+ public:
+  StateStore(std::string path, std::size_t dim);
+  ~StateStore();
+  StateStore(const StateStore&) = delete;
+  StateStore& operator=(const StateStore&) = delete;
+  void append(const std::vector<float>& row);
+  void read(std::size_t i, float* out) const;
+  std::size_t rows() const { return rows_; }
+  // Drops rows from n on (resume from a checkpoint with n rows).
+  void truncate(std::size_t n);
+
+ private:
+  std::string path_;
+  std::size_t dim_, rows_ = 0;
+  std::FILE* f_ = nullptr;
+};
+
+class Trainer {
+ public:
+  // Throws RlConfigError / std::runtime_error (store not writable). With
+  // `resume` the state store in store_dir is kept for load().
+  Trainer(const LearningConfig& cfg, const env::Scenario& sc, bool train_short, bool train_long,
+          const std::string& store_dir, bool resume = false);
+  ~Trainer();
+
+  // The outcome of short step `in.step`.
+  void on_step_outcome(const ShortStepIn& in);
+  // The state of `step` (the successor of transition step - 1).
+  void on_short_state(std::uint32_t actor, std::uint64_t step, const std::vector<float>& state);
+  void on_long_outcome(const LongStepIn& in);
+  // s_long of `step` (long_obs layout).
+  void on_long_state(std::uint32_t actor, std::uint64_t step, const std::vector<float>& obs);
+
+  // Weights produced since the last call, in order.
+  std::vector<Publication> take_publications();
+  // The newest weights of each trained policy: published at start (the
+  // DQN's initial weights, version 0) and by a restarted learner. Weights
+  // travel as airs-mlp/1 (inference.hpp).
+  std::vector<Publication> current_publications() const;
+
+  const TrainerStats& stats() const { return stats_; }
+  // Metrics of the last updates, for the node's log.
+  const Metrics& last_short_metrics() const { return short_metrics_; }
+
+  std::string save() const;
+  void load(const std::string& blob);  // throws ModelFormatError
+
+ private:
+  struct ShortPending {
+    std::map<std::uint64_t, ShortStepIn> outcomes;
+    std::map<std::uint64_t, std::vector<float>> states;
+    std::uint64_t next = 0;  // next transition to complete
+    bool started = false;
+  };
+  struct LongPending {
+    std::map<std::uint64_t, LongStepIn> outcomes;
+    std::map<std::uint64_t, std::vector<float>> obs;
+    std::uint64_t next = 0;
+    bool started = false;
+  };
+  // A transition ring of fixed-width rows.
+  struct Ring {
+    std::size_t obs_dim = 0, act_dim = 0, capacity = 0, head = 0, size = 0;
+    std::vector<float> obs, act, reward, next_obs, done;
+    void init(std::size_t o, std::size_t a, std::size_t cap);
+    void push(const float* o, const float* a, float r, const float* no, bool d);
+  };
+  // An exploration transition waiting for the encoder: rows of the store.
+  struct Explored {
+    std::uint64_t s_row = 0, next_row = 0;
+    std::vector<float> action;
+    float reward = 0.0f;
+    bool done = false;
+  };
+
+  void drain_short(std::uint32_t actor);
+  void drain_long(std::uint32_t actor);
+  void complete_short(const ShortStepIn& o, const std::vector<float>* next_state);
+  void complete_long(const LongStepIn& o, const std::vector<float>& obs, const std::vector<float>* next_obs);
+  void pretrain_encoder();
+  void features(const std::vector<float>& state, std::vector<float>& out) const;
+  std::vector<float> td3_action(const std::vector<float>& action) const;
+  void short_updates();
+  void long_updates();
+  void publish_short_actor();
+  void publish_long();
+  std::uint64_t draw(std::uint64_t n);
+
+  LearningConfig cfg_;
+  const env::Scenario& sc_;
+  bool train_short_, train_long_;
+  Vae vae_;
+  Td3 td3_;
+  Dqn dqn_;
+  std::unique_ptr<StateStore> store_;
+  std::map<std::uint32_t, ShortPending> short_;
+  std::map<std::uint32_t, LongPending> long_;
+  Ring short_ring_, long_ring_;
+  std::deque<Explored> explored_;
+  std::mt19937_64 gen_;
+  TrainerStats stats_;
+  Metrics short_metrics_;
+  std::vector<Publication> out_;
+  std::vector<float> f_, nf_;
+};
+
+}  // namespace airs::learn

@@ -1,0 +1,208 @@
+#include "airs/learn/learning.hpp"
+
+#include <cmath>
+
+#include <yaml-cpp/yaml.h>
+
+#include "airs/env/yaml_reader.hpp"
+
+namespace airs::learn {
+
+namespace {
+
+void read_widths(env::YamlReader& r, const std::string& key, std::vector<int>& out) {
+  if (!r.has(key)) return;
+  std::vector<double> v;
+  r.read(key, v);
+  if (v.empty()) r.fail(key, "expected at least one layer width");
+  out.clear();
+  for (double w : v) {
+    if (!(w >= 1.0) || w != std::floor(w) || w > 65536.0) r.fail(key, "layer widths must be integers in [1, 65536]");
+    out.push_back(static_cast<int>(w));
+  }
+}
+
+void positive(env::YamlReader& r, const std::string& key, double v) {
+  if (!(v > 0.0) || !std::isfinite(v)) r.fail(key, "must be > 0 (got " + std::to_string(v) + ")");
+}
+void at_least(env::YamlReader& r, const std::string& key, int v, int lo) {
+  if (v < lo) r.fail(key, "must be >= " + std::to_string(lo) + " (got " + std::to_string(v) + ")");
+}
+void unit_interval(env::YamlReader& r, const std::string& key, double v) {
+  if (!(v >= 0.0 && v <= 1.0)) r.fail(key, "must be in [0, 1] (got " + std::to_string(v) + ")");
+}
+
+void parse_vae(env::YamlReader r, VaeConfig& c) {
+  read_widths(r, "hidden", c.hidden);
+  r.read("latent_dim", c.latent_dim);
+  r.read("leaky_slope", c.leaky_slope);
+  r.read("lr", c.lr);
+  r.read("batch_size", c.batch_size);
+  r.read("epochs", c.epochs);
+  r.read("beta", c.beta);
+  r.finish();
+  at_least(r, "latent_dim", c.latent_dim, 1);
+  positive(r, "lr", c.lr);
+  at_least(r, "batch_size", c.batch_size, 1);
+  at_least(r, "epochs", c.epochs, 0);
+  if (!(c.beta >= 0.0)) r.fail("beta", "must be >= 0");
+}
+
+void parse_td3(env::YamlReader r, Td3Config& c) {
+  read_widths(r, "actor_hidden", c.actor_hidden);
+  read_widths(r, "critic_hidden", c.critic_hidden);
+  r.read("actor_lr", c.actor_lr);
+  r.read("critic_lr", c.critic_lr);
+  r.read("batch_size", c.batch_size);
+  r.read("replay_capacity", c.replay_capacity);
+  r.read("gamma", c.gamma);
+  r.read("tau", c.tau);
+  r.read("policy_delay", c.policy_delay);
+  r.read("target_noise", c.target_noise);
+  r.read("target_noise_clip", c.target_noise_clip);
+  r.read("explore_noise_ratio", c.explore_noise_ratio);
+  r.read("explore_noise_phase", c.explore_noise_phase);
+  r.read("phase_norm_penalty", c.phase_norm_penalty);
+  r.read("max_grad_norm", c.max_grad_norm);
+  r.finish();
+  positive(r, "actor_lr", c.actor_lr);
+  positive(r, "critic_lr", c.critic_lr);
+  at_least(r, "batch_size", c.batch_size, 1);
+  at_least(r, "replay_capacity", c.replay_capacity, 1);
+  unit_interval(r, "gamma", c.gamma);
+  unit_interval(r, "tau", c.tau);
+  at_least(r, "policy_delay", c.policy_delay, 1);
+}
+
+void parse_dqn(env::YamlReader r, DqnConfig& c) {
+  read_widths(r, "hidden", c.hidden);
+  r.read("lr", c.lr);
+  r.read("gamma", c.gamma);
+  r.read("batch_size", c.batch_size);
+  r.read("replay_capacity", c.replay_capacity);
+  r.read("double_dqn", c.double_dqn);
+  std::string loss = c.loss == DqnLoss::kHuber ? "huber" : "mse";
+  r.read("loss", loss);
+  if (loss == "huber") {
+    c.loss = DqnLoss::kHuber;
+  } else if (loss == "mse") {
+    c.loss = DqnLoss::kMse;
+  } else {
+    r.fail("loss", "expected huber or mse (got " + loss + ")");
+  }
+  r.read("huber_delta", c.huber_delta);
+  r.read("target_period", c.target_period);
+  r.read("max_grad_norm", c.max_grad_norm);
+  if (r.has("epsilon")) {
+    env::YamlReader e = r.child("epsilon");
+    std::string kind = c.epsilon.kind == EpsilonSchedule::Kind::kLinear ? "linear" : "exponential";
+    e.read("kind", kind);
+    e.read("start", c.epsilon.start);
+    e.read("end", c.epsilon.end);
+    e.read("steps", c.epsilon.steps);
+    e.finish();
+    if (kind == "linear") {
+      c.epsilon.kind = EpsilonSchedule::Kind::kLinear;
+    } else if (kind == "exponential") {
+      c.epsilon.kind = EpsilonSchedule::Kind::kExponential;
+    } else {
+      e.fail("kind", "expected linear or exponential (got " + kind + ")");
+    }
+    unit_interval(e, "start", c.epsilon.start);
+    unit_interval(e, "end", c.epsilon.end);
+    positive(e, "steps", c.epsilon.steps);
+  }
+  r.finish();
+  positive(r, "lr", c.lr);
+  unit_interval(r, "gamma", c.gamma);
+  at_least(r, "batch_size", c.batch_size, 1);
+  at_least(r, "replay_capacity", c.replay_capacity, 1);
+  at_least(r, "target_period", c.target_period, 1);
+}
+
+}  // namespace
+
+LearningConfig parse_learning_config(const YAML::Node& section, const env::Scenario& sc) {
+  LearningConfig c;
+  env::YamlReader r(section, "learning");
+  r.read("short_algorithm", c.short_algorithm);
+  r.read("learn_phases", c.learn_phases);
+  r.read("exploration_states", c.exploration_states);
+  r.read("updates_per_transition", c.updates_per_transition);
+  r.read("long_updates_per_transition", c.long_updates_per_transition);
+  r.read("long_warmup_transitions", c.long_warmup_transitions);
+  r.read("explore", c.explore);
+  r.read("rate_scale_bps", c.rate_scale_bps);
+  if (r.has("vae")) parse_vae(r.child("vae"), c.vae);
+  if (r.has("td3")) parse_td3(r.child("td3"), c.td3);
+  if (r.has("dqn")) parse_dqn(r.child("dqn"), c.dqn);
+  r.finish();
+  if (c.short_algorithm != "td3" && c.short_algorithm != "ddpg") {
+    r.fail("short_algorithm", "expected td3 or ddpg (got " + c.short_algorithm + ")");
+  }
+  at_least(r, "exploration_states", c.exploration_states, 1);
+  at_least(r, "updates_per_transition", c.updates_per_transition, 0);
+  at_least(r, "long_updates_per_transition", c.long_updates_per_transition, 0);
+  at_least(r, "long_warmup_transitions", c.long_warmup_transitions, 1);
+  positive(r, "rate_scale_bps", c.rate_scale_bps);
+  if (c.exploration_states < c.td3.batch_size) {
+    r.fail("exploration_states", "must be >= td3.batch_size (" + std::to_string(c.td3.batch_size) + ")");
+  }
+  if (c.short_algorithm == "ddpg") c.td3 = ddpg(c.td3);
+
+  // Sizes from the scenario; seeds from its seed (one per network).
+  const std::uint64_t seed = sc.config().seed;
+  c.vae.input_dim = static_cast<int>(short_state_dim(sc));
+  c.vae.seed = seed * 4 + 1;
+  c.td3.obs_dim = static_cast<int>(short_obs_dim(c, sc));
+  c.td3.num_ratios = sc.num_ues();
+  c.td3.num_phases = c.learn_phases ? sc.airs_elements() : 0;
+  c.td3.seed = seed * 4 + 2;
+  c.dqn.obs_dim = static_cast<int>(long_obs_dim(sc));
+  c.dqn.num_actions = sc.config().grid.size();
+  c.dqn.seed = seed * 4 + 3;
+  return c;
+}
+
+std::size_t short_state_dim(const env::Scenario& sc) {
+  const auto k = static_cast<std::size_t>(sc.num_ues());
+  const auto m = static_cast<std::size_t>(sc.ap_antennas());
+  const auto na = static_cast<std::size_t>(sc.airs_elements());
+  return k + 2 * na * m + 2 * na * k + k;
+}
+
+std::size_t short_obs_dim(const LearningConfig& cfg, const env::Scenario& sc) {
+  return static_cast<std::size_t>(cfg.vae.latent_dim) + 2 * static_cast<std::size_t>(sc.num_ues());
+}
+
+void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& latent,
+               const std::vector<float>& state, std::vector<float>& out) {
+  const auto k = static_cast<std::size_t>(sc.num_ues());
+  const double lo = sc.config().workload_min_bits, hi = sc.config().workload_max_bits;
+  const double mid = 0.5 * (lo + hi), half = hi > lo ? 0.5 * (hi - lo) : 1.0;
+  out.assign(latent.begin(), latent.end());
+  for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>((state[i] - mid) / half));
+  const std::size_t rate0 = state.size() - k;
+  for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>(state[rate0 + i] / cfg.rate_scale_bps));
+}
+
+std::size_t long_obs_dim(const env::Scenario& sc) {
+  return 3 + 2 * static_cast<std::size_t>(sc.ap_antennas()) * static_cast<std::size_t>(sc.num_ues()) + 1;
+}
+
+void long_obs(const env::Scenario& sc, const std::array<double, 3>& p, const float* g, std::size_t g_len,
+              std::vector<float>& out) {
+  const env::AirsGrid& b = sc.config().grid;
+  auto unit = [](double v, double lo, double hi) { return hi > lo ? (2.0 * (v - lo) / (hi - lo) - 1.0) : 0.0; };
+  out.clear();
+  out.push_back(static_cast<float>(unit(p[0], b.x_min_m, b.x_max_m)));
+  out.push_back(static_cast<float>(unit(p[1], b.y_min_m, b.y_max_m)));
+  out.push_back(static_cast<float>(unit(p[2], b.z_min_m, b.z_max_m)));
+  double ss = 0.0;
+  for (std::size_t i = 0; i < g_len; ++i) ss += static_cast<double>(g[i]) * g[i];
+  const double rms = g_len > 0 ? std::sqrt(ss / static_cast<double>(g_len)) : 0.0;
+  for (std::size_t i = 0; i < g_len; ++i) out.push_back(rms > 0.0 ? static_cast<float>(g[i] / rms) : 0.0f);
+  out.push_back(rms > 0.0 ? static_cast<float>((20.0 * std::log10(rms) + 100.0) / 20.0) : 0.0f);
+}
+
+}  // namespace airs::learn

@@ -1,0 +1,588 @@
+#include "airs/learn/trainer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace airs::learn {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Little-endian byte strings of the checkpoint (this machine's layout).
+class Out {
+ public:
+  template <typename T>
+  void pod(const T& v) {
+    const auto* p = reinterpret_cast<const char*>(&v);
+    s_.append(p, sizeof(T));
+  }
+  void str(const std::string& v) {
+    pod<std::uint64_t>(v.size());
+    s_ += v;
+  }
+  template <typename T>
+  void vec(const std::vector<T>& v) {
+    pod<std::uint64_t>(v.size());
+    s_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  std::string take() { return std::move(s_); }
+
+ private:
+  std::string s_;
+};
+
+class In {
+ public:
+  explicit In(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
+  template <typename T>
+  T pod() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, p_, sizeof(T));
+    p_ += sizeof(T);
+    return v;
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string v(p_, n);
+    p_ += n;
+    return v;
+  }
+  template <typename T>
+  std::vector<T> vec() {
+    const auto n = pod<std::uint64_t>();
+    need(n * sizeof(T));
+    std::vector<T> v(n);
+    std::memcpy(v.data(), p_, n * sizeof(T));
+    p_ += n * sizeof(T);
+    return v;
+  }
+  bool done() const { return p_ == end_; }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (static_cast<std::uint64_t>(end_ - p_) < n) throw ModelFormatError("trainer checkpoint truncated");
+  }
+  const char* p_;
+  const char* end_;
+};
+
+constexpr std::uint32_t kTrainerMagic = 0x54524e31;  // "TRN1"
+
+}  // namespace
+
+// ------------------------------------------------------------------ StateStore
+
+StateStore::StateStore(std::string path, std::size_t dim) : path_(std::move(path)), dim_(dim) {
+  if (fs::exists(path_)) {
+    f_ = std::fopen(path_.c_str(), "r+b");
+    rows_ = static_cast<std::size_t>(fs::file_size(path_)) / (dim_ * sizeof(float));
+  } else {
+    f_ = std::fopen(path_.c_str(), "w+b");
+  }
+  if (f_ == nullptr) throw std::runtime_error("cannot write " + path_);
+}
+
+StateStore::~StateStore() {
+  if (f_ != nullptr) std::fclose(f_);
+}
+
+void StateStore::append(const std::vector<float>& row) {
+  if (row.size() != dim_) throw std::invalid_argument("state store: row of " + std::to_string(row.size()) + " floats");
+  if (std::fseek(f_, static_cast<long>(rows_ * dim_ * sizeof(float)), SEEK_SET) != 0 ||
+      std::fwrite(row.data(), sizeof(float), dim_, f_) != dim_) {
+    throw std::runtime_error("cannot append to " + path_);
+  }
+  ++rows_;
+}
+
+void StateStore::read(std::size_t i, float* out) const {
+  if (i >= rows_) throw std::out_of_range("state store: row " + std::to_string(i));
+  if (std::fseek(f_, static_cast<long>(i * dim_ * sizeof(float)), SEEK_SET) != 0 ||
+      std::fread(out, sizeof(float), dim_, f_) != dim_) {
+    throw std::runtime_error("cannot read " + path_);
+  }
+}
+
+void StateStore::truncate(std::size_t n) {
+  std::fflush(f_);
+  fs::resize_file(path_, n * dim_ * sizeof(float));
+  rows_ = n;
+}
+
+// ------------------------------------------------------------------------ Ring
+
+void Trainer::Ring::init(std::size_t o, std::size_t a, std::size_t cap) {
+  obs_dim = o;
+  act_dim = a;
+  capacity = cap;
+  head = size = 0;
+  obs.assign(cap * o, 0.0f);
+  act.assign(cap * a, 0.0f);
+  reward.assign(cap, 0.0f);
+  next_obs.assign(cap * o, 0.0f);
+  done.assign(cap, 0.0f);
+}
+
+void Trainer::Ring::push(const float* o, const float* a, float r, const float* no, bool d) {
+  std::copy(o, o + obs_dim, obs.begin() + static_cast<std::ptrdiff_t>(head * obs_dim));
+  std::copy(a, a + act_dim, act.begin() + static_cast<std::ptrdiff_t>(head * act_dim));
+  std::copy(no, no + obs_dim, next_obs.begin() + static_cast<std::ptrdiff_t>(head * obs_dim));
+  reward[head] = r;
+  done[head] = d ? 1.0f : 0.0f;
+  head = (head + 1) % capacity;
+  size = std::min(size + 1, capacity);
+}
+
+// --------------------------------------------------------------------- Trainer
+
+Trainer::Trainer(const LearningConfig& cfg, const env::Scenario& sc, bool train_short, bool train_long,
+                 const std::string& store_dir, bool resume)
+    : cfg_(cfg), sc_(sc), train_short_(train_short), train_long_(train_long), vae_(cfg.vae), td3_(cfg.td3),
+      dqn_(cfg.dqn), gen_(cfg.td3.seed * 7919 + 17) {
+  short_ring_.init(static_cast<std::size_t>(cfg.td3.obs_dim), static_cast<std::size_t>(td3_.action_dim()),
+                   static_cast<std::size_t>(cfg.td3.replay_capacity));
+  long_ring_.init(static_cast<std::size_t>(cfg.dqn.obs_dim), 1, static_cast<std::size_t>(cfg.dqn.replay_capacity));
+  if (train_short_) {
+    fs::create_directories(store_dir);
+    store_ = std::make_unique<StateStore>((fs::path(store_dir) / "vae_states.f32").string(),
+                                          static_cast<std::size_t>(cfg.vae.input_dim));
+    if (!resume) store_->truncate(0);
+  }
+}
+
+Trainer::~Trainer() = default;
+
+std::uint64_t Trainer::draw(std::uint64_t n) { return gen_() % n; }
+
+void Trainer::on_step_outcome(const ShortStepIn& in) {
+  ShortPending& p = short_[in.actor];
+  if (!p.started) {
+    p.started = true;
+    p.next = in.step;
+  }
+  if (in.step < p.next) return;  // already complete (a duplicate)
+  p.outcomes[in.step] = in;
+  drain_short(in.actor);
+}
+
+void Trainer::on_short_state(std::uint32_t actor, std::uint64_t step, const std::vector<float>& state) {
+  ShortPending& p = short_[actor];
+  if (p.started && step < p.next + 1) return;  // only successors of transitions not yet complete matter
+  p.states[step] = state;
+  drain_short(actor);
+}
+
+void Trainer::drain_short(std::uint32_t actor) {
+  ShortPending& p = short_[actor];
+  for (;;) {
+    auto o = p.outcomes.find(p.next);
+    if (o == p.outcomes.end()) break;
+    if (o->second.episode_end) {
+      complete_short(o->second, nullptr);
+    } else {
+      auto s = p.states.find(p.next + 1);
+      if (s == p.states.end()) break;
+      complete_short(o->second, &s->second);
+    }
+    p.outcomes.erase(o);
+    ++p.next;
+    p.states.erase(p.states.begin(), p.states.lower_bound(p.next + 1));
+  }
+}
+
+void Trainer::on_long_outcome(const LongStepIn& in) {
+  LongPending& p = long_[in.actor];
+  if (!p.started) {
+    p.started = true;
+    p.next = in.step;
+  }
+  if (in.step < p.next) return;
+  p.outcomes[in.step] = in;
+  drain_long(in.actor);
+}
+
+void Trainer::on_long_state(std::uint32_t actor, std::uint64_t step, const std::vector<float>& obs) {
+  LongPending& p = long_[actor];
+  if (p.started && step < p.next) return;
+  p.obs[step] = obs;
+  drain_long(actor);
+}
+
+void Trainer::drain_long(std::uint32_t actor) {
+  LongPending& p = long_[actor];
+  for (;;) {
+    auto o = p.outcomes.find(p.next);
+    auto s = p.obs.find(p.next);
+    if (o == p.outcomes.end() || s == p.obs.end()) break;
+    if (o->second.episode_end) {
+      complete_long(o->second, s->second, nullptr);
+    } else {
+      auto ns = p.obs.find(p.next + 1);
+      if (ns == p.obs.end()) break;
+      complete_long(o->second, s->second, &ns->second);
+    }
+    p.outcomes.erase(o);
+    ++p.next;
+    p.obs.erase(p.obs.begin(), p.obs.lower_bound(p.next));
+  }
+}
+
+std::vector<float> Trainer::td3_action(const std::vector<float>& action) const {
+  const auto k = static_cast<std::size_t>(cfg_.td3.num_ratios);
+  const auto n = static_cast<std::size_t>(cfg_.td3.num_phases);
+  return std::vector<float>(action.begin(), action.begin() + static_cast<std::ptrdiff_t>(std::min(action.size(), k + n)));
+}
+
+void Trainer::features(const std::vector<float>& state, std::vector<float>& out) const {
+  short_obs(cfg_, sc_, vae_.encode_mean(state), state, out);
+}
+
+void Trainer::complete_short(const ShortStepIn& o, const std::vector<float>* next_state) {
+  ++stats_.short_transitions;
+  if (!train_short_) return;
+  if (!stats_.encoder_trained) {
+    // An exploratory transition: its states go to the pre-training store.
+    Explored x;
+    x.s_row = store_->rows();
+    store_->append(o.state);
+    x.next_row = x.s_row;
+    if (next_state != nullptr) {
+      x.next_row = store_->rows();
+      store_->append(*next_state);
+    }
+    x.action = td3_action(o.action);
+    x.reward = o.reward;
+    x.done = next_state == nullptr;
+    explored_.push_back(std::move(x));
+    if (explored_.size() > short_ring_.capacity) explored_.pop_front();
+    if (stats_.short_transitions >= static_cast<std::uint64_t>(cfg_.exploration_states)) {
+      pretrain_encoder();
+      short_updates();
+      publish_short_actor();
+    }
+    return;
+  }
+  features(o.state, f_);
+  if (next_state != nullptr) {
+    features(*next_state, nf_);
+  } else {
+    nf_ = f_;
+  }
+  const std::vector<float> a = td3_action(o.action);
+  short_ring_.push(f_.data(), a.data(), o.reward, nf_.data(), next_state == nullptr);
+  short_updates();
+  publish_short_actor();
+}
+
+void Trainer::pretrain_encoder() {
+  const auto t0 = Clock::now();
+  const std::size_t dim = static_cast<std::size_t>(cfg_.vae.input_dim);
+  const std::size_t rows = store_->rows();
+  // Normaliser from (up to) the first 10 000 states, then shuffled
+  // minibatch epochs over every stored state.
+  const std::size_t fit_rows = std::min<std::size_t>(rows, 10000);
+  std::vector<float> buf(fit_rows * dim);
+  for (std::size_t i = 0; i < fit_rows; ++i) store_->read(i, &buf[i * dim]);
+  vae_.pretrain(buf, fit_rows, 0);
+  const std::size_t batch = static_cast<std::size_t>(cfg_.vae.batch_size);
+  std::vector<std::size_t> order(rows);
+  std::iota(order.begin(), order.end(), 0);
+  buf.assign(batch * dim, 0.0f);
+  for (int e = 0; e < cfg_.vae.epochs; ++e) {
+    for (std::size_t i = rows; i > 1; --i) std::swap(order[i - 1], order[draw(i)]);
+    double loss = 0.0;
+    std::size_t n = 0;
+    for (std::size_t b = 0; b + batch <= rows; b += batch) {
+      for (std::size_t r = 0; r < batch; ++r) store_->read(order[b + r], &buf[r * dim]);
+      loss += vae_.train_step(buf, batch).loss;
+      ++n;
+    }
+    if (n > 0) {
+      if (e == 0) stats_.vae_first_loss = loss / static_cast<double>(n);
+      stats_.vae_last_loss = loss / static_cast<double>(n);
+    }
+  }
+  stats_.encoder_trained = true;
+  stats_.pretrain_s = ms_since(t0) / 1000.0;
+  // The explored transitions enter the TD3 replay with their latent states.
+  std::vector<float> s(dim), ns(dim);
+  for (const Explored& x : explored_) {
+    store_->read(x.s_row, s.data());
+    features(s, f_);
+    store_->read(x.next_row, ns.data());
+    features(ns, nf_);
+    short_ring_.push(f_.data(), x.action.data(), x.reward, nf_.data(), x.done);
+  }
+  explored_.clear();
+  out_.push_back({kShortEncoderPolicy, stats_.short_transitions, vae_.export_encoder()});
+}
+
+void Trainer::short_updates() {
+  if (short_ring_.size < static_cast<std::size_t>(cfg_.td3.batch_size)) return;
+  const auto t0 = Clock::now();
+  const std::size_t bs = static_cast<std::size_t>(cfg_.td3.batch_size);
+  const std::size_t od = short_ring_.obs_dim, ad = short_ring_.act_dim;
+  ContinuousBatch b;
+  b.size = bs;
+  b.obs.resize(bs * od);
+  b.action.resize(bs * ad);
+  b.reward.resize(bs);
+  b.next_obs.resize(bs * od);
+  b.done.resize(bs);
+  for (int u = 0; u < cfg_.updates_per_transition; ++u) {
+    for (std::size_t r = 0; r < bs; ++r) {
+      const std::size_t i = draw(short_ring_.size);
+      std::copy_n(&short_ring_.obs[i * od], od, &b.obs[r * od]);
+      std::copy_n(&short_ring_.act[i * ad], ad, &b.action[r * ad]);
+      std::copy_n(&short_ring_.next_obs[i * od], od, &b.next_obs[r * od]);
+      b.reward[r] = short_ring_.reward[i];
+      b.done[r] = short_ring_.done[i];
+    }
+    short_metrics_ = td3_.update(b);
+    ++stats_.short_updates;
+    stats_.last_critic_loss = metric(short_metrics_, "critic_loss");
+    stats_.last_q = metric(short_metrics_, "q_mean");
+    for (const Metric& m : short_metrics_) {
+      if (m.name == "actor_loss") stats_.last_actor_loss = m.value;
+    }
+  }
+  stats_.update_ms_total += ms_since(t0);
+}
+
+void Trainer::complete_long(const LongStepIn& o, const std::vector<float>& obs, const std::vector<float>* next_obs) {
+  ++stats_.long_transitions;
+  if (!train_long_) return;
+  const float a = static_cast<float>(o.action);
+  long_ring_.push(obs.data(), &a, o.reward, next_obs != nullptr ? next_obs->data() : obs.data(), next_obs == nullptr);
+  long_updates();
+  publish_long();
+}
+
+void Trainer::long_updates() {
+  if (long_ring_.size < static_cast<std::size_t>(std::max(cfg_.long_warmup_transitions, 1))) return;
+  const auto t0 = Clock::now();
+  const std::size_t bs = std::min(static_cast<std::size_t>(cfg_.dqn.batch_size), long_ring_.size);
+  const std::size_t od = long_ring_.obs_dim;
+  DiscreteBatch b;
+  b.size = bs;
+  b.obs.resize(bs * od);
+  b.action.resize(bs);
+  b.reward.resize(bs);
+  b.next_obs.resize(bs * od);
+  b.done.resize(bs);
+  for (int u = 0; u < cfg_.long_updates_per_transition; ++u) {
+    for (std::size_t r = 0; r < bs; ++r) {
+      const std::size_t i = draw(long_ring_.size);
+      std::copy_n(&long_ring_.obs[i * od], od, &b.obs[r * od]);
+      std::copy_n(&long_ring_.next_obs[i * od], od, &b.next_obs[r * od]);
+      b.action[r] = static_cast<std::int64_t>(long_ring_.act[i]);
+      b.reward[r] = long_ring_.reward[i];
+      b.done[r] = long_ring_.done[i];
+    }
+    stats_.last_dqn_loss = metric(dqn_.update(b), "loss");
+    ++stats_.long_updates;
+  }
+  stats_.update_ms_total += ms_since(t0);
+}
+
+void Trainer::publish_short_actor() {
+  const auto t0 = Clock::now();
+  out_.push_back({kShortActorPolicy, stats_.short_transitions, td3_.export_actor()});
+  stats_.publish_ms_total += ms_since(t0);
+}
+
+void Trainer::publish_long() {
+  const auto t0 = Clock::now();
+  out_.push_back({kLongPolicy, stats_.long_transitions, dqn_.export_q()});
+  stats_.publish_ms_total += ms_since(t0);
+}
+
+std::vector<Publication> Trainer::take_publications() {
+  std::vector<Publication> v;
+  v.swap(out_);
+  return v;
+}
+
+std::vector<Publication> Trainer::current_publications() const {
+  std::vector<Publication> v;
+  if (train_short_ && stats_.encoder_trained) {
+    v.push_back({kShortEncoderPolicy, static_cast<std::uint64_t>(cfg_.exploration_states), vae_.export_encoder()});
+    v.push_back({kShortActorPolicy, stats_.short_transitions, td3_.export_actor()});
+  }
+  if (train_long_) v.push_back({kLongPolicy, stats_.long_transitions, dqn_.export_q()});
+  return v;
+}
+
+// ------------------------------------------------------------------ checkpoint
+
+std::string Trainer::save() const {
+  Out w;
+  w.pod(kTrainerMagic);
+  w.pod<std::uint8_t>(train_short_);
+  w.pod<std::uint8_t>(train_long_);
+  w.str(vae_.save());
+  w.str(td3_.save());
+  w.str(dqn_.save());
+  for (const Ring* r : {&short_ring_, &long_ring_}) {
+    w.pod<std::uint64_t>(r->head);
+    w.pod<std::uint64_t>(r->size);
+    w.vec(r->obs);
+    w.vec(r->act);
+    w.vec(r->reward);
+    w.vec(r->next_obs);
+    w.vec(r->done);
+  }
+  w.pod<std::uint64_t>(explored_.size());
+  for (const Explored& x : explored_) {
+    w.pod(x.s_row);
+    w.pod(x.next_row);
+    w.vec(x.action);
+    w.pod(x.reward);
+    w.pod<std::uint8_t>(x.done);
+  }
+  w.pod<std::uint64_t>(store_ ? store_->rows() : 0);
+  w.pod<std::uint64_t>(short_.size());
+  for (const auto& [actor, p] : short_) {
+    w.pod(actor);
+    w.pod(p.next);
+    w.pod<std::uint8_t>(p.started);
+    w.pod<std::uint64_t>(p.outcomes.size());
+    for (const auto& [step, o] : p.outcomes) {
+      w.pod(step);
+      w.vec(o.state);
+      w.vec(o.action);
+      w.pod(o.reward);
+      w.pod<std::uint8_t>(o.episode_end);
+    }
+    w.pod<std::uint64_t>(p.states.size());
+    for (const auto& [step, s] : p.states) {
+      w.pod(step);
+      w.vec(s);
+    }
+  }
+  w.pod<std::uint64_t>(long_.size());
+  for (const auto& [actor, p] : long_) {
+    w.pod(actor);
+    w.pod(p.next);
+    w.pod<std::uint8_t>(p.started);
+    w.pod<std::uint64_t>(p.outcomes.size());
+    for (const auto& [step, o] : p.outcomes) {
+      w.pod(step);
+      w.pod(o.action);
+      w.pod(o.reward);
+      w.pod<std::uint8_t>(o.episode_end);
+    }
+    w.pod<std::uint64_t>(p.obs.size());
+    for (const auto& [step, s] : p.obs) {
+      w.pod(step);
+      w.vec(s);
+    }
+  }
+  std::ostringstream g;
+  g << gen_;
+  w.str(g.str());
+  w.pod(stats_);
+  return w.take();
+}
+
+void Trainer::load(const std::string& blob) {
+  In r(blob);
+  if (r.pod<std::uint32_t>() != kTrainerMagic) throw ModelFormatError("not a trainer checkpoint");
+  if (r.pod<std::uint8_t>() != static_cast<std::uint8_t>(train_short_) ||
+      r.pod<std::uint8_t>() != static_cast<std::uint8_t>(train_long_)) {
+    throw ModelFormatError("trainer checkpoint trains other policies");
+  }
+  vae_.load(r.str());
+  td3_.load(r.str());
+  dqn_.load(r.str());
+  for (Ring* g : {&short_ring_, &long_ring_}) {
+    const auto head = r.pod<std::uint64_t>();
+    const auto size = r.pod<std::uint64_t>();
+    auto obs = r.vec<float>(), act = r.vec<float>(), rew = r.vec<float>(), nobs = r.vec<float>(), done = r.vec<float>();
+    if (obs.size() != g->obs.size() || act.size() != g->act.size() || rew.size() != g->reward.size()) {
+      throw ModelFormatError("trainer checkpoint: replay of another size");
+    }
+    g->head = head;
+    g->size = size;
+    g->obs = std::move(obs);
+    g->act = std::move(act);
+    g->reward = std::move(rew);
+    g->next_obs = std::move(nobs);
+    g->done = std::move(done);
+  }
+  explored_.resize(r.pod<std::uint64_t>());
+  for (Explored& x : explored_) {
+    x.s_row = r.pod<std::uint64_t>();
+    x.next_row = r.pod<std::uint64_t>();
+    x.action = r.vec<float>();
+    x.reward = r.pod<float>();
+    x.done = r.pod<std::uint8_t>() != 0;
+  }
+  const auto rows = r.pod<std::uint64_t>();
+  if (store_) {
+    if (rows > store_->rows() && rows > 0) {
+      // The store of the interrupted run is still on disk: reopened by size.
+      throw ModelFormatError("trainer checkpoint: the VAE state store has fewer rows than recorded");
+    }
+    store_->truncate(rows);
+  }
+  short_.clear();
+  for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
+    const auto actor = r.pod<std::uint32_t>();
+    ShortPending& p = short_[actor];
+    p.next = r.pod<std::uint64_t>();
+    p.started = r.pod<std::uint8_t>() != 0;
+    for (auto m = r.pod<std::uint64_t>(); m > 0; --m) {
+      const auto step = r.pod<std::uint64_t>();
+      ShortStepIn& o = p.outcomes[step];
+      o.actor = actor;
+      o.step = step;
+      o.state = r.vec<float>();
+      o.action = r.vec<float>();
+      o.reward = r.pod<float>();
+      o.episode_end = r.pod<std::uint8_t>() != 0;
+    }
+    for (auto m = r.pod<std::uint64_t>(); m > 0; --m) {
+      const auto step = r.pod<std::uint64_t>();
+      p.states[step] = r.vec<float>();
+    }
+  }
+  long_.clear();
+  for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
+    const auto actor = r.pod<std::uint32_t>();
+    LongPending& p = long_[actor];
+    p.next = r.pod<std::uint64_t>();
+    p.started = r.pod<std::uint8_t>() != 0;
+    for (auto m = r.pod<std::uint64_t>(); m > 0; --m) {
+      const auto step = r.pod<std::uint64_t>();
+      LongStepIn& o = p.outcomes[step];
+      o.actor = actor;
+      o.step = step;
+      o.action = r.pod<int>();
+      o.reward = r.pod<float>();
+      o.episode_end = r.pod<std::uint8_t>() != 0;
+    }
+    for (auto m = r.pod<std::uint64_t>(); m > 0; --m) {
+      const auto step = r.pod<std::uint64_t>();
+      p.obs[step] = r.vec<float>();
+    }
+  }
+  std::istringstream g(r.str());
+  g >> gen_;
+  stats_ = r.pod<TrainerStats>();
+  if (!r.done()) throw ModelFormatError("trainer checkpoint: trailing bytes");
+  out_.clear();
+}
+
+}  // namespace airs::learn

@@ -1,0 +1,193 @@
+#!/usr/bin/env python3
+"""System tests of learning through the DDS nodes (airs_launch, learned agents).
+
+usage: learning_test.py CASE --launch BIN --profiles XML --workdir DIR --domain N
+
+CASE is one of
+  determinism  lockstep training twice with one seed gives byte-identical metrics, a
+               different seed differs, and every action after the exploration phase was
+               taken with the weights of exactly the transitions before it
+  resume       a run stopped after some episodes and resumed (airs_launch --resume) gives
+               byte-identical metrics to an uninterrupted run of the same length
+  beats_random DDADSO trained on a reduced scenario reaches a higher mean utility over its
+               last episodes than the Random AIRS scheme (random AIRS position and phases,
+               TD3 on the ratios) trained the same way, for each of two seeds
+"""
+import argparse
+import csv
+import filecmp
+import os
+import shutil
+import subprocess
+import sys
+
+SCENARIO = """scenario:
+  seed: {seed}
+  sizes: {{ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}
+  clock: {{short_per_long: 5, long_per_episode: 4}}
+  radio:
+    extra_loss_db: {{US: {blocked}, UD: 0, DS: 0, UA: 0, AS: 0}}
+  airs:
+    initial_position_m: [0, 190, 100]
+"""
+
+LAUNCH = """launcher:
+  domain: {domain}
+  actors: 1
+  mode: lockstep
+  episodes: {episodes}
+  start_timeout_s: 60
+  nodes:
+    - {{name: env_node, per_actor: true}}
+    - {{name: short_agent_node, per_actor: true}}
+    - {{name: long_agent_node, per_actor: true}}
+    - {{name: learner, per_actor: false}}
+env_node: {{mode: lockstep, episodes: {episodes}, action_timeout_s: 60, start_timeout_s: 60, require_learner: true}}
+short_agent_node: {{policy: learned, phases: random}}
+long_agent_node: {{policy: {long_policy}}}
+learner: {{replay_capacity: 2000, checkpoint_every_episodes: 1}}
+learning:
+  learn_phases: {learn_phases}
+  exploration_states: {exploration}
+  long_warmup_transitions: 8
+  vae: {{epochs: 3}}
+  td3: {{actor_hidden: [32, 32], critic_hidden: [32, 32], batch_size: 16, actor_lr: {actor_lr}, critic_lr: {critic_lr}}}
+  dqn: {{hidden: [32, 32], batch_size: 16, epsilon: {{kind: linear, start: 1.0, end: 0.05, steps: {eps_steps}}}}}
+"""
+
+PER_EPISODE = 20  # 4 long intervals of 5 short ones
+
+
+def fail(msg):
+    print("learning_test: FAIL: " + msg)
+    sys.exit(1)
+
+
+def write_launch(path, seed, domain, episodes, exploration=40, long_policy="learned", learn_phases="true", blocked=0,
+                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40):
+    with open(path, "w") as f:
+        f.write(SCENARIO.format(seed=seed, blocked=blocked))
+        f.write(LAUNCH.format(domain=domain, episodes=episodes, exploration=exploration, long_policy=long_policy,
+                              learn_phases=learn_phases, actor_lr=actor_lr, critic_lr=critic_lr, eps_steps=eps_steps))
+
+
+def run_launch(args, launch_file, run_dir, extra=(), fresh=True, timeout=600):
+    if fresh:
+        shutil.rmtree(run_dir, ignore_errors=True)
+    cmd = [args.launch, launch_file, "--run-dir", run_dir, "--quiet", *extra]
+    env = dict(os.environ, SKIP_DEFAULT_XML="1")
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    if res.returncode != 0:
+        fail(f"{' '.join(cmd)} exited {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
+    return res
+
+
+def metrics(run_dir):
+    return [os.path.join(run_dir, "metrics", f"{kind}_actor0.csv") for kind in ("steps", "episodes")]
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def case_determinism(args):
+    episodes, exploration = 4, 40
+    runs = []
+    for tag, seed in (("a", 5), ("b", 5), ("c", 6)):
+        lf = os.path.join(args.workdir, f"det_{tag}.yaml")
+        write_launch(lf, seed, args.domain, episodes, exploration)
+        rd = os.path.join(args.workdir, f"det_{tag}")
+        run_launch(args, lf, rd)
+        runs.append(rd)
+    for fa, fb in zip(metrics(runs[0]), metrics(runs[1])):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            fail(f"same seed, different metrics: {fa} vs {fb}")
+    if filecmp.cmp(metrics(runs[0])[0], metrics(runs[2])[0], shallow=False):
+        fail("different seeds gave identical step metrics")
+    steps = rows(metrics(runs[0])[0])
+    if len(steps) != episodes * PER_EPISODE:
+        fail(f"expected {episodes * PER_EPISODE} step rows, got {len(steps)}")
+    # Lockstep: step t acts with the weights of transitions 0 .. t-1 (version t)
+    # once exploration is over, and explores (version 0) before.
+    for t, r in enumerate(steps):
+        want = t if t >= exploration else 0
+        if int(r["policy_version"]) != want:
+            fail(f"step {t}: policy_version {r['policy_version']}, expected {want}")
+    summary = open(os.path.join(runs[0], "learner_summary.yaml")).read()
+    for key, want in (("short_transitions", episodes * PER_EPISODE), ("long_transitions", episodes * 4)):
+        if f"{key}: {want}\n" not in summary:
+            fail(f"learner_summary.yaml: expected {key}: {want}\n{summary}")
+    if "encoder_trained: true" not in summary:
+        fail("the VAE was not pre-trained")
+    print(f"learning_test: OK determinism ({len(steps)} steps byte-identical for seed 5, different for seed 6; "
+          f"versions follow the lockstep schedule)")
+
+
+def case_resume(args):
+    total, first = 5, 2
+    lf = os.path.join(args.workdir, "resume.yaml")
+    write_launch(lf, 9, args.domain, total, exploration=30)
+    whole = os.path.join(args.workdir, "whole")
+    run_launch(args, lf, whole)
+    split = os.path.join(args.workdir, "split")
+    run_launch(args, lf, split, extra=("--episodes", str(first)))
+    ckpt = os.path.join(split, "checkpoints", "learner.yaml")
+    if f"episodes_done: {first}" not in open(ckpt).read():
+        fail(f"{ckpt} does not hold {first} episodes")
+    run_launch(args, lf, split, extra=("--episodes", str(total), "--resume"), fresh=False)
+    for fa, fb in zip(metrics(whole), metrics(split)):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            fail(f"resumed run differs from the uninterrupted one: {fa} vs {fb}")
+    for run in (whole, split):
+        summary = open(os.path.join(run, "learner_summary.yaml")).read()
+        if f"short_transitions: {total * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
+                "missing: 0}" not in summary:
+            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+    n = len(rows(metrics(whole)[0]))
+    print(f"learning_test: OK resume ({first} + {total - first} episodes = {n} steps, byte-identical to an "
+          f"uninterrupted run; no transition lost or counted twice)")
+
+
+def mean_last(run_dir, column, last):
+    eps = rows(metrics(run_dir)[1])
+    vals = [float(r[column]) for r in eps[-last:]]
+    return sum(vals) / len(vals)
+
+
+def case_beats_random(args):
+    episodes, last = 60, 15
+    results = []
+    for seed in (21, 22):
+        out = {}
+        for scheme, long_policy, learn_phases in (("ddadso", "learned", "true"), ("random_airs", "random", "false")):
+            lf = os.path.join(args.workdir, f"{scheme}_{seed}.yaml")
+            write_launch(lf, seed, args.domain, episodes, exploration=200, long_policy=long_policy,
+                         learn_phases=learn_phases, blocked=20, actor_lr=1e-3, critic_lr=1e-3, eps_steps=120)
+            rd = os.path.join(args.workdir, f"{scheme}_{seed}")
+            run_launch(args, lf, rd)
+            out[scheme] = mean_last(rd, "mean_sum_utility", last)
+        results.append((seed, out["ddadso"], out["random_airs"]))
+    for seed, d, r in results:
+        print(f"learning_test: seed {seed}: mean sum utility over the last {last} of {episodes} episodes: "
+              f"DDADSO {d:.6g} bit/J, Random AIRS {r:.6g} bit/J ({100.0 * (d / r - 1.0):+.1f}%)")
+        if not d > r:
+            fail(f"seed {seed}: DDADSO ({d:.6g}) does not beat Random AIRS ({r:.6g})")
+    print("learning_test: OK DDADSO beats Random AIRS for both seeds")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("case", choices=["determinism", "resume", "beats_random"])
+    ap.add_argument("--launch", required=True)
+    ap.add_argument("--profiles", required=True)
+    ap.add_argument("--workdir", required=True)
+    ap.add_argument("--domain", type=int, required=True)
+    args = ap.parse_args()
+    os.makedirs(args.workdir, exist_ok=True)
+    shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
+    {"determinism": case_determinism, "resume": case_resume, "beats_random": case_beats_random}[args.case](args)
+
+
+if __name__ == "__main__":
+    main()
