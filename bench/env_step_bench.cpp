@@ -50,6 +50,32 @@ void BM_ShortStep(benchmark::State& state) {
   state.counters["gaussians"] = static_cast<double>(gaussians_per_step(sc.config()));
 }
 
+// The parts of BM_ShortStep: begin_interval alone, and evaluate on one drawn
+// interval (effective channel, zero-forcing, SINR, costs).
+void BM_BeginInterval(benchmark::State& state) {
+  const Scenario sc(sized(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))));
+  State st = sc.initial_state();
+  for (auto _ : state) {
+    begin_interval(sc, st);
+    ++st.clock.short_index;  // fresh draws each time, as in a run
+    benchmark::DoNotOptimize(st.jam.data());
+  }
+}
+
+void BM_Evaluate(benchmark::State& state) {
+  const Scenario sc(sized(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))));
+  State st = sc.initial_state();
+  begin_interval(sc, st);
+  ShortAction a;
+  a.offload_ratio = Eigen::VectorXd::Constant(sc.num_ues(), 0.5);
+  a.airs_phase = Eigen::VectorXd::LinSpaced(sc.airs_elements(), 0.0, 6.0);
+  Outcome out;
+  for (auto _ : state) {
+    evaluate(sc, st, a, out);
+    benchmark::DoNotOptimize(out.reward);
+  }
+}
+
 // The Gaussian draws of one step, with the generator the step uses.
 void BM_GaussiansOnly(benchmark::State& state) {
   const ScenarioConfig c = sized(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
@@ -100,6 +126,8 @@ void Sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_ShortStep)->Apply(Sizes);
 BENCHMARK(BM_GaussiansOnly)->Apply(Sizes);
+BENCHMARK(BM_BeginInterval)->Apply(Sizes);
+BENCHMARK(BM_Evaluate)->Apply(Sizes);
 BENCHMARK(BM_GaussiansStdLib)->Apply(Sizes);
 BENCHMARK(BM_ModelBasedAction)->Apply(Sizes);
 

@@ -34,14 +34,16 @@ lines = ["## Speed of the simulator step", "",
          "since zero-forcing needs M >= K), N_A = 128; every step draws fresh fading on all five links, a DIRS slot and "
          "the workloads. 'Gaussians only' draws the same number of CN(0, 1) samples with the step's generator; "
          "'std::normal' draws them with std::mt19937_64 and std::normal_distribution; the ratio is taken within each "
-         "invocation, then the median is reported with its range.", "",
-         "| size | step (us) | steps/s | Gaussians only (us) | step / Gaussians (median, range) | std::normal (us) | model-based action (us) |",
-         "|---|---|---|---|---|---|---|"]
+         "invocation, then the median is reported with its range. 'begin_interval' and 'evaluate' are the two parts of "
+         "the step timed alone (the draws with the jamming channels; effective channel, zero-forcing, SINR and costs).", "",
+         "| size | step (us) | steps/s | Gaussians only (us) | step / Gaussians (median, range) | begin_interval (us) | evaluate (us) | std::normal (us) | model-based action (us) |",
+         "|---|---|---|---|---|---|---|---|---|"]
 for s in sizes:
     st, g = med[f"BM_ShortStep/{s}"], med[f"BM_GaussiansOnly/{s}"]
     rs = per[f"ratio/{s}"]
     lines.append(f"| {s.replace('/', ', ').replace(':', ' = ')} | {st:.1f} | {1e6 / st:,.0f} | {g:.1f} | "
-                 f"{med['ratio/' + s]:.2f} ({min(rs):.2f}-{max(rs):.2f}) | {med['BM_GaussiansStdLib/' + s]:.1f} | "
+                 f"{med['ratio/' + s]:.2f} ({min(rs):.2f}-{max(rs):.2f}) | {med['BM_BeginInterval/' + s]:.1f} | "
+                 f"{med['BM_Evaluate/' + s]:.1f} | {med['BM_GaussiansStdLib/' + s]:.1f} | "
                  f"{med['BM_ModelBasedAction/' + s]:.1f} |")
 import subprocess
 lines.append("")
