@@ -215,9 +215,9 @@ void add_conj_product(const MatrixXc& h, const Complex* c, const MatrixXc& u, Ma
 }
 
 // e^{j theta} for every theta, vectorised: theta = q pi/2 + r with |r| <= pi/4
-// (Cody-Waite with two parts of pi/2, exact enough for |theta| <= 2^20), and
-// the fdlibm kernels for sin r and cos r (error below 1e-16). Larger or
-// non-finite angles go through std::polar.
+// (Cody-Waite with two parts of pi/2, enough for |theta| <= 2^20), and the
+// fdlibm polynomials for sin r and cos r: within a few 1e-16 of std::polar.
+// Larger or non-finite angles go through std::polar itself.
 void unit_phasors(const Eigen::VectorXd& theta, VectorXc& v) {
   constexpr double kTwoOverPi = 0.63661977236758134308;
   constexpr double kPio2Hi = 1.57079632679489655800e+00;  // pi/2 rounded to double
