@@ -168,11 +168,11 @@ std::size_t short_state_dim(const env::Scenario& sc) {
   const auto k = static_cast<std::size_t>(sc.num_ues());
   const auto m = static_cast<std::size_t>(sc.ap_antennas());
   const auto na = static_cast<std::size_t>(sc.airs_elements());
-  return k + 2 * na * m + 2 * na * k + k;
+  return k + 2 * na * m + 2 * na * k + k + 3;
 }
 
 std::size_t short_obs_dim(const LearningConfig& cfg, const env::Scenario& sc) {
-  return static_cast<std::size_t>(cfg.vae.latent_dim) + 2 * static_cast<std::size_t>(sc.num_ues());
+  return static_cast<std::size_t>(cfg.vae.latent_dim) + 2 * static_cast<std::size_t>(sc.num_ues()) + 3;
 }
 
 void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& latent,
@@ -182,8 +182,14 @@ void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::ve
   const double mid = 0.5 * (lo + hi), half = hi > lo ? 0.5 * (hi - lo) : 1.0;
   out.assign(latent.begin(), latent.end());
   for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>((state[i] - mid) / half));
-  const std::size_t rate0 = state.size() - k;
+  const std::size_t rate0 = state.size() - k - 3;
   for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>(state[rate0 + i] / cfg.rate_scale_bps));
+  const env::AirsGrid& b = sc.config().grid;
+  auto unit = [](double v, double lo, double hi) { return hi > lo ? (2.0 * (v - lo) / (hi - lo) - 1.0) : 0.0; };
+  const std::size_t p0 = state.size() - 3;
+  out.push_back(static_cast<float>(unit(state[p0], b.x_min_m, b.x_max_m)));
+  out.push_back(static_cast<float>(unit(state[p0 + 1], b.y_min_m, b.y_max_m)));
+  out.push_back(static_cast<float>(unit(state[p0 + 2], b.z_min_m, b.z_max_m)));
 }
 
 std::size_t long_obs_dim(const env::Scenario& sc) {

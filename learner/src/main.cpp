@@ -318,7 +318,7 @@ int run(const Options& o) {
       if (trainer) {
         sin.actor = s->header().actor_id();
         sin.step = short_step(s->header());
-        airs::learn::short_state(s->workload_bits(), s->h_as(), s->h_ua(), s->prev_rate_bps(), sin.state);
+        airs::learn::short_state(s->workload_bits(), s->h_as(), s->h_ua(), s->prev_rate_bps(), s->airs_position_m(), sin.state);
         sin.action.assign(s->offload_ratio().begin(), s->offload_ratio().end());
         sin.action.insert(sin.action.end(), s->airs_phase().begin(), s->airs_phase().end());
         sin.reward = static_cast<float>(s->reward());
@@ -326,7 +326,7 @@ int run(const Options& o) {
         trainer->on_step_outcome(sin);
       }
     } else if (auto* st = std::get_if<airs::msg::ShortState>(&ev)) {
-      airs::learn::short_state(st->workload_bits(), st->h_as(), st->h_ua(), st->prev_rate_bps(), buf);
+      airs::learn::short_state(st->workload_bits(), st->h_as(), st->h_ua(), st->prev_rate_bps(), st->airs_position_m(), buf);
       trainer->on_short_state(st->header().actor_id(), short_step(st->header()), buf);
     } else if (auto* lo = std::get_if<airs::msg::LongOutcome>(&ev)) {
       if (!learner.ingest(*lo)) return;

@@ -492,7 +492,13 @@ std::string Trainer::save() const {
   std::ostringstream g;
   g << gen_;
   w.str(g.str());
-  w.pod(stats_);
+  // Field by field (no padding bytes); wall-clock totals are this process's.
+  const TrainerStats& st = stats_;
+  for (std::uint64_t v : {st.short_transitions, st.long_transitions, st.short_updates, st.long_updates}) w.pod(v);
+  w.pod<std::uint8_t>(st.encoder_trained);
+  for (double v : {st.vae_first_loss, st.vae_last_loss, st.last_critic_loss, st.last_actor_loss, st.last_q, st.last_dqn_loss}) {
+    w.pod(v);
+  }
   return w.take();
 }
 
@@ -580,7 +586,15 @@ void Trainer::load(const std::string& blob) {
   }
   std::istringstream g(r.str());
   g >> gen_;
-  stats_ = r.pod<TrainerStats>();
+  stats_ = {};
+  for (std::uint64_t* v : {&stats_.short_transitions, &stats_.long_transitions, &stats_.short_updates, &stats_.long_updates}) {
+    *v = r.pod<std::uint64_t>();
+  }
+  stats_.encoder_trained = r.pod<std::uint8_t>() != 0;
+  for (double* v : {&stats_.vae_first_loss, &stats_.vae_last_loss, &stats_.last_critic_loss, &stats_.last_actor_loss,
+                    &stats_.last_q, &stats_.last_dqn_loss}) {
+    *v = r.pod<double>();
+  }
   if (!r.done()) throw ModelFormatError("trainer checkpoint: trailing bytes");
   out_.clear();
 }

@@ -30,6 +30,7 @@ void short_state_of(const ShortObservation& obs, std::vector<float>& out) {
   append_complex(obs.h_as, out);
   append_complex(obs.h_ua, out);
   for (Eigen::Index k = 0; k < obs.prev_rate_bps.size(); ++k) out.push_back(static_cast<float>(obs.prev_rate_bps[k]));
+  for (int i = 0; i < 3; ++i) out.push_back(static_cast<float>(obs.airs_position[i]));
 }
 
 LearnedShortPolicy::LearnedShortPolicy(const learn::LearningConfig& cfg, const env::Scenario& sc, std::string phases,

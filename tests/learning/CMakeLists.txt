@@ -2,3 +2,4 @@
 # defined in the test, fixed seeds, each policy must beat a uniform random
 # one by a stated margin. No DDS; about a minute on 2 cores in all.
 airs_add_gtest(learning_rl learning SOURCES test_learning.cpp LIBS airs::rl)
+airs_add_gtest(learning_trainer learning SOURCES test_trainer.cpp LIBS airs::trainer yaml-cpp)

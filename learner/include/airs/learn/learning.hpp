@@ -53,20 +53,24 @@ struct LearningConfig {
 LearningConfig parse_learning_config(const YAML::Node& section, const env::Scenario& sc);
 
 // VAE input: s = [L (K), H_AS (2 N_A M), H_UA (2 N_A K), R_prev (K)] (paper
-// eq. 21), the complex matrices as the interleaved floats of the topics.
+// eq. 21), the complex matrices as the interleaved floats of the topics,
+// followed by the AIRS position (3, metres), which the AP knows.
 std::size_t short_state_dim(const env::Scenario& sc);
 template <typename SeqD, typename SeqF>
-void short_state(const SeqD& workload, const SeqF& h_as, const SeqF& h_ua, const SeqD& prev_rate, std::vector<float>& out) {
+void short_state(const SeqD& workload, const SeqF& h_as, const SeqF& h_ua, const SeqD& prev_rate,
+                 const std::array<double, 3>& airs_position, std::vector<float>& out) {
   out.clear();
   out.insert(out.end(), workload.begin(), workload.end());
   out.insert(out.end(), h_as.begin(), h_as.end());
   out.insert(out.end(), h_ua.begin(), h_ua.end());
   out.insert(out.end(), prev_rate.begin(), prev_rate.end());
+  out.insert(out.end(), airs_position.begin(), airs_position.end());
 }
 
 // The actor's and critics' observation: the VAE latent mean followed by the
-// normalised workloads and previous rates (2K scalars the 4-dimensional
-// latent of a ~4000-dimensional state cannot be relied on to keep).
+// normalised workloads, previous rates and AIRS position (2K + 3 scalars
+// that the 4-dimensional latent of a ~4000-dimensional state cannot be
+// relied on to keep).
 std::size_t short_obs_dim(const LearningConfig& cfg, const env::Scenario& sc);
 void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& latent,
                const std::vector<float>& state, std::vector<float>& out);

@@ -1,0 +1,335 @@
+// The learner's training core and the LibTorch-free inference the agents
+// use: exported networks act as their LibTorch originals; corrupt weights are
+// refused; the Trainer assembles the same transitions whatever the arrival
+// order, follows the version schedule, and continues bit-identically from a
+// checkpoint.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "airs/env/config.hpp"
+#include "airs/env/random.hpp"
+#include "airs/env/scenario.hpp"
+#include "airs/learn/inference.hpp"
+#include "airs/learn/learning.hpp"
+#include "airs/learn/rl.hpp"
+#include "airs/learn/trainer.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace airs::learn;
+
+std::vector<float> random_vec(std::mt19937& g, std::size_t n, float scale = 1.0f) {
+  std::normal_distribution<float> d(0.0f, scale);
+  std::vector<float> v(n);
+  for (float& x : v) x = d(g);
+  return v;
+}
+
+TEST(Inference, ExportedActorActsAsTheLibTorchActor) {
+  Td3Config c;
+  c.obs_dim = 10;
+  c.num_ratios = 3;
+  c.num_phases = 16;
+  c.actor_hidden = {32, 32};
+  c.seed = 3;
+  Td3 td3(c);
+  const DenseNet actor = parse_dense_net(td3.export_actor());
+  std::mt19937 g(1);
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto obs = random_vec(g, 10);
+    const ContinuousAction a = td3.act(obs);
+    const ContinuousAction b = actor_act(actor, obs, 0.3, 0.3, nullptr);
+    for (std::size_t k = 0; k < a.ratios.size(); ++k) EXPECT_NEAR(a.ratios[k], b.ratios[k], 1e-5);
+    for (std::size_t n = 0; n < a.phases.size(); ++n) {
+      const double d = std::abs(a.phases[n] - b.phases[n]);
+      EXPECT_LT(std::min(d, 2 * M_PI - d), 1e-4) << "phase " << n;
+    }
+    // With noise: the same draws in the same order give the same action.
+    std::mt19937 g1(trial), g2(trial);
+    std::normal_distribution<double> n1, n2;
+    const NormalSource s1 = [&] { return n1(g1); }, s2 = [&] { return n2(g2); };
+    const ContinuousAction an = td3.act(obs, true, s1);
+    const ContinuousAction bn = actor_act(actor, obs, c.explore_noise_ratio, c.explore_noise_phase, &s2);
+    for (std::size_t k = 0; k < an.ratios.size(); ++k) EXPECT_NEAR(an.ratios[k], bn.ratios[k], 1e-5);
+  }
+}
+
+TEST(Inference, ExportedEncoderAndQNetworkMatchLibTorch) {
+  VaeConfig vc;
+  vc.input_dim = 40;
+  vc.seed = 5;
+  Vae vae(vc);
+  std::mt19937 g(2);
+  const auto data = random_vec(g, 40 * 200, 3.0f);
+  vae.pretrain(data, 200, 1);
+  const DenseNet enc = parse_dense_net(vae.export_encoder());
+  EXPECT_EQ(enc.in_mean.size(), 40);
+  for (int trial = 0; trial < 10; ++trial) {
+    const auto s = random_vec(g, 40, 3.0f);
+    const auto a = vae.encode_mean(s), b = encoder_mean(enc, s);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-4);
+  }
+  DqnConfig dc;
+  dc.obs_dim = 7;
+  dc.num_actions = 30;
+  dc.hidden = {16, 16};
+  Dqn dqn(dc);
+  const DenseNet q = parse_dense_net(dqn.export_q());
+  int agree = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const auto obs = random_vec(g, 7);
+    agree += dqn.greedy(obs) == q_act(q, obs, nullptr, 0, [] { return 0.0; }) ? 1 : 0;
+  }
+  EXPECT_GE(agree, 49);  // float rounding may flip a near tie
+  // Epsilon-greedy as Dqn::act: same draws, same action.
+  for (std::uint64_t step = 0; step < 40; ++step) {
+    const auto obs = random_vec(g, 7);
+    std::mt19937 g1(static_cast<unsigned>(step)), g2(static_cast<unsigned>(step));
+    std::uniform_real_distribution<double> u1, u2;
+    const int a = dqn.act(obs, step * 300, [&] { return u1(g1); });
+    const int b = q_act(q, obs, &dc.epsilon, step * 300, [&] { return u2(g2); });
+    EXPECT_EQ(a, b) << "step " << step;
+  }
+}
+
+TEST(Inference, CorruptWeightsAreRejected) {
+  Td3Config c;
+  c.obs_dim = 4;
+  c.num_ratios = 2;
+  c.num_phases = 3;
+  c.actor_hidden = {8};
+  const std::string good = Td3(c).export_actor();
+  EXPECT_NO_THROW(parse_dense_net(good));
+  EXPECT_THROW(parse_dense_net(good.substr(0, good.size() - 1)), ModelFormatError);
+  EXPECT_THROW(parse_dense_net(good + "x"), ModelFormatError);
+  std::string bad_magic = good;
+  bad_magic[0] ^= 1;
+  EXPECT_THROW(parse_dense_net(bad_magic), ModelFormatError);
+  std::string nan = good;
+  const float qnan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(&nan[nan.size() - sizeof(float)], &qnan, sizeof(float));  // the last bias
+  EXPECT_THROW(parse_dense_net(nan), ModelFormatError);
+  EXPECT_THROW(parse_dense_net(""), ModelFormatError);
+}
+
+// A small scenario and its learning config, as the nodes read them.
+struct Fixture {
+  Fixture() : sc(make_config()) {
+    YAML::Node l = YAML::Load(
+        "{exploration_states: 30, long_warmup_transitions: 4, vae: {epochs: 2},"
+        " td3: {actor_hidden: [16], critic_hidden: [16], batch_size: 8},"
+        " dqn: {hidden: [16], batch_size: 8}}");
+    cfg = parse_learning_config(l, sc);
+  }
+  static airs::env::ScenarioConfig make_config() {
+    airs::env::ScenarioConfig c;
+    c.num_ues = 2;
+    c.ap_antennas = 4;
+    c.airs_elements = 4;
+    c.dirs_elements = 16;
+    c.short_per_long = 3;
+    c.long_per_episode = 2;
+    return c;
+  }
+  airs::env::Scenario sc;
+  LearningConfig cfg;
+};
+
+// Synthetic inputs of `episodes` episodes, in the env's publication order.
+struct Inputs {
+  std::vector<ShortStepIn> outcomes;
+  std::vector<std::vector<float>> states;  // state of every step
+  std::vector<LongStepIn> long_outcomes;
+  std::vector<std::vector<float>> long_obs;
+};
+
+Inputs make_inputs(const Fixture& f, int episodes) {
+  Inputs in;
+  std::mt19937 g(7);
+  const int per_long = f.sc.config().short_per_long, longs = f.sc.config().long_per_episode;
+  const std::size_t sd = short_state_dim(f.sc);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::uint64_t t = 0, l = 0;
+  for (int e = 0; e < episodes; ++e) {
+    for (int i = 0; i < longs; ++i, ++l) {
+      in.long_obs.push_back(random_vec(g, long_obs_dim(f.sc)));
+      for (int j = 0; j < per_long; ++j, ++t) {
+        ShortStepIn o;
+        o.step = t;
+        o.state = random_vec(g, sd);
+        for (int k = 0; k < f.sc.num_ues(); ++k) o.state[static_cast<std::size_t>(k)] = 2e4f + 2e4f * u(g);
+        in.states.push_back(o.state);
+        for (int k = 0; k < f.sc.num_ues() + f.sc.airs_elements(); ++k) o.action.push_back(u(g));
+        o.reward = u(g) - 0.5f;
+        o.episode_end = (i == longs - 1) && (j == per_long - 1);
+        in.outcomes.push_back(o);
+      }
+      LongStepIn lo;
+      lo.step = l;
+      lo.action = static_cast<int>(g() % static_cast<unsigned>(f.sc.config().grid.size()));
+      lo.reward = u(g);
+      lo.episode_end = i == longs - 1;
+      in.long_outcomes.push_back(lo);
+    }
+  }
+  return in;
+}
+
+struct Feed {
+  std::vector<Publication> pubs;
+  void all(Trainer& tr, const Inputs& in, std::size_t from_long, std::size_t to_long, bool states_first) {
+    const std::size_t per_long = in.outcomes.size() / in.long_outcomes.size();
+    for (std::size_t l = from_long; l < to_long; ++l) {
+      tr.on_long_state(0, l, in.long_obs[l]);
+      for (std::size_t j = 0; j < per_long; ++j) {
+        const std::size_t t = l * per_long + j;
+        if (states_first && t + 1 < in.states.size()) tr.on_short_state(0, t + 1, in.states[t + 1]);
+        tr.on_step_outcome(in.outcomes[t]);
+        if (!states_first && t + 1 < in.states.size()) tr.on_short_state(0, t + 1, in.states[t + 1]);
+        for (auto& p : tr.take_publications()) pubs.push_back(std::move(p));
+      }
+      tr.on_long_outcome(in.long_outcomes[l]);
+      for (auto& p : tr.take_publications()) pubs.push_back(std::move(p));
+    }
+  }
+};
+
+// Where two byte strings first differ (npos: equal), to keep failures short.
+std::size_t first_difference(const std::string& a, const std::string& b) {
+  if (a == b) return std::string::npos;
+  const std::size_t n = std::min(a.size(), b.size());
+  for (std::size_t i = 0; i < n; ++i)
+    if (a[i] != b[i]) return i;
+  return n;
+}
+
+// The same networks (their exported weights; LibTorch archives are not
+// byte-reproducible, so save() strings are not compared) and counters.
+void expect_same_state(const Trainer& a, const Trainer& b) {
+  const auto pa = a.current_publications(), pb = b.current_publications();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(pa[i].policy, pb[i].policy);
+    EXPECT_EQ(pa[i].version, pb[i].version);
+    EXPECT_EQ(first_difference(pa[i].blob, pb[i].blob), std::string::npos) << pa[i].policy;
+  }
+  EXPECT_EQ(a.stats().short_updates, b.stats().short_updates);
+  EXPECT_EQ(a.stats().long_updates, b.stats().long_updates);
+  EXPECT_EQ(a.stats().last_critic_loss, b.stats().last_critic_loss);
+  EXPECT_EQ(a.stats().last_dqn_loss, b.stats().last_dqn_loss);
+}
+
+fs::path tmp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("airs_trainer_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+TEST(Trainer, FollowsTheVersionScheduleAndIsIndependentOfArrivalOrder) {
+  Fixture f;
+  const Inputs in = make_inputs(f, 8);  // 48 short, 16 long transitions
+  Trainer a(f.cfg, f.sc, true, true, tmp_dir("a").string());
+  Trainer b(f.cfg, f.sc, true, true, tmp_dir("b").string());
+  Feed fa, fb;
+  fa.all(a, in, 0, in.long_outcomes.size(), false);
+  fb.all(b, in, 0, in.long_outcomes.size(), true);
+  EXPECT_EQ(a.stats().short_transitions, 48u);
+  EXPECT_EQ(a.stats().long_transitions, 16u);
+  EXPECT_TRUE(a.stats().encoder_trained);
+  // Short actor versions: 30 (end of exploration) .. 48, one per transition;
+  // one encoder at 30; long versions 1 .. 16.
+  std::vector<std::uint64_t> actor, enc, lng;
+  for (const auto& p : fa.pubs) {
+    (p.policy == kShortActorPolicy ? actor : p.policy == kShortEncoderPolicy ? enc : lng).push_back(p.version);
+  }
+  ASSERT_EQ(actor.size(), 19u);
+  for (std::size_t i = 0; i < actor.size(); ++i) EXPECT_EQ(actor[i], 30 + i);
+  EXPECT_EQ(enc, std::vector<std::uint64_t>{30});
+  ASSERT_EQ(lng.size(), 16u);
+  for (std::size_t i = 0; i < lng.size(); ++i) EXPECT_EQ(lng[i], i + 1);
+  // The lockstep schedule the environment applies asks for exactly these.
+  EXPECT_EQ(required_short_version(30, 29), 0u);
+  EXPECT_EQ(required_short_version(30, 30), 30u);
+  EXPECT_EQ(required_long_version(7), 7u);
+  // The order of states and outcomes does not matter.
+  expect_same_state(a, b);
+  ASSERT_EQ(fa.pubs.size(), fb.pubs.size());
+  for (std::size_t i = 0; i < fa.pubs.size(); ++i) {
+    EXPECT_EQ(first_difference(fa.pubs[i].blob, fb.pubs[i].blob), std::string::npos) << "publication " << i;
+  }
+}
+
+TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
+  Fixture f;
+  const Inputs in = make_inputs(f, 8);
+  const fs::path whole_dir = tmp_dir("whole"), split_dir = tmp_dir("split");
+  Trainer whole(f.cfg, f.sc, true, true, whole_dir.string());
+  Feed fw;
+  fw.all(whole, in, 0, in.long_outcomes.size(), false);
+  // Stop after 3 episodes (6 long intervals, 18 of the 30 exploration
+  // states) and resume in a new Trainer from the checkpoint.
+  std::string ckpt;
+  Feed fs1, fs2;
+  {
+    Trainer first(f.cfg, f.sc, true, true, split_dir.string());
+    fs1.all(first, in, 0, 6, false);
+    ckpt = first.save();
+  }
+  Trainer second(f.cfg, f.sc, true, true, split_dir.string(), /*resume=*/true);
+  second.load(ckpt);
+  fs2.all(second, in, 6, in.long_outcomes.size(), false);
+  expect_same_state(whole, second);
+  std::vector<Publication> split = fs1.pubs;
+  split.insert(split.end(), fs2.pubs.begin(), fs2.pubs.end());
+  ASSERT_EQ(split.size(), fw.pubs.size());
+  for (std::size_t i = 0; i < split.size(); ++i) {
+    EXPECT_EQ(first_difference(split[i].blob, fw.pubs[i].blob), std::string::npos) << "publication " << i;
+  }
+  // A checkpoint of another configuration is refused.
+  Trainer short_only(f.cfg, f.sc, true, false, tmp_dir("other").string(), true);
+  EXPECT_THROW(short_only.load(ckpt), ModelFormatError);
+  EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
+}
+
+TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
+  Fixture f;
+  auto bad = [&](const char* yaml, const char* key) {
+    try {
+      parse_learning_config(YAML::Load(yaml), f.sc);
+      ADD_FAILURE() << yaml << " was accepted";
+    } catch (const airs::env::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  bad("{short_algorithm: sac}", "learning.short_algorithm");
+  bad("{exploration_states: 10}", "learning.exploration_states");
+  bad("{td3: {gamma: 1.5}}", "learning.td3.gamma");
+  bad("{td3: {actor_hidden: [0]}}", "learning.td3.actor_hidden");
+  bad("{dqn: {loss: l1}}", "learning.dqn.loss");
+  bad("{dqn: {epsilon: {start: 2}}}", "learning.dqn.epsilon.start");
+  bad("{vae: {latent: 3}}", "learning.vae.latent");
+  bad("{typo: 1}", "learning.typo");
+  const LearningConfig d = parse_learning_config(YAML::Load("{short_algorithm: ddpg, learn_phases: false}"), f.sc);
+  EXPECT_FALSE(d.td3.twin_critics);
+  EXPECT_EQ(d.td3.policy_delay, 1);
+  EXPECT_EQ(d.td3.num_phases, 0);
+  EXPECT_EQ(d.td3.num_ratios, 2);
+  EXPECT_EQ(d.vae.input_dim, static_cast<int>(short_state_dim(f.sc)));
+  EXPECT_EQ(d.dqn.num_actions, f.sc.config().grid.size());
+}
+
+}  // namespace
