@@ -289,9 +289,11 @@ void Trainer::pretrain_encoder() {
   const auto t0 = Clock::now();
   const std::size_t dim = static_cast<std::size_t>(cfg_.vae.input_dim);
   const std::size_t rows = store_->rows();
-  // Normaliser from (up to) the first 10 000 states, then shuffled
-  // minibatch epochs over every stored state.
-  const std::size_t fit_rows = std::min<std::size_t>(rows, 10000);
+  // Normaliser (per-dimension mean and spread) from the first 500 states,
+  // which estimate each spread to a few per cent while keeping the fit's
+  // copies small (the peak memory of pre-training); then shuffled minibatch
+  // epochs over every stored state.
+  const std::size_t fit_rows = std::min<std::size_t>(rows, 500);
   std::vector<float> buf(fit_rows * dim);
   for (std::size_t i = 0; i < fit_rows; ++i) store_->read(i, &buf[i * dim]);
   vae_.pretrain(buf, fit_rows, 0);
