@@ -14,7 +14,7 @@ launcher:
   domain: 0                        # DDS domain id of the run (--domain overrides)
   actors: 1                        # env/agent pairs feeding the one learner (--actors overrides)
   mode: lockstep                   # lockstep (bit-reproducible) or async (throughput) (--mode overrides)
-  episodes: 150                    # episodes per actor (--episodes overrides)
+  episodes: 300                    # episodes per actor (--episodes overrides); the paper trains 600 (--episodes 600, about twice as long)
   start_timeout_s: 60              # every node must report ready within this many seconds
   nodes:                           # started in this order; per_actor: once per actor with --actor A
     - {name: env_node, per_actor: true}          # the jammed-channel simulator (env_node serve)
@@ -24,7 +24,7 @@ launcher:
 
 env_node:
   mode: lockstep                   # lockstep or async; the launcher overwrites it with launcher.mode
-  episodes: 150                    # episodes to run; the launcher overwrites it with launcher.episodes
+  episodes: 300                    # episodes to run; the launcher overwrites it with launcher.episodes
   action_timeout_s: 30             # fail if an agent has not answered a state within this many seconds
   start_timeout_s: 60              # fail if the agents (and learner) are not matched within this many seconds
   require_learner: true            # wait for a learner reading the outcomes before starting
@@ -79,7 +79,7 @@ learning:
     double_dqn: false              # [paper] plain max over the target network (eq. 30)
     loss: huber                    # robust to reward outliers; mse is the paper's eq. 30
     target_period: 200             # updates between target copies
-    epsilon: {kind: linear, start: 1.0, end: 0.05, steps: 1000}   # over the first 1000 long intervals (100 episodes)
+    epsilon: {kind: linear, start: 1.0, end: 0.05, steps: 1500}   # over the first 1500 long intervals (150 episodes, half the main job)
 
 learner:
   replay_capacity: 1000            # raw states kept per actor (15 kB each), checkpointed for inspection and replay checks; the TD3 replay (learning.td3) holds latent states
