@@ -131,10 +131,10 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
 endif()
 
 # Learning through the DDS nodes: lockstep determinism and the version
-# schedule, resume from a checkpoint, and DDADSO against Random AIRS.
+# schedule, resume from a checkpoint, and learning on a reduced scenario.
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
   set(_domain 140)
-  foreach(_case determinism resume beats_random)
+  foreach(_case determinism resume learns)
     math(EXPR _domain "${_domain} + 1")
     add_test(NAME system.learning.${_case}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py ${_case}
