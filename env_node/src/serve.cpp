@@ -170,6 +170,7 @@ int run_serve(const ServeOptions& o) {
   double last_long_reward = 0.0;
   std::vector<double> decision_ns;  // state published -> action received
   std::vector<double> agent_ns;     // of which inside the agent (state received -> action published)
+  double env_ns = 0.0;              // simulating and building/writing the samples, outside the waits
   decision_ns.reserve(static_cast<std::size_t>(cfg.episodes) * sc.config().long_per_episode * sc.config().short_per_long);
 
   // Pops actions until one answers `seq`; older ones are stale.
@@ -226,6 +227,7 @@ int run_serve(const ServeOptions& o) {
         st.clock.episode = e;
         st.clock.long_index = i;
         st.clock.short_index = j;
+        const std::uint64_t t_env0 = dds::now_ns();
         begin_interval(sc, st);
         s_msg.header(dds::make_header(cli.run_id, cli.actor, e, i, j, ++seq_short));
         s_msg.num_ues(static_cast<std::uint32_t>(k_ues));
@@ -239,6 +241,7 @@ int run_serve(const ServeOptions& o) {
         s_msg.airs_grid_index(grid_index);
         s_msg.min_policy_version(sync_short ? learn::required_short_version(exploration_states, seq_short - 1) : 0);
         const std::uint64_t t_pub = dds::now_ns();
+        env_ns += static_cast<double>(t_pub - t_env0);
         w_short.write(s_msg);
         counters.published.fetch_add(1);
         auto sa = await(short_actions, seq_short, dds::kShortActionTopic);
@@ -255,6 +258,7 @@ int run_serve(const ServeOptions& o) {
         ShortAction action;
         action.offload_ratio = Eigen::Map<const Eigen::VectorXd>(sa->offload_ratio().data(), k_ues);
         action.airs_phase = Eigen::Map<const Eigen::VectorXd>(sa->airs_phase().data(), na);
+        const std::uint64_t t_eval = dds::now_ns();
         evaluate(sc, st, action, out);
 
         const bool episode_end = (i == sc.config().long_per_episode - 1) && (j == sc.config().short_per_long - 1);
@@ -286,6 +290,7 @@ int run_serve(const ServeOptions& o) {
         long_reward += out.reward;
         g_last = out.g;
         advance(sc, st, out);
+        env_ns += static_cast<double>(dds::now_ns() - t_eval);
         ++steps;
         counters.steps.store(steps);
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -333,6 +338,7 @@ int run_serve(const ServeOptions& o) {
                         {"decision_latency_us", "{p50: " + num(pct(0.5)) + ", p90: " + num(pct(0.9)) + ", p99: " +
                                                     num(pct(0.99)) + ", max: " + num(pct(1.0)) + "}"},
                         {"agent_decide_us", "{p50: " + num(pct_of(agent_ns, 0.5)) + ", p99: " + num(pct_of(agent_ns, 0.99)) + "}"},
+                        {"env_compute_us_mean", num(steps > 0 ? env_ns / 1000.0 / static_cast<double>(steps) : 0.0)},
                         {"received", std::to_string(counters.received.load())}},
                        rejects);
   }

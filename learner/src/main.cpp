@@ -10,6 +10,7 @@
 //   learner --config launch/local.yaml --actors 4 --run-dir runs/x
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -203,6 +204,13 @@ std::vector<std::uint8_t> pack(const std::vector<std::uint8_t>& replay, const st
 }
 
 std::string percent(double part, double whole) { return whole > 0 ? fmt::format("{:.1f}", 100.0 * part / whole) : "0"; }
+
+double median(std::vector<float> v) {
+  if (v.empty()) return 0.0;
+  const auto k = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
 
 int run(const Options& o) {
   const airs::dds::NodeCli& cli = o.cli;
@@ -433,11 +441,12 @@ int run(const Options& o) {
       fields.push_back({"training", fmt::format(
           "\n  short_transitions: {}\n  long_transitions: {}\n  short_updates: {}\n  long_updates: {}\n"
           "  encoder_trained: {}\n  vae_pretrain_s: {}\n  vae_loss_first_epoch: {}\n  vae_loss_last_epoch: {}\n"
-          "  update_ms_mean: {}\n  update_share_percent: {}\n  publish_ms_total: {}\n  checkpoint_ms_total: {}\n"
+          "  update_ms_mean: {}\n  td3_update_ms_median: {}\n  dqn_update_ms_median: {}\n  update_share_percent: {}\n  publish_ms_total: {}\n  checkpoint_ms_total: {}\n"
           "  wall_s: {}\n  last_critic_loss: {}\n  last_actor_loss: {}\n  last_dqn_loss: {}",
           st.short_transitions, st.long_transitions, st.short_updates, st.long_updates, st.encoder_trained ? "true" : "false",
           num(st.pretrain_s), num(st.vae_first_loss), num(st.vae_last_loss),
           num(st.short_updates + st.long_updates > 0 ? st.update_ms_total / static_cast<double>(st.short_updates + st.long_updates) : 0.0),
+          num(median(st.short_update_ms)), num(median(st.long_update_ms)),
           percent(st.update_ms_total / 1000.0, wall), num(st.publish_ms_total), num(ckpt_ms_total), num(wall),
           num(st.last_critic_loss), num(st.last_actor_loss), num(st.last_dqn_loss))});
     }

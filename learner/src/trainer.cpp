@@ -351,7 +351,9 @@ void Trainer::short_updates() {
       b.reward[r] = short_ring_.reward[i];
       b.done[r] = short_ring_.done[i];
     }
+    const auto tu = Clock::now();
     short_metrics_ = td3_.update(b);
+    stats_.short_update_ms.push_back(static_cast<float>(ms_since(tu)));
     ++stats_.short_updates;
     stats_.last_critic_loss = metric(short_metrics_, "critic_loss");
     stats_.last_q = metric(short_metrics_, "q_mean");
@@ -392,7 +394,9 @@ void Trainer::long_updates() {
       b.reward[r] = long_ring_.reward[i];
       b.done[r] = long_ring_.done[i];
     }
+    const auto tu = Clock::now();
     stats_.last_dqn_loss = metric(dqn_.update(b), "loss");
+    stats_.long_update_ms.push_back(static_cast<float>(ms_since(tu)));
     ++stats_.long_updates;
   }
   stats_.update_ms_total += ms_since(t0);
@@ -588,7 +592,7 @@ void Trainer::load(const std::string& blob) {
   }
   std::istringstream g(r.str());
   g >> gen_;
-  stats_ = {};
+  stats_ = TrainerStats{};
   for (std::uint64_t* v : {&stats_.short_transitions, &stats_.long_transitions, &stats_.short_updates, &stats_.long_updates}) {
     *v = r.pod<std::uint64_t>();
   }

@@ -76,7 +76,7 @@ int run(const airs::dds::NodeCli& cli) {
   std::mutex mu;                                   // policy, pending state, counters below
   std::optional<airs::msg::ShortState> pending;    // waits for newer weights
   std::uint64_t pending_in_ns = 0;
-  std::vector<double> select_ns, wait_ns;          // policy selection; waiting for weights
+  std::vector<double> select_ns, wait_ns;          // policy selection (with weights); waiting for weights
   select_ns.reserve(1 << 16);
 
   // Answers `s` (received at t_in; `waited` for weights); mu held.
@@ -102,7 +102,9 @@ int run(const airs::dds::NodeCli& cli) {
     a.airs_phase().assign(dec.airs_phase.data(), dec.airs_phase.data() + dec.airs_phase.size());
     a.policy_version(dec.policy_version);
     const std::uint64_t t_out = airs::dds::now_ns();
-    select_ns.push_back(static_cast<double>(t_out - t_sel));
+    // Policy selection proper: exploration before the first weights draws
+    // uniform actions and is left out.
+    if (learned == nullptr || learned->ready()) select_ns.push_back(static_cast<double>(t_out - t_sel));
     a.decide_ns(t_out - t_in);
     w_action.write(a);
     counters.published.fetch_add(1);

@@ -62,6 +62,8 @@ struct TrainerStats {
   double vae_first_loss = 0.0, vae_last_loss = 0.0;  // ELBO per sample, first and last pre-training epoch
   double last_critic_loss = 0.0, last_actor_loss = 0.0, last_q = 0.0, last_dqn_loss = 0.0;
   double update_ms_total = 0.0, pretrain_s = 0.0, publish_ms_total = 0.0;
+  // Wall time of each TD3 (DDPG) and DQN update of this process, ms (not checkpointed).
+  std::vector<float> short_update_ms, long_update_ms;
 };
 
 // Raw pre-training states in a file of float rows; an existing file is
