@@ -145,3 +145,6 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# Measured AP telemetry through airs_telemetry into a learner (no env_node).
+add_subdirectory(telemetry)
