@@ -12,6 +12,8 @@ airs_set_warnings(rogue_publisher)
 add_subdirectory(launch)
 add_subdirectory(sweep)   # airs_sweep: a miniature plan end to end
 add_subdirectory(record)  # airs_record, airs_replay, airs_monitor against the real nodes
+add_subdirectory(netns)     # two network namespaces over UDP (root only)
+add_subdirectory(security)  # DDS-Security: authorised, unauthenticated, unauthorised
 
 # The checker needs numpy.  The first python3 on PATH may lack it (a pyenv
 # shim, a venv), so try FindPython's interpreter and then the system one, and

@@ -128,6 +128,9 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   c.runs_dir = runs_dir;
   std::string profiles = "dds_profiles.xml";
   r.read("profiles", profiles);
+  r.read("security", c.security);
+  std::string certificates = "certs";
+  r.read("certificates", certificates);
   const YAML::Node nodes = r.raw("nodes");
   if (!nodes.IsDefined() || nodes.IsNull()) throw ConfigError("launcher.nodes: missing (the list of nodes to start)");
   if (!nodes.IsSequence() || nodes.size() == 0) r.fail("nodes", "expected a non-empty list of {name, per_actor, args}");
@@ -162,6 +165,23 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   c.profiles = absolute_from(dir, profiles);
   if (!fs::is_regular_file(c.profiles)) {
     throw ConfigError("launcher.profiles: " + c.profiles.string() + " does not exist (Fast DDS XML profiles)");
+  }
+
+  c.certificates = absolute_from(dir, certificates);
+  if (c.security) {
+    std::vector<std::string> needed = {"ca.pem", "governance.p7s", "permissions.p7s"};
+    for (const auto& n : c.nodes) {
+      needed.push_back(n.name + ".pem");
+      needed.push_back(n.name + ".key");
+    }
+    needed.push_back(std::string(kLauncherIdentity) + ".pem");
+    needed.push_back(std::string(kLauncherIdentity) + ".key");
+    for (const auto& f : needed) {
+      if (!fs::is_regular_file(c.certificates / f)) {
+        throw ConfigError("launcher.certificates: " + (c.certificates / f).string() +
+                          " does not exist (security: on; scripts/security/make_certs.sh DIR writes it)");
+      }
+    }
   }
 
   // The other sections: known node sections or sections named like a node.
@@ -204,6 +224,8 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   launcher["kill_timeout_s"] = c.kill_timeout_s;
   launcher["runs_dir"] = c.runs_dir.string();
   launcher["profiles"] = c.profiles.string();
+  launcher["security"] = c.security;
+  if (c.security) launcher["certificates"] = c.certificates.string();
   for (const auto& n : c.nodes) launcher["nodes"].push_back(node_entry_yaml(n));
 
   YAML::Node out(YAML::NodeType::Map);
@@ -242,6 +264,32 @@ void resolve_executables(LaunchConfig& c, const fs::path& build_root) {
   for (auto& n : c.nodes) {
     if (n.exe.empty()) n.exe = (build_root / n.name / n.name).string();
   }
+}
+
+std::string secure_profiles_xml(const std::string& base_xml, const fs::path& certificates, const std::string& identity) {
+  const auto file = [&certificates](const std::string& name) { return "file://" + (certificates / name).string(); };
+  const std::vector<std::pair<std::string, std::string>> props = {
+      {"dds.sec.auth.plugin", "builtin.PKI-DH"},
+      {"dds.sec.auth.builtin.PKI-DH.identity_ca", file("ca.pem")},
+      {"dds.sec.auth.builtin.PKI-DH.identity_certificate", file(identity + ".pem")},
+      {"dds.sec.auth.builtin.PKI-DH.private_key", file(identity + ".key")},
+      {"dds.sec.access.plugin", "builtin.Access-Permissions"},
+      {"dds.sec.access.builtin.Access-Permissions.permissions_ca", file("ca.pem")},
+      {"dds.sec.access.builtin.Access-Permissions.governance", file("governance.p7s")},
+      {"dds.sec.access.builtin.Access-Permissions.permissions", file("permissions.p7s")},
+      {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
+  };
+  std::string policy = "\n        <propertiesPolicy><properties>";
+  for (const auto& [k, v] : props) policy += "\n          <property><name>" + k + "</name><value>" + v + "</value></property>";
+  policy += "\n        </properties></propertiesPolicy>";
+  // Only participant profiles have an <rtps> element.
+  std::string out;
+  std::size_t from = 0, count = 0;
+  for (std::size_t at; (at = base_xml.find("<rtps>", from)) != std::string::npos; from = at + 6, ++count) {
+    out += base_xml.substr(from, at + 6 - from) + policy;
+  }
+  if (count == 0) throw ConfigError("launcher.profiles: no participant profile (<rtps>) to add the security properties to");
+  return out + base_xml.substr(from);
 }
 
 long long expected_steps(const LaunchConfig& c) {

@@ -50,6 +50,8 @@ struct LaunchConfig {
   double kill_timeout_s = 5.0;        // after SIGTERM, before SIGKILL, seconds
   std::filesystem::path runs_dir = "runs";  // parent of the default run directory (relative: to the cwd)
   std::filesystem::path profiles;     // Fast DDS XML (absolute)
+  bool security = false;              // DDS-Security for every participant (docs/security.md)
+  std::filesystem::path certificates; // security: ca.pem, governance.p7s, permissions.p7s, <node>.pem/.key (absolute)
   std::vector<NodeSpec> nodes;
   // Scenario clock, for the progress total (0 when there is no scenario).
   int short_per_long = 0;             // J
@@ -63,6 +65,16 @@ LaunchConfig load_launch(const std::filesystem::path& file, const Overrides& ove
 // Fills NodeSpec::exe: an `exe:` from the launch file (relative paths against
 // the launch file's folder) or <build_root>/<name>/<name>.
 void resolve_executables(LaunchConfig& config, const std::filesystem::path& build_root);
+
+// The identity (certificate stem in `certificates`) of the participant named
+// `node`: the node name; the launcher's own is "airs_launch".
+inline constexpr const char* kLauncherIdentity = "airs_launch";
+
+// The text of `base_xml` (a Fast DDS profiles file) with DDS-Security
+// properties (PKI-DH authentication, Access-Permissions, AES-GCM-GMAC) added to
+// every participant profile, for the identity `identity` in `certificates`.
+std::string secure_profiles_xml(const std::string& base_xml, const std::filesystem::path& certificates,
+                                const std::string& identity);
 
 // Total short intervals of the run over all actors (0 when unknown).
 long long expected_steps(const LaunchConfig& config);

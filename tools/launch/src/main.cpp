@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <random>
@@ -271,7 +272,28 @@ class Launcher {
     log_->sinks().push_back(file);
   }
 
+  // security: on: one profiles file per identity in RUN/security/ (the
+  // launch file's profiles plus that identity's DDS-Security properties).
+  void write_security_profiles() {
+    if (!config_.security) return;
+    std::ifstream in(config_.profiles);
+    const std::string base((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    fs::create_directories(run_dir_ / "security");
+    std::set<std::string> identities = {kLauncherIdentity};
+    for (const auto& n : config_.nodes) identities.insert(n.name);
+    for (const auto& id : identities) {
+      std::ofstream out(node_profiles(id));
+      out << secure_profiles_xml(base, config_.certificates, id);
+      if (!out) throw airs::env::ConfigError("cannot write " + node_profiles(id));
+    }
+  }
+
+  std::string node_profiles(const std::string& identity) const {
+    return config_.security ? (run_dir_ / "security" / (identity + ".xml")).string() : config_.profiles.string();
+  }
+
   void build_children() {
+    write_security_profiles();
     const fs::path config = run_dir_ / "config.yaml";
     for (const auto& n : config_.nodes) {
       const int count = n.per_actor ? config_.actors : 1;
@@ -288,7 +310,7 @@ class Launcher {
         }
         if (n.per_actor) c.argv.insert(c.argv.end(), {"--actor", std::to_string(a)});
         if (n.pass_actors) c.argv.insert(c.argv.end(), {"--actors", std::to_string(config_.actors)});
-        c.argv.insert(c.argv.end(), {"--profiles", config_.profiles.string(), "--wait-start"});
+        c.argv.insert(c.argv.end(), {"--profiles", node_profiles(n.name), "--wait-start"});
         if (resume_episode_ > 0 && n.name == "env_node") {
           c.argv.insert(c.argv.end(), {"--start-episode", std::to_string(resume_episode_)});
         }
@@ -306,7 +328,7 @@ class Launcher {
     dcli.config = (run_dir_ / "config.yaml").string();
     dcli.domain = config_.domain;
     dcli.run_id = run_id_;
-    dcli.profiles = config_.profiles.string();
+    dcli.profiles = node_profiles(kLauncherIdentity);
     std::unique_ptr<airs::dds::Participant> part;
     std::unique_ptr<airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>> control;
     std::unique_ptr<airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType>> heartbeats;
@@ -600,6 +622,10 @@ LAUNCH FILE
     kill_timeout_s: 5        after SIGTERM, before SIGKILL
     runs_dir: runs           parent of the default run directory (relative to the cwd)
     profiles: dds_profiles.xml   Fast DDS XML, relative to the launch file
+    security: off            on: DDS-Security (PKI-DH, Access-Permissions, AES-GCM) for every node;
+                             each gets RUN/security/<name>.xml, the profiles plus its identity
+    certificates: certs      security material, relative to the launch file
+                             (scripts/security/make_certs.sh DIR; docs/security.md)
     nodes:                   what to start, in order
       - {name: env_node, per_actor: true, args: []}
         name        node name: the heartbeat's node field, the log name and the build target
