@@ -12,3 +12,4 @@ if(TARGET airs_short_agent_core AND TARGET airs_long_agent_core)
 endif()
 
 add_subdirectory(sweep)
+add_subdirectory(oracle)

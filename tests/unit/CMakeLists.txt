@@ -24,3 +24,9 @@ if(TARGET airs_sweep_core)
   airs_add_gtest(unit_sweep unit SOURCES test_sweep.cpp LIBS airs::sweep_core airs::launch_core yaml-cpp)
   target_compile_definitions(unit_sweep PRIVATE ${AIRS_UNIT_DEFS})
 endif()
+
+# The Oracle's placement search (experiments/oracle): no process is started.
+if(TARGET airs_oracle_core)
+  airs_add_gtest(unit_oracle unit SOURCES test_oracle.cpp LIBS airs::oracle_core airs::env_core yaml-cpp)
+  target_compile_definitions(unit_oracle PRIVATE ${AIRS_UNIT_DEFS})
+endif()
