@@ -1,0 +1,46 @@
+# Fig. 10: utility versus the number of UEs K (uniform in the 40 x 40 m
+# square). Zero-forcing needs M >= K, so every run has M = 16 AP antennas
+# (the paper's M = 12 cannot serve K = 15).
+#
+#   build/experiments/sweep/airs_sweep run experiments/plans/fig10.yaml --profile quick --out runs/experiments_quick/fig10
+#
+# Schemes as in fig7.yaml (without the Oracle). Each run's final value is its
+# mean over the last 10 episodes.
+base: ../../launch/local.yaml
+episodes: 600
+seeds: 5
+
+overrides:
+  scenario.sizes.ap_antennas: 16
+
+sweep:
+  key: scenario.sizes.ues
+  name: K
+  values: [3, 6, 9, 12, 15]        # [paper] 3 to 15; the inner points are assumed
+
+schemes:
+  - name: DDADSO
+    overrides:
+      learning.short_algorithm: td3
+  - name: DDPG-DDADSO
+    overrides:
+      learning.short_algorithm: ddpg
+  - name: DICO-WO-AD
+    overrides:
+      long_agent_node.policy: fixed
+  - name: DADCO
+    overrides:
+      scenario.clock.short_per_long: 1
+      scenario.clock.long_per_episode: 100
+
+profiles:
+  quick:                          # 1 seed x 40 episodes at 3 points
+    episodes: 40
+    seeds: 1
+    values: [3, 9, 15]
+    overrides:
+      learning.exploration_states: 500
+      learning.dqn.epsilon.steps: 200
+  paper:
+    episodes: 600
+    seeds: 5

@@ -1,0 +1,53 @@
+# Fig. 7: convergence of the learned schemes on the paper's scenario
+# (launch/paper.yaml through launch/local.yaml), and the Oracle line.
+#
+#   bash scripts/run_experiments.sh quick      # runs airs_oracle first and fills in the Oracle's position
+#   build/experiments/sweep/airs_sweep run experiments/plans/fig7.yaml --profile quick --out runs/experiments_quick/fig7
+#
+# Schemes (DESIGN §2.3), all on the same four nodes:
+#   DDADSO       DQN placement + TD3-VAE phases and ratios (local.yaml as is)
+#   DDPG-DDADSO  the same with DDPG in place of TD3
+#   DICO-WO-AD   TD3-VAE phases and ratios, the AIRS never moves
+#   DADCO        approximation of the single-timescale scheme: no joint agent
+#                exists in the service, so both agents act every interval
+#                (J = 1, I = 100: an episode is still 100 steps); two networks
+#                at one timescale, not one network. The DQN's epsilon schedule
+#                counts its decisions, so it decays 10x faster in episodes.
+#   Oracle       the AIRS fixed at airs_oracle's best grid position (exhaustive
+#                search with the model-based optimiser), model-based short
+#                policy (coherent phases, optimal ratio given the last rate).
+#                scripts/run_experiments.sh replaces the position below.
+base: ../../launch/local.yaml
+episodes: 600
+seeds: 5
+
+schemes:
+  - name: DDADSO
+    overrides:
+      learning.short_algorithm: td3
+  - name: DDPG-DDADSO
+    overrides:
+      learning.short_algorithm: ddpg
+  - name: DICO-WO-AD
+    overrides:
+      long_agent_node.policy: fixed
+  - name: DADCO
+    overrides:
+      scenario.clock.short_per_long: 1
+      scenario.clock.long_per_episode: 100
+  - name: Oracle
+    overrides:
+      long_agent_node.policy: fixed
+      short_agent_node.policy: model_based
+      scenario.airs.initial_position_m: [0, 190, 100]   # ORACLE_POSITION (airs_oracle's best_position_m)
+
+profiles:
+  quick:                          # 2 seeds x 100 episodes; exploration and epsilon scaled to the shorter run
+    episodes: 100
+    seeds: 2
+    overrides:
+      learning.exploration_states: 500          # 5 episodes of uniform actions before TD3 (paper profile: 2000)
+      learning.dqn.epsilon.steps: 400           # epsilon 1 -> 0.05 over 40 episodes of DDADSO (paper profile: 1500)
+  paper:                          # Fig. 7: 600 training episodes, 5 seeds
+    episodes: 600
+    seeds: 5

@@ -1,0 +1,56 @@
+# Fig. 8: energy and utility versus the number of AIRS elements N_A.
+#
+#   build/experiments/sweep/airs_sweep run experiments/plans/fig8.yaml --profile quick --out runs/experiments_quick/fig8
+#
+# Schemes as in fig7.yaml, plus the three AIRS baselines of the paper:
+#   Fixed-AIRS   AIRS at its initial position, phases zero; TD3-VAE on the ratios only
+#   Random-AIRS  random grid point per long interval, random phases; TD3-VAE on the ratios only
+#   WO-AIRS      no AIRS (N_A pinned to 0 whatever the sweep value); TD3-VAE on the ratios
+# Each run's final value is its mean over the last 10 episodes.
+base: ../../launch/local.yaml
+episodes: 600
+seeds: 5
+
+sweep:
+  key: scenario.sizes.airs_elements
+  name: N_A
+  values: [16, 32, 64, 128, 200]  # [paper] 16 to 200; the inner points are assumed
+
+schemes:
+  - name: DDADSO
+    overrides:
+      learning.short_algorithm: td3
+  - name: DICO-WO-AD
+    overrides:
+      long_agent_node.policy: fixed
+  - name: DADCO
+    overrides:
+      scenario.clock.short_per_long: 1
+      scenario.clock.long_per_episode: 100
+  - name: Fixed-AIRS
+    overrides:
+      long_agent_node.policy: fixed
+      learning.learn_phases: false
+      short_agent_node.phases: zero
+  - name: Random-AIRS
+    overrides:
+      long_agent_node.policy: random
+      learning.learn_phases: false
+      short_agent_node.phases: random
+  - name: WO-AIRS
+    overrides:
+      scenario.sizes.airs_elements: 0
+      long_agent_node.policy: fixed
+      learning.learn_phases: false
+
+profiles:
+  quick:                          # 1 seed x 40 episodes at 3 points
+    episodes: 40
+    seeds: 1
+    values: [16, 128, 200]
+    overrides:
+      learning.exploration_states: 500
+      learning.dqn.epsilon.steps: 200
+  paper:
+    episodes: 600
+    seeds: 5

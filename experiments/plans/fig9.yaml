@@ -1,0 +1,41 @@
+# Fig. 9: SINR (mean_sinr) and utility versus the number of DIRS elements N_D.
+#
+#   build/experiments/sweep/airs_sweep run experiments/plans/fig9.yaml --profile quick --out runs/experiments_quick/fig9
+#
+# Schemes as in fig7.yaml (without the Oracle). Each run's final value is its
+# mean over the last 10 episodes.
+base: ../../launch/local.yaml
+episodes: 600
+seeds: 5
+
+sweep:
+  key: scenario.sizes.dirs_elements
+  name: N_D
+  values: [512, 1024, 1536, 2048]  # [paper] 512 to 2048; 1536 is assumed
+
+schemes:
+  - name: DDADSO
+    overrides:
+      learning.short_algorithm: td3
+  - name: DDPG-DDADSO
+    overrides:
+      learning.short_algorithm: ddpg
+  - name: DICO-WO-AD
+    overrides:
+      long_agent_node.policy: fixed
+  - name: DADCO
+    overrides:
+      scenario.clock.short_per_long: 1
+      scenario.clock.long_per_episode: 100
+
+profiles:
+  quick:                          # 1 seed x 40 episodes at 3 points
+    episodes: 40
+    seeds: 1
+    values: [512, 1024, 2048]
+    overrides:
+      learning.exploration_states: 500
+      learning.dqn.epsilon.steps: 200
+  paper:
+    episodes: 600
+    seeds: 5
