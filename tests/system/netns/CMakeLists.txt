@@ -10,9 +10,19 @@ if(NOT AIRS_NETNS_TEST_PYTHON)
   message(WARNING "No python3: system.netns.two_hosts is not registered")
   return()
 endif()
-add_test(NAME system.netns.two_hosts
-         COMMAND ${AIRS_NETNS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.py
-                 --launch $<TARGET_FILE:airs_launch> --build-dir ${PROJECT_BINARY_DIR}
-                 --source-dir ${PROJECT_SOURCE_DIR} --workdir ${CMAKE_CURRENT_BINARY_DIR}/two_hosts --domain 201)
-set_tests_properties(system.netns.two_hosts PROPERTIES LABELS system TIMEOUT 600 SKIP_RETURN_CODE 77
-                     ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+# two_hosts_secure: the same with security: on in the two-host run.
+foreach(_case two_hosts two_hosts_secure)
+  set(_extra)
+  set(_domain 201)
+  if(_case STREQUAL "two_hosts_secure")
+    set(_extra --security)
+    set(_domain 202)
+  endif()
+  add_test(NAME system.netns.${_case}
+           COMMAND ${AIRS_NETNS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.py
+                   --launch $<TARGET_FILE:airs_launch> --build-dir ${PROJECT_BINARY_DIR}
+                   --source-dir ${PROJECT_SOURCE_DIR} --workdir ${CMAKE_CURRENT_BINARY_DIR}/${_case}
+                   --domain ${_domain} ${_extra})
+  set_tests_properties(system.netns.${_case} PROPERTIES LABELS system TIMEOUT 600 SKIP_RETURN_CODE 77
+                       ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+endforeach()

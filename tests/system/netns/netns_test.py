@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The service on two "hosts": two network namespaces joined by a veth pair.
 
-usage: netns_test.py --launch BIN --build-dir DIR --source-dir DIR --workdir DIR --domain N
+usage: netns_test.py --launch BIN --build-dir DIR --source-dir DIR --workdir DIR --domain N [--security]
 
 Host A (namespace airs_a_<pid>, 10.200.0.1/24) runs env_node; host B
 (airs_b_<pid>, 10.200.0.2/24) runs airs_launch, the two agents and the learner.
@@ -11,6 +11,9 @@ Every participant uses launch/dds_profiles_multihost.xml with its placeholder
 addresses replaced by the veth addresses: UDPv4 only, unicast discovery
 through initial peers, no shared memory. Neither namespace has any other
 interface than lo and its veth end, so nothing leaves the machine.
+
+With --security the two-host run has `security: on` (certificates made by
+scripts/security/make_certs.sh in WORKDIR/certs; docs/security.md).
 
 The lockstep run must give byte-identical metrics (steps_actor0.csv,
 episodes_actor0.csv) to the same launch file run on one host with the default
@@ -43,7 +46,7 @@ launcher:
   episodes: 3
   start_timeout_s: 60
   profiles: {profiles}
-  nodes:
+{security}  nodes:
     - {{name: env_node, per_actor: true{env_exe}}}
     - {{name: short_agent_node, per_actor: true}}
     - {{name: long_agent_node, per_actor: true}}
@@ -145,6 +148,12 @@ def metrics(run_dir):
     return [os.path.join(run_dir, "metrics", f"{kind}_actor0.csv") for kind in ("steps", "episodes")]
 
 
+def shm_clean():
+    """Removes shared-memory segments left by killed participants (`fastdds shm clean`)."""
+    if shutil.which("fastdds"):
+        subprocess.run(["fastdds", "shm", "clean"], capture_output=True, text=True)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--launch", required=True, help="airs_launch")
@@ -152,6 +161,7 @@ def main():
     p.add_argument("--source-dir", required=True, help="project source tree (launch/ profiles)")
     p.add_argument("--workdir", required=True)
     p.add_argument("--domain", type=int, required=True)
+    p.add_argument("--security", action="store_true", help="DDS-Security on in the two-host run")
     args = p.parse_args()
     can_run()
     shutil.rmtree(args.workdir, ignore_errors=True)
@@ -174,9 +184,16 @@ def main():
     # Reference: every node on this host, shared memory.
     local_lf = os.path.join(w, "local.yaml")
     with open(local_lf, "w") as f:
-        f.write(LAUNCH.format(domain=args.domain, profiles=local_xml, env_exe=""))
+        f.write(LAUNCH.format(domain=args.domain, profiles=local_xml, env_exe="", security=""))
     local_run = os.path.join(w, "run_local")
     run([args.launch, local_lf, "--run-dir", local_run, "--quiet"], env)
+
+    security = ""
+    if args.security:
+        certs = os.path.join(w, "certs")
+        run(["bash", os.path.join(args.source_dir, "scripts", "security", "make_certs.sh"), certs,
+             f"{args.domain}-{args.domain}"], env)
+        security = f"  security: on\n  certificates: {certs}\n"
 
     with Namespaces() as ns:
         wrapper = os.path.join(w, "env_node_in_a.sh")
@@ -186,7 +203,7 @@ def main():
         os.chmod(wrapper, 0o755)
         two_lf = os.path.join(w, "two_hosts.yaml")
         with open(two_lf, "w") as f:
-            f.write(LAUNCH.format(domain=args.domain, profiles=multi_xml, env_exe=", exe: " + wrapper))
+            f.write(LAUNCH.format(domain=args.domain, profiles=multi_xml, env_exe=", exe: " + wrapper, security=security))
         two_run = os.path.join(w, "run_two_hosts")
         log(f"env_node in {ns.a} ({ADDR_A}); launcher, agents and learner in {ns.b} ({ADDR_B})")
         run(["ip", "netns", "exec", ns.b, args.launch, two_lf, "--run-dir", two_run, "--quiet",
@@ -200,8 +217,12 @@ def main():
     rows = sum(1 for _ in open(metrics(two_run)[0])) - 1
     if rows != 3 * 4 * 5:
         fail(f"expected 60 step rows, got {rows}")
-    log(f"OK: {rows} steps over UDP between two namespaces, metrics byte-identical to the one-host run")
+    log(f"OK: {rows} steps over UDP between two namespaces{' with DDS-Security' if args.security else ''}, "
+        "metrics byte-identical to the one-host run")
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    finally:
+        shm_clean()

@@ -275,6 +275,12 @@ def case_unauthorised(args):
         f"env_node received {a['received']} samples, 0 rejected, as in a clean run")
 
 
+def shm_clean():
+    """Removes shared-memory segments left by killed participants (`fastdds shm clean`)."""
+    if shutil.which("fastdds"):
+        subprocess.run(["fastdds", "shm", "clean"], capture_output=True, text=True)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("case", choices=["authorised", "unauthenticated", "unauthorised"])
@@ -290,8 +296,11 @@ def main():
     os.makedirs(args.workdir)
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
     args.profiles = os.path.join(args.workdir, "dds_profiles.xml")
-    {"authorised": case_authorised, "unauthenticated": case_unauthenticated,
-     "unauthorised": case_unauthorised}[args.case](args)
+    try:
+        {"authorised": case_authorised, "unauthenticated": case_unauthenticated,
+         "unauthorised": case_unauthorised}[args.case](args)
+    finally:
+        shm_clean()
 
 
 if __name__ == "__main__":
