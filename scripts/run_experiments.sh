@@ -1,0 +1,401 @@
+#!/usr/bin/env bash
+# Figs. 7-10 of the paper, the overhead table and the claims table.
+#
+#   bash scripts/run_experiments.sh [quick|paper]
+#
+# 1. airs_oracle: every AIRS grid position with the model-based optimiser over
+#    the plan's seeds -> results/oracle.yaml (best position, genie utility).
+# 2. airs_sweep run for experiments/plans/fig7..fig10.yaml with the profile
+#    (fig7's Oracle scheme gets the best position) -> runs/experiments_<profile>/.
+#    Finished runs are skipped, so an interrupted call resumes.
+# 3. airs_sweep aggregate -> results/fig7..fig10/ (mean and 95% CI over seeds,
+#    PNGs), then the fragments results/fig7..fig10.md, overhead.md, claims.md,
+#    and results/REPORT.md through scripts/assemble_report.sh.
+# Builds nothing unless the binaries are missing (then scripts/build.sh).
+# Environment: AIRS_BUILD_DIR (default build), AIRS_EXP_DOMAIN (DDS domain of
+# job slot 0, default 195), AIRS_EXP_JOBS (runs at a time, default 2).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+profile=${1:-quick}
+case "$profile" in
+  quick) seeds=1,2; realisations=40 ;;
+  paper) seeds=1,2,3,4,5; realisations=500 ;;
+  *) echo "usage: $0 [quick|paper]" >&2; exit 2 ;;
+esac
+build=${AIRS_BUILD_DIR:-build}
+domain=${AIRS_EXP_DOMAIN:-195}
+jobs=${AIRS_EXP_JOBS:-2}
+sweep=$build/experiments/sweep/airs_sweep
+oracle=$build/experiments/oracle/airs_oracle
+for b in "$sweep" "$oracle" "$build/tools/launch/airs_launch"; do
+  if [ ! -x "$b" ]; then bash scripts/build.sh; build=build; sweep=$build/experiments/sweep/airs_sweep; oracle=$build/experiments/oracle/airs_oracle; break; fi
+done
+runs=runs/experiments_$profile
+mkdir -p "$runs" results
+
+# The fragments from the runs (per-seed values straight from the run directories).
+report() {
+  python3 - "$profile" "$runs" results experiments/plots "bash scripts/run_experiments.sh $profile" <<'PY'
+import csv, glob, math, os, subprocess, sys, datetime
+import yaml
+
+profile, runs, res, plots, command = sys.argv[1:6]
+T975 = [0, 12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
+        2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+
+def est(xs):
+    xs = [x for x in xs if x is not None and not math.isnan(x)]
+    n = len(xs)
+    if n == 0:
+        return (float('nan'), float('nan'), 0)
+    m = sum(xs) / n
+    if n == 1:
+        return (m, 0.0, 1)
+    s = math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1))
+    return (m, T975[min(n - 1, 30)] * s / math.sqrt(n), n)
+
+def g(v, p=4):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return 'n/a'
+    return '%.*g' % (p, v)
+
+def fe(e, p=4, pct=False):
+    m, c, n = e
+    if n == 0:
+        return 'n/a'
+    k = 100.0 if pct else 1.0
+    u = '%' if pct else ''
+    if n == 1:
+        return '%s%s (n = 1)' % (g(k * m, p), u)
+    return '%s%s ± %s%s' % (g(k * m, p), u, g(k * c, 2), u)
+
+WINDOW = 10       # final value: mean of the last 10 episodes
+TOL = 0.05        # convergence: moving average within 5% of the final value
+
+def convergence_episode(u):
+    # First episode e (1-based) such that the 10-episode moving average ending
+    # at every episode >= e lies within 5% of the final value (the mean of the
+    # last 10 episodes).
+    if len(u) < WINDOW:
+        return None
+    ma = [sum(u[i - WINDOW + 1:i + 1]) / WINDOW for i in range(WINDOW - 1, len(u))]
+    final = ma[-1]
+    conv = len(u)
+    for j in range(len(ma) - 1, -1, -1):
+        if abs(ma[j] - final) <= TOL * abs(final):
+            conv = j + WINDOW
+        else:
+            break
+    return conv
+
+def load_run(d):
+    ry = yaml.safe_load(open(os.path.join(d, 'run.yaml')))
+    if ry.get('exit_code') != 0:
+        return None
+    rows = list(csv.DictReader(open(os.path.join(d, 'metrics', 'episodes_actor0.csv'))))
+    if len(rows) < ry.get('episodes', 0):
+        return None
+    col = lambda k: [float(r[k]) for r in rows]
+    u, e, s = col('mean_sum_utility'), col('mean_sum_energy_j'), col('mean_sinr')
+    w = min(WINDOW, len(u))
+    rss = {}
+    for nd in ry.get('nodes', []):
+        rss[nd['name']] = nd.get('peak_rss_kb', 0) / 1024.0
+    sel = None
+    sp = os.path.join(d, 'short_agent_0_summary.yaml')
+    if os.path.exists(sp):
+        sy = yaml.safe_load(open(sp)) or {}
+        ps = sy.get('policy_selection_us')
+        if isinstance(ps, dict):
+            sel = (ps.get('p50'), ps.get('p99'))
+    return dict(u=u, e=e, sinr=s, U=sum(u[-w:]) / w, E=sum(e[-w:]) / w, S=sum(s[-w:]) / w,
+                conv=convergence_episode(u), wall=float(ry.get('wall_s', 0)), episodes=len(u), rss=rss, sel=sel)
+
+def load_fig(fig):
+    # -> {scheme: {value: {seed: run}}}, value None without a sweep; plus the scheme order and sweep name
+    base = os.path.join(runs, fig)
+    plan = yaml.safe_load(open(os.path.join(base, 'plan.yaml')))
+    out, order, missing = {}, [], []
+    for d in sorted(glob.glob(os.path.join(base, '**', 'run.yaml'), recursive=True)):
+        d = os.path.dirname(d)
+        rel = os.path.relpath(d, base).split(os.sep)
+        scheme, seed = rel[0], int(rel[-1].replace('seed', ''))
+        value = float(rel[1].split('=', 1)[1]) if len(rel) == 3 else None
+        r = load_run(d)
+        if r is None:
+            missing.append(os.path.relpath(d, base))
+            continue
+        out.setdefault(scheme, {}).setdefault(value, {})[seed] = r
+    schemes_txt = os.path.join(res, fig, 'schemes.txt')
+    order = [l.strip() for l in open(schemes_txt)] if os.path.exists(schemes_txt) else sorted(out)
+    return out, [s for s in order if s in out], missing
+
+figs = {f: load_fig(f) for f in ['fig7', 'fig8', 'fig9', 'fig10'] if os.path.isdir(os.path.join(runs, f))}
+oracle = yaml.safe_load(open(os.path.join(res, 'oracle.yaml')))
+genie = oracle['genie_utility_mean']
+
+def per_seed(fig, scheme, value, key):
+    d = figs[fig][0].get(scheme, {}).get(value, {})
+    return {s: r[key] for s, r in d.items()}
+
+def paired_rel(fig, a, b, value, key, kind):
+    # per seed: kind 'lower' -> 1 - a/b; 'higher' -> a/b - 1; over seeds present in both
+    pa, pb = per_seed(fig, a, value, key), per_seed(fig, b, value, key)
+    xs = []
+    for s in sorted(set(pa) & set(pb)):
+        xs.append(1 - pa[s] / pb[s] if kind == 'lower' else pa[s] / pb[s] - 1)
+    return est(xs)
+
+def sweep_gain(fig, scheme, v0, v1, key):
+    d = figs[fig][0].get(scheme, {})
+    a, b = d.get(v0, {}), d.get(v1, {})
+    return est([b[s][key] / a[s][key] - 1 for s in sorted(set(a) & set(b))])
+
+nseeds = lambda fig: max([len(v) for sc in figs[fig][0].values() for v in sc.values()] or [0])
+
+# ------------------------------------------------------------ Fig. 7
+fig7, order7, miss7 = figs['fig7']
+subprocess.run(['gnuplot', '-e', "dir='%s/fig7'; out='%s/fig7.png'; genie=%r; title='Fig. 7: convergence (%s profile, mean and 95%% CI over seeds)'"
+                % (res, res, genie, profile), os.path.join(plots, 'fig7.gp')], check=False)
+L = ['## Fig. 7: convergence of the schemes (%s profile)' % profile, '']
+L.append('Training on the paper scenario (`launch/local.yaml`), %d seeds per scheme, %d episodes of 100 steps. '
+         'Lines: per-episode mean over seeds, bands: Student-t 95%% CI over seeds. The dashed line is the Oracle\'s genie '
+         'value: `airs_oracle` mean sum utility at its best grid position with per-slot optimal ratios that know the '
+         'realised rate (%d realisations per seed, seeds %s). CSVs: `fig7/curves_*.csv`, `fig7/final_*.csv`, `fig7/summary.csv`.'
+         % (nseeds('fig7'), max(r['episodes'] for sc in fig7.values() for v in sc.values() for r in v.values()),
+            oracle['realisations_per_seed'], ', '.join(str(s) for s in oracle['seeds'])))
+L += ['', '![Fig. 7](fig7.png)', '']
+L.append('Final value = mean of the last %d episodes of a run; convergence episode = the first episode from which the '
+         '%d-episode moving average of the utility stays within %d%% of the final value (the same rule for every scheme; '
+         'it cannot exceed the run length).' % (WINDOW, WINDOW, int(TOL * 100)))
+L += ['', '| scheme | seeds | final utility (bit/J) | final energy per step (J) | convergence episode | utility / genie |', '|---|---|---|---|---|---|']
+for s in order7:
+    d = fig7[s][None]
+    U = est([r['U'] for r in d.values()])
+    L.append('| %s | %d | %s | %s | %s | %s |' % (s, len(d), fe(U), fe(est([r['E'] for r in d.values()])),
+             fe(est([r['conv'] for r in d.values()]), 3), g(U[0] / genie, 3)))
+b = oracle['best']
+L += ['', 'Oracle: best of %d grid positions (%s) m, genie utility %s ± %s bit/J; the best position beats the worst by '
+      '%s%% ± %s%% (paired draws), so the AIRS position is worth little in this model (Figs. 5 and 6). '
+      'The Oracle scheme runs the service with the AIRS fixed there and the model-based short policy, which sets the '
+      'ratio from the last measured rate (not the genie\'s).' % (oracle['positions_evaluated'],
+      ', '.join('%g' % v for v in oracle['best_position_m']), g(genie, 5), g(oracle['genie_utility_ci95'], 2),
+      g(100 * oracle['spread_best_over_worst'], 3), g(100 * oracle['spread_ci95'], 2))]
+L += ['', 'DADCO is an approximation: the service has no single joint agent, so both agents act every interval '
+      '(J = 1 short interval per placement, I = 100 placements per episode) -- two networks at one timescale rather '
+      'than one network choosing position, phases and ratios; its DQN epsilon schedule counts decisions, so it '
+      'explores 10x fewer episodes than DDADSO\'s.']
+if miss7:
+    L += ['', 'Unfinished runs left out: ' + ', '.join(miss7)]
+open(os.path.join(res, 'fig7.md'), 'w').write('\n'.join(L) + '\n')
+
+# ------------------------------------------------------------ Figs. 8-10
+def sweep_md(fig, title, pname, metrics, note):
+    data, order, miss = figs[fig]
+    values = sorted({v for s in data.values() for v in s})
+    L = ['## %s (%s profile)' % (title, profile), '']
+    L.append('%d seed(s) per point, %d episodes per run; final value = mean of the last %d episodes, then mean and '
+             'Student-t 95%% CI over seeds (none with one seed). %s CSVs: `%s/final_*.csv`, `%s/summary.csv`; curves per '
+             'point: `%s/curves_*.png`.' % (nseeds(fig), max(r['episodes'] for sc in data.values() for v in sc.values() for r in v.values()),
+             WINDOW, note, fig, fig, fig))
+    L += ['', '![%s](%s/final.png)' % (title.split(':')[0], fig), '']
+    for key, label in metrics:
+        L += ['%s:' % label, '', '| scheme | ' + ' | '.join('%s = %g' % (pname, v) for v in values) + ' |',
+              '|---|' + '---|' * len(values)]
+        for s in order:
+            L.append('| %s | ' % s + ' | '.join(fe(est([r[key] for r in data[s].get(v, {}).values()])) for v in values) + ' |')
+        L.append('')
+    if miss:
+        L += ['Unfinished runs left out: ' + ', '.join(miss), '']
+    open(os.path.join(res, fig + '.md'), 'w').write('\n'.join(L) + '\n')
+    return values
+
+v8 = sweep_md('fig8', 'Fig. 8: energy and utility versus the number of AIRS elements', 'N_A',
+              [('U', 'Final mean sum utility (bit/J)'), ('E', 'Final mean sum energy per step (J)')],
+              'WO-AIRS pins N_A = 0 at every point (its columns are the same runs\' seeds, a flat reference).') if 'fig8' in figs else []
+v9 = sweep_md('fig9', 'Fig. 9: SINR and utility versus the number of DIRS elements', 'N_D',
+              [('S', 'Final mean SINR'), ('U', 'Final mean sum utility (bit/J)')], '') if 'fig9' in figs else []
+v10 = sweep_md('fig10', 'Fig. 10: utility versus the number of UEs', 'K',
+               [('U', 'Final mean sum utility (bit/J)'), ('E', 'Final mean sum energy per step (J)')],
+               'Every run has M = 16 AP antennas (zero-forcing needs M >= K).') if 'fig10' in figs else []
+
+# ------------------------------------------------------------ overhead
+paper_oh = {'DDADSO': (1256, 1.42, 90), 'DDPG-DDADSO': (924, 1.31, 443), 'DICO-WO-AD': (768, 0.82, 450), 'DADCO': (818, 0.83, 480)}
+L = ['## Overhead per scheme (%s profile, Fig. 7 runs)' % profile, '',
+     'Peak RSS per node from each run\'s `run.yaml` (ru_maxrss of the process, MB), mean over seeds; policy selection '
+     'time: the short agent\'s median (p50) and p99 time from state received to action chosen, from '
+     '`short_agent_0_summary.yaml` `policy_selection_us`, mean over seeds; convergence episode as in Fig. 7. The paper\'s '
+     'values (Table IV: MEC server memory, policy selection time, convergence episode; Windows PC) are given for '
+     'comparison; its memory is of one process holding every network, ours is split over four processes.', '',
+     '| scheme | env_node MB | short_agent_node MB | long_agent_node MB | learner MB | total MB | policy selection p50 / p99 (µs) | convergence episode | paper: memory MB, selection ms, convergence |',
+     '|---|---|---|---|---|---|---|---|---|']
+for s in order7:
+    d = fig7[s][None].values()
+    cells = [fe(est([r['rss'].get(n, float('nan')) for r in d]), 4) for n in ['env_node', 'short_agent_node', 'long_agent_node', 'learner']]
+    cells.append(fe(est([sum(r['rss'].values()) for r in d]), 4))
+    sel50 = est([r['sel'][0] for r in d if r['sel']]); sel99 = est([r['sel'][1] for r in d if r['sel']])
+    p = paper_oh.get(s)
+    L.append('| %s | %s | %s / %s | %s | %s |' % (s, ' | '.join(cells), g(sel50[0], 3), g(sel99[0], 3),
+             fe(est([r['conv'] for r in d]), 3), '%d, %.2f, %d' % p if p else '-'))
+
+# run time and the paper-profile estimate
+def rate(fig, scheme, value):
+    # seconds of wall time per episode of this scheme at this value (nearest measured values interpolated)
+    d = figs[fig][0].get(scheme, {})
+    meas = {v: sum(r['wall'] for r in x.values()) / sum(r['episodes'] for r in x.values()) for v, x in d.items() if x}
+    if not meas:
+        return None
+    if value in meas or value is None:
+        return meas.get(value, list(meas.values())[0])
+    ks = sorted(meas)
+    lo = max([k for k in ks if k <= value] or [ks[0]]); hi = min([k for k in ks if k >= value] or [ks[-1]])
+    if lo == hi:
+        return meas[lo]
+    return meas[lo] + (meas[hi] - meas[lo]) * (value - lo) / (hi - lo)
+
+timing = {}
+tf = os.path.join(runs, 'timing.txt')
+if os.path.exists(tf):
+    for line in open(tf):
+        k, v = line.split()
+        timing[k] = int(v)
+est_total, est_rows = 0.0, []
+for fig in ['fig7', 'fig8', 'fig9', 'fig10']:
+    if fig not in figs:
+        continue
+    plan = yaml.safe_load(open(os.path.join('experiments', 'plans', fig + '.yaml')))
+    pp = plan['profiles']['paper']
+    eps, seeds = pp.get('episodes', plan['episodes']), pp.get('seeds', plan['seeds'])
+    seeds = seeds if isinstance(seeds, int) else len(seeds)
+    values = pp.get('values', plan.get('sweep', {}).get('values', [None]))
+    run_s = 0.0
+    for sc in plan['schemes']:
+        for v in values:
+            r = rate(fig, sc['name'], None if v is None else float(v))
+            if r is not None:
+                run_s += r * eps * seeds
+    est_rows.append((fig, len(plan['schemes']) * len(values) * seeds, eps, run_s / 2))
+    est_total += run_s / 2
+L += ['', '### Run time', '',
+      'Measured wall time of this profile (`runs/experiments_%s/timing.txt`, two runs at a time on the 2-core machine): '
+      % profile + ', '.join('%s %d s' % (k, v) for k, v in timing.items()) + '.', '',
+      'Estimated time of the paper profile (`bash scripts/run_experiments.sh paper`, not run): each scheme\'s measured '
+      'wall seconds per episode in this profile (interpolated linearly between measured sweep points), times the paper '
+      'profile\'s episodes and seeds, summed over runs and halved for two runs at a time:', '',
+      '| plan | runs | episodes per run | estimated wall time |', '|---|---|---|---|']
+for fig, n, eps, sec in est_rows:
+    L.append('| %s | %d | %d | %.1f h |' % (fig, n, eps, sec / 3600))
+L.append('| all | | | %.1f h (%.1f days) |' % (est_total / 3600, est_total / 86400))
+open(os.path.join(res, 'overhead.md'), 'w').write('\n'.join(L) + '\n')
+
+# ------------------------------------------------------------ claims
+rows = []
+def verdict(e, paper, rel_tol=0.25):
+    m, c, n = e
+    if n == 0 or math.isnan(m):
+        return 'not measured'
+    if n > 1 and abs(m - paper) <= c:
+        return 'holds (paper value inside the CI)'
+    same = (m > 0) == (paper > 0)
+    if n > 1 and abs(m) <= c:
+        return 'does not hold (no difference resolved)'
+    if not same:
+        return 'does not hold (opposite sign)'
+    if abs(m - paper) <= rel_tol * abs(paper):
+        return 'holds (within 25% of the paper value)' if n == 1 else 'holds in direction; size within 25%'
+    return 'direction only (size differs)'
+
+ddadso_conv = est([r['conv'] for r in fig7.get('DDADSO', {}).get(None, {}).values()])
+def claim(text, paper_txt, e, paper, reason, pct=True):
+    rows.append((text, paper_txt, fe(e, 3, pct), verdict(e, paper), reason))
+
+AIRS_WEAK = ('the AIRS path is ~30 dB below the direct link with the paper\'s path-loss laws (Fig. 5), the Oracle\'s best '
+             'position beats its worst by %s%%, so placement and phases can change utility only marginally'
+             % g(100 * oracle['spread_best_over_worst'], 2))
+claim('DDADSO uses less energy than DICO W/O AD (Fig. 7)', '25.27% lower', paired_rel('fig7', 'DDADSO', 'DICO-WO-AD', None, 'E', 'lower'), 0.2527, AIRS_WEAK)
+claim('DDADSO uses less energy than DADCO (Fig. 7)', '15.25% lower', paired_rel('fig7', 'DDADSO', 'DADCO', None, 'E', 'lower'), 0.1525,
+      'DADCO here is two networks acting every interval (approximation); ' + AIRS_WEAK.split(',')[0])
+claim('DDADSO has higher utility than DICO W/O AD (Fig. 7)', '75.50% higher', paired_rel('fig7', 'DDADSO', 'DICO-WO-AD', None, 'U', 'higher'), 0.755, AIRS_WEAK)
+for s, pc in [('DDADSO', 90), ('DDPG-DDADSO', 443), ('DICO-WO-AD', 450), ('DADCO', 480)]:
+    e = est([r['conv'] for r in fig7.get(s, {}).get(None, {}).values()])
+    rows.append(('Convergence episode of %s (Table IV)' % s, '%d' % pc, fe(e, 3), verdict(e, pc),
+                 'runs of %d episodes cannot show convergence later than that; the rule measures when the 10-episode mean settles, which also depends on the exploration schedule (epsilon and uniform-exploration lengths of the profile)'
+                 % max([r['episodes'] for r in fig7.get(s, {}).get(None, {}).values()] or [0])))
+if v8:
+    lo, hi = min(v8), max(v8)
+    for s, pc in [('DDADSO', 0.47), ('DICO-WO-AD', 0.3889), ('DADCO', 0.33), ('Fixed-AIRS', 0.3056), ('Random-AIRS', 0.0455)]:
+        claim('Utility gain of %s from N_A = %g to %g (Fig. 8)' % (s, lo, hi), '%.2f%%' % (100 * pc), sweep_gain('fig8', s, lo, hi, 'U'), pc,
+              AIRS_WEAK.split(',')[0] + '; the AIRS adds < 1% SINR even at N_A = 200 (Fig. 5), so N_A moves utility by far less than the paper reports')
+if v10:
+    lo, hi = min(v10), max(v10)
+    e = sweep_gain('fig10', 'DDADSO', lo, hi, 'U')
+    e = (e[0] + 1, e[1], e[2])
+    rows.append(('Utility of DDADSO at K = %g over K = %g (Fig. 10)' % (hi, lo), '2.45x', fe(e, 3) + 'x', verdict(e, 2.45),
+                 'the sum utility grows with the number of UEs served; the factor depends on how zero-forcing with M = 16 and the DIRS jamming scale with K'))
+if v9:
+    lo, hi = min(v9), max(v9)
+    drops = {s: sweep_gain('fig9', s, lo, hi, 'U') for s in figs['fig9'][1]}
+    rows.append(('Every scheme loses utility from N_D = %g to %g (Fig. 9)' % (lo, hi), 'all decrease',
+                 '; '.join('%s %s' % (s, fe(e, 3, True)) for s, e in drops.items()),
+                 'holds' if all(e[0] < 0 for e in drops.values()) else 'does not hold',
+                 'a larger DIRS reflects more of the UEs\' own signals, the SINR saturates lower (Fig. 4)'))
+L = ['## Claims of the paper against this repository (%s profile)' % profile, '',
+     ('These are **quick-profile numbers** (%d seed(s) for Fig. 7, one seed per sweep point, 40-100 episodes instead of 600): '
+      'the intervals are wide and the convergence episodes are bounded by the short runs. ' % nseeds('fig7')) if profile == 'quick' else '',
+     'Relative differences are computed per seed (same scenario seed, hence the same UE placement, for both schemes) and '
+     'then averaged, with a Student-t 95% CI over seeds ("n = 1": a single seed, no interval). Verdict: "holds" when the '
+     'paper\'s value lies inside our CI (or, with one seed, within 25% of ours); "direction only" when the sign agrees but '
+     'the size does not; "does not hold" when the sign differs or the CI contains zero.', '',
+     '| claim | paper | measured | verdict | likely reason |', '|---|---|---|---|---|']
+for r in rows:
+    L.append('| %s | %s | %s | %s | %s |' % r)
+try:
+    commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'], capture_output=True, text=True).stdout.strip()
+except Exception:
+    commit, dirty = '?', ''
+L += ['', 'Provenance: `%s` at commit %s%s, %s UTC; plans `experiments/plans/fig7..fig10.yaml` (profile `%s`), '
+      'runs in `%s/`, Oracle `results/oracle.yaml` (`airs_oracle --config launch/local.yaml --seeds %s --realisations %d`).'
+      % (command, commit, ' (with local changes)' if dirty else '', datetime.datetime.utcnow().strftime('%Y-%m-%d %H:%M'),
+         profile, runs, ','.join(str(s) for s in oracle['seeds']), oracle['realisations_per_seed'])]
+open(os.path.join(res, 'claims.md'), 'w').write('\n'.join(L) + '\n')
+print('run_experiments: wrote %s/fig7.md fig8.md fig9.md fig10.md overhead.md claims.md' % res)
+PY
+}
+if [ "${2:-}" = --report-only ]; then report; bash scripts/assemble_report.sh; exit 0; fi
+start=$(date +%s)
+timing=$runs/timing.txt
+: > "$timing"
+
+# 1. Oracle
+t0=$(date +%s)
+"$oracle" --config launch/local.yaml --seeds "$seeds" --realisations "$realisations" --threads 2 --out results/oracle.yaml
+echo "oracle $(( $(date +%s) - t0 ))" >> "$timing"
+pos=$(python3 -c "import yaml; p = yaml.safe_load(open('results/oracle.yaml'))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))")
+
+# 2. The plans; fig7's derived copy has an absolute base and the Oracle position.
+sed -e "s|^base: \.\./\.\./launch/local.yaml|base: $root/launch/local.yaml|" \
+    -e "s|\[[^]]*\]\( *# ORACLE_POSITION\)|$pos\1|" experiments/plans/fig7.yaml > "$runs/fig7.plan.yaml"
+grep -q "$pos *# ORACLE_POSITION" "$runs/fig7.plan.yaml" || { echo "run_experiments: could not set the Oracle position" >&2; exit 1; }
+status=0
+for fig in fig7 fig8 fig9 fig10; do
+  plan=experiments/plans/$fig.yaml
+  [ "$fig" = fig7 ] && plan=$runs/fig7.plan.yaml
+  t0=$(date +%s)
+  "$sweep" run "$plan" --profile "$profile" --out "$runs/$fig" --jobs "$jobs" --domain "$domain" --progress-s 30 || status=$?
+  echo "$fig $(( $(date +%s) - t0 ))" >> "$timing"
+  [ "$status" = 130 ] && exit 130
+done
+
+# 3. Aggregate and report.
+for fig in fig7 fig8 fig9 fig10; do
+  metrics=mean_sum_energy_j,mean_sum_utility
+  [ "$fig" = fig9 ] && metrics=mean_sinr,mean_sum_utility
+  rm -rf "results/$fig"
+  "$sweep" aggregate "$runs/$fig" --out "results/$fig" --plot-metrics "$metrics"
+done
+echo "total $(( $(date +%s) - start ))" >> "$timing"
+report
+bash scripts/assemble_report.sh
+exit "$status"
