@@ -310,36 +310,81 @@ ddadso_conv = est([r['conv'] for r in fig7.get('DDADSO', {}).get(None, {}).value
 def claim(text, paper_txt, e, paper, reason, pct=True):
     rows.append((text, paper_txt, fe(e, 3, pct), verdict(e, paper), reason))
 
-AIRS_WEAK = ('the AIRS path is ~30 dB below the direct link with the paper\'s path-loss laws (Fig. 5), the Oracle\'s best '
-             'position beats its worst by %s%%, so placement and phases can change utility only marginally'
-             % g(100 * oracle['spread_best_over_worst'], 2))
+learned = [x for x in ['DDADSO', 'DDPG-DDADSO', 'DICO-WO-AD', 'DADCO'] if x in fig7]
+finals = [est([r['U'] for r in fig7[x][None].values()])[0] for x in learned]
+learned_spread = (max(finals) / min(finals) - 1) if finals else float('nan')
+AIRS_WEAK = ('the AIRS path is ~30 dB below the direct link with the paper\'s path-loss laws (Fig. 5) and the Oracle\'s best '
+             'position beats its worst by only %s%%: placement and phases barely change the rates, so every learned scheme '
+             'ends with the same offloading ratios (final utilities within %s%% of each other)'
+             % (g(100 * oracle['spread_best_over_worst'], 2), g(100 * learned_spread, 2)))
 claim('DDADSO uses less energy than DICO W/O AD (Fig. 7)', '25.27% lower', paired_rel('fig7', 'DDADSO', 'DICO-WO-AD', None, 'E', 'lower'), 0.2527, AIRS_WEAK)
 claim('DDADSO uses less energy than DADCO (Fig. 7)', '15.25% lower', paired_rel('fig7', 'DDADSO', 'DADCO', None, 'E', 'lower'), 0.1525,
-      'DADCO here is two networks acting every interval (approximation); ' + AIRS_WEAK.split(',')[0])
+      'DADCO here is two networks acting every interval (an approximation); ' + AIRS_WEAK)
 claim('DDADSO has higher utility than DICO W/O AD (Fig. 7)', '75.50% higher', paired_rel('fig7', 'DDADSO', 'DICO-WO-AD', None, 'U', 'higher'), 0.755, AIRS_WEAK)
 for s, pc in [('DDADSO', 90), ('DDPG-DDADSO', 443), ('DICO-WO-AD', 450), ('DADCO', 480)]:
-    e = est([r['conv'] for r in fig7.get(s, {}).get(None, {}).values()])
-    rows.append(('Convergence episode of %s (Table IV)' % s, '%d' % pc, fe(e, 3), verdict(e, pc),
-                 'runs of %d episodes cannot show convergence later than that; the rule measures when the 10-episode mean settles, which also depends on the exploration schedule (epsilon and uniform-exploration lengths of the profile)'
-                 % max([r['episodes'] for r in fig7.get(s, {}).get(None, {}).values()] or [0])))
+    d = fig7.get(s, {}).get(None, {})
+    e = est([r['conv'] for r in d.values()])
+    n_ep = max([r['episodes'] for r in d.values()] or [0])
+    if e[2] == 0:
+        v = 'not measured'
+    elif e[2] > 1 and abs(e[0] - pc) <= e[1]:
+        v = 'holds (paper value inside the CI)'
+    elif e[0] < pc:
+        v = 'does not hold (converges sooner)'
+    else:
+        v = 'does not hold (converges later)'
+    rows.append(('Convergence episode of %s (Table IV)' % s, '%d' % pc, fe(e, 3), v,
+                 'by our rule (10-episode moving average within 5%% of the final value); runs of %d episodes cannot show a later '
+                 'convergence, and the settled value is the same for every learned scheme' % n_ep))
+if 'DDADSO' in fig7:
+    for s in ['DDPG-DDADSO', 'DICO-WO-AD', 'DADCO']:
+        if s not in fig7:
+            continue
+        a, b = fig7['DDADSO'][None], fig7[s][None]
+        e = est([b[k]['conv'] - a[k]['conv'] for k in sorted(set(a) & set(b))])
+        paper_d = {'DDPG-DDADSO': 353, 'DICO-WO-AD': 360, 'DADCO': 390}[s]
+        if e[2] > 1 and abs(e[0]) <= e[1]:
+            v = 'does not hold (no difference resolved)'
+        elif e[0] > 0:
+            v = 'direction only' if abs(e[0] - paper_d) > (e[1] if e[2] > 1 else 0.25 * paper_d) else 'holds'
+        else:
+            v = 'does not hold (DDADSO converges later)'
+        rows.append(('DDADSO converges sooner than %s (episodes saved, Table IV)' % s, '%d' % paper_d, fe(e, 3), v,
+                     'every learned scheme settles within a few tens of episodes once uniform exploration ends; the '
+                     'four settle at the same value, so the AIRS decisions (where the schemes differ) do not shape the curve'))
+def first_last(fig, scheme, value):
+    d = figs[fig][0].get(scheme, {}).get(value, {})
+    return (est([r['u'][0] for r in d.values()])[0], est([r['U'] for r in d.values()])[0])
 if v8:
     lo, hi = min(v8), max(v8)
+    u0, uf = first_last('fig8', 'DDADSO', lo)
     for s, pc in [('DDADSO', 0.47), ('DICO-WO-AD', 0.3889), ('DADCO', 0.33), ('Fixed-AIRS', 0.3056), ('Random-AIRS', 0.0455)]:
+        why = ('the schemes that learn phases were still learning at N_A = %g when the runs ended (DDADSO: %s bit/J in '
+               'episode 1, %s at the end), so the gain measures learning speed, not the AIRS; ' % (lo, g(u0, 3), g(uf, 3))
+               if s in ('DDADSO', 'DICO-WO-AD', 'DADCO') else
+               'the ratio-only schemes end at the same utility at every N_A (as W/O AIRS): ')
         claim('Utility gain of %s from N_A = %g to %g (Fig. 8)' % (s, lo, hi), '%.2f%%' % (100 * pc), sweep_gain('fig8', s, lo, hi, 'U'), pc,
-              AIRS_WEAK.split(',')[0] + '; the AIRS adds < 1% SINR even at N_A = 200 (Fig. 5), so N_A moves utility by far less than the paper reports')
+              why + 'the AIRS adds < 1% SINR even at N_A = 200 (Fig. 5)')
 if v10:
     lo, hi = min(v10), max(v10)
     e = sweep_gain('fig10', 'DDADSO', lo, hi, 'U')
-    e = (e[0] + 1, e[1], e[2])
-    rows.append(('Utility of DDADSO at K = %g over K = %g (Fig. 10)' % (hi, lo), '2.45x', fe(e, 3) + 'x', verdict(e, 2.45),
-                 'the sum utility grows with the number of UEs served; the factor depends on how zero-forcing with M = 16 and the DIRS jamming scale with K'))
+    u0, uf = first_last('fig10', 'DDADSO', sorted(v10)[1])
+    rows.append(('Utility of DDADSO at K = %g over K = %g (Fig. 10)' % (hi, lo), '2.45x', fe((e[0] + 1, e[1], e[2]), 3) + ' (ratio)',
+                 verdict(e, 1.45), 'the learned policies miss every deadline at K >= %g (utility 0 at the end, while the uniform '
+                 'exploration of episode 1 earned %s bit/J at K = %g): a failure of the learned agents at larger K in these short '
+                 'runs, not a physics limit' % (sorted(v10)[1], g(u0, 3), sorted(v10)[1])))
 if v9:
     lo, hi = min(v9), max(v9)
     drops = {s: sweep_gain('fig9', s, lo, hi, 'U') for s in figs['fig9'][1]}
     rows.append(('Every scheme loses utility from N_D = %g to %g (Fig. 9)' % (lo, hi), 'all decrease',
                  '; '.join('%s %s' % (s, fe(e, 3, True)) for s, e in drops.items()),
                  'holds' if all(e[0] < 0 for e in drops.values()) else 'does not hold',
-                 'a larger DIRS reflects more of the UEs\' own signals, the SINR saturates lower (Fig. 4)'))
+                 'a larger DIRS reflects more of the UEs\' own signals and the SINR falls (table above); at N_D = %g some learned '
+                 'policies end missing every deadline (utility 0), which exaggerates the drop' % hi))
+    best_hi = max(figs['fig9'][1], key=lambda s: est([r['U'] for r in figs['fig9'][0][s].get(hi, {}).values()])[0])
+    rows.append(('DDADSO has the largest utility at large N_D (Fig. 9)', 'DDADSO best', 'best at N_D = %g: %s' % (hi, best_hi),
+                 'holds' if best_hi == 'DDADSO' else 'does not hold', 'one seed; the mean SINR is identical for every scheme '
+                 '(the AIRS hardly changes it), so the ranking is that of the learned ratios'))
 L = ['## Claims of the paper against this repository (%s profile)' % profile, '',
      ('These are **quick-profile numbers** (%d seed(s) for Fig. 7, one seed per sweep point, 40-100 episodes instead of 600): '
       'the intervals are wide and the convergence episodes are bounded by the short runs. ' % nseeds('fig7')) if profile == 'quick' else '',

@@ -15,12 +15,14 @@ set multiplot layout 1,2 title title noenhanced
 set xlabel 'episode'
 set key top right
 set ylabel 'mean sum energy per step (J)'
+set yrange [0:*]
 f = dir.'/curves_mean_sum_energy_j.csv'
 plot for [i=1:ns] f every ::1 using 1:(column(3*i-1)-column(3*i)):(column(3*i-1)+column(3*i)) \
        with filledcurves fs transparent solid 0.2 noborder lc i notitle, \
      for [i=1:ns] f every ::1 using 1:(column(3*i-1)) with lines lw 2 lc i title label(i)
 set key bottom right
 set ylabel 'mean sum utility (bit/J)'
+set yrange [0:1.5*genie]   # the bands of a few seeds are wide; keep the lines readable
 f = dir.'/curves_mean_sum_utility.csv'
 plot for [i=1:ns] f every ::1 using 1:(column(3*i-1)-column(3*i)):(column(3*i-1)+column(3*i)) \
        with filledcurves fs transparent solid 0.2 noborder lc i notitle, \
