@@ -7,6 +7,8 @@
 # Schemes as in fig7.yaml (without the Oracle). Each run's final value is its
 # mean over the last 10 episodes.
 base: ../../launch/local.yaml
+# airs_sweep carries a scheme's overrides into the runs after it, so each
+# scheme below spells out every key that any scheme changes.
 episodes: 600
 seeds: 5
 
@@ -18,20 +20,47 @@ sweep:
   name: K
   values: [3, 6, 9, 12, 15]        # [paper] 3 to 15; the inner points are assumed
 
-schemes:
+schemes:                          # every scheme sets every key any scheme changes (see below)
   - name: DDADSO
     overrides:
       learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DDPG-DDADSO
     overrides:
       learning.short_algorithm: ddpg
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DICO-WO-AD
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
       long_agent_node.policy: fixed
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DADCO
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
       scenario.clock.short_per_long: 1
       scenario.clock.long_per_episode: 100
+      scenario.airs.initial_position_m: [0, 190, 100]
 
 profiles:
   quick:                          # 1 seed x 40 episodes at 3 points

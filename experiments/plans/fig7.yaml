@@ -18,27 +18,61 @@
 #                policy (coherent phases, optimal ratio given the last rate).
 #                scripts/run_experiments.sh replaces the position below.
 base: ../../launch/local.yaml
+# airs_sweep carries a scheme's overrides into the runs after it, so each
+# scheme below spells out every key that any scheme changes.
 episodes: 600
 seeds: 5
 
-schemes:
+schemes:                          # every scheme sets every key any scheme changes (see below)
   - name: DDADSO
     overrides:
       learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DDPG-DDADSO
     overrides:
       learning.short_algorithm: ddpg
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DICO-WO-AD
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
       long_agent_node.policy: fixed
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DADCO
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
       scenario.clock.short_per_long: 1
       scenario.clock.long_per_episode: 100
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: Oracle
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
       long_agent_node.policy: fixed
       short_agent_node.policy: model_based
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
       scenario.airs.initial_position_m: [0, 190, 100]   # ORACLE_POSITION (airs_oracle's best_position_m)
 
 profiles:

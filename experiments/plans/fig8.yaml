@@ -8,6 +8,8 @@
 #   WO-AIRS      no AIRS (N_A pinned to 0 whatever the sweep value); TD3-VAE on the ratios
 # Each run's final value is its mean over the last 10 episodes.
 base: ../../launch/local.yaml
+# airs_sweep carries a scheme's overrides into the runs after it, so each
+# scheme below spells out every key that any scheme changes.
 episodes: 600
 seeds: 5
 
@@ -16,32 +18,68 @@ sweep:
   name: N_A
   values: [16, 32, 64, 128, 200]  # [paper] 16 to 200; the inner points are assumed
 
-schemes:
+schemes:                          # every scheme sets every key any scheme changes (see below)
   - name: DDADSO
     overrides:
       learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DICO-WO-AD
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
       long_agent_node.policy: fixed
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: DADCO
     overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
       scenario.clock.short_per_long: 1
       scenario.clock.long_per_episode: 100
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: Fixed-AIRS
     overrides:
-      long_agent_node.policy: fixed
+      learning.short_algorithm: td3
       learning.learn_phases: false
+      long_agent_node.policy: fixed
+      short_agent_node.policy: learned
       short_agent_node.phases: zero
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: Random-AIRS
     overrides:
-      long_agent_node.policy: random
+      learning.short_algorithm: td3
       learning.learn_phases: false
+      long_agent_node.policy: random
+      short_agent_node.policy: learned
       short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
   - name: WO-AIRS
     overrides:
-      scenario.sizes.airs_elements: 0
-      long_agent_node.policy: fixed
+      learning.short_algorithm: td3
       learning.learn_phases: false
+      long_agent_node.policy: fixed
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
+      scenario.sizes.airs_elements: 0
 
 profiles:
   quick:                          # 1 seed x 40 episodes at 3 points
