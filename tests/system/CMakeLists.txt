@@ -148,5 +148,7 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
   endforeach()
 endif()
 
-# Measured AP telemetry through airs_telemetry into a learner (no env_node).
+# Measured AP telemetry through airs_telemetry into a learner (no env_node),
+# and lockstep runs over UDP with packet loss against loss-free runs.
 add_subdirectory(telemetry)
+add_subdirectory(loss)
