@@ -26,14 +26,15 @@ for cc in clang++ clang++-14; do
 done
 if [[ -z "${CXX_BIN:-}" ]]; then echo "fuzz.sh: clang++ not found" >&2; exit 2; fi
 
+mkdir -p "$build"
 san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$CXX_BIN" \
   -DAIRS_BUILD_FUZZ=ON -DAIRS_BUILD_TESTS=OFF -DAIRS_BUILD_BENCH=OFF \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link $san" \
-  -DCMAKE_EXE_LINKER_FLAGS="$san" -DCMAKE_SHARED_LINKER_FLAGS="$san" >"$build.configure.log" 2>&1 \
-  || { tail -30 "$build.configure.log"; exit 2; }
-nice -n 10 cmake --build "$build" -j"$jobs" --target airs_fuzz_all >"$build.build.log" 2>&1 \
-  || { grep -E "error|Error" "$build.build.log" | head -30; exit 2; }
+  -DCMAKE_EXE_LINKER_FLAGS="$san" -DCMAKE_SHARED_LINKER_FLAGS="$san" >"$build/configure.log" 2>&1 \
+  || { tail -30 "$build/configure.log"; exit 2; }
+nice -n 10 cmake --build "$build" -j"$jobs" --target airs_fuzz_all >"$build/build.log" 2>&1 \
+  || { grep -E "error|Error" "$build/build.log" | head -30; exit 2; }
 
 n=$(wc -w <<<"$targets")
 per=$(( total / n ))
