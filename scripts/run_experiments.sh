@@ -279,7 +279,10 @@ for fig in ['fig7', 'fig8', 'fig9', 'fig10']:
     est_total += run_s / 2
 L += ['', '### Run time', '',
       'Measured wall time of this profile (`runs/experiments_%s/timing.txt`, two runs at a time on the 2-core machine): '
-      % profile + ', '.join('%s %d s' % (k, v) for k, v in timing.items()) + '.', '',
+      % profile + ', '.join('%s %d s' % (k, v) for k, v in timing.items()) + ' (the last call only: runs finished by an '
+      'earlier call are skipped and take no time). Sum over each plan\'s runs of their `run.yaml` wall_s, halved for two '
+      'at a time: ' + ', '.join('%s %d s' % (f, sum(r['wall'] for sc in figs[f][0].values() for v in sc.values() for r in v.values()) / 2)
+                                for f in ['fig7', 'fig8', 'fig9', 'fig10'] if f in figs) + '.', '',
       'Estimated time of the paper profile (`bash scripts/run_experiments.sh paper`, not run): each scheme\'s measured '
       'wall seconds per episode in this profile (interpolated linearly between measured sweep points), times the paper '
       'profile\'s episodes and seeds, summed over runs and halved for two runs at a time:', '',
