@@ -24,7 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace airs;
 
-const std::vector<std::string> kSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"};
 
 // What crosses the wire as float (channel estimates) is rounded the same way here.
 Eigen::MatrixXcd as_sent(const Eigen::MatrixXcd& m) { return m.cast<std::complex<float>>().cast<std::complex<double>>(); }
@@ -42,7 +41,7 @@ int main(int argc, char** argv) {
   app.add_option("--actor", actor, "Actor id (selects the per-actor seed)");
   CLI11_PARSE(app, argc, argv);
   try {
-    env::ScenarioConfig sc_cfg = env::load_scenario_file(config, kSections);
+    env::ScenarioConfig sc_cfg = env::load_scenario_file(config, env::kLaunchFileSections);
     sc_cfg.seed += 1000003ULL * actor;
     const env::Scenario sc(sc_cfg);
     YAML::Node root = YAML::LoadFile(config);

@@ -560,7 +560,7 @@ int main(int argc, char** argv) {
   }
   try {
     Context ctx;
-    ctx.base = load_scenario_file(config, {"physics", "env_node", "short_agent_node", "long_agent_node", "learner", "launcher"});
+    ctx.base = load_scenario_file(config, kLaunchFileSections);
     ctx.phys = parse_physics(config);
     if (realisations > 0) ctx.phys.realisations = realisations;
     ctx.out = out;

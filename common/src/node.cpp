@@ -136,8 +136,7 @@ RunControlListener::RunControlListener(Participant& p, std::uint64_t run_id, std
                 }
               }) {}
 
-const std::vector<std::string> kLaunchSections = {"physics", "env_node", "short_agent_node", "long_agent_node", "learning",
-                                                  "learner", "launcher"};
+const std::vector<std::string>& kLaunchSections = env::kLaunchFileSections;
 
 Expected expected_for(const env::Scenario& sc, std::uint64_t run_id) {
   Expected e;

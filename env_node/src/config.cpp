@@ -288,6 +288,9 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path) {
   return c;
 }
 
+const std::vector<std::string> kLaunchFileSections = {"physics",         "learning", "env_node", "short_agent_node",
+                                                      "long_agent_node", "learner",  "launcher"};
+
 ScenarioConfig load_scenario_file(const std::string& file, const std::vector<std::string>& allowed_sections) {
   std::ifstream in(file);
   if (!in) throw ConfigError(file + ": cannot open");

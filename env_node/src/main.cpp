@@ -26,8 +26,6 @@ namespace {
 
 using namespace airs::env;
 
-const std::vector<std::string> kLaunchSections = {"physics", "env_node", "short_agent_node",
-                                                  "long_agent_node", "learner", "launcher"};
 
 struct DumpOptions {
   std::string config;
@@ -51,7 +49,7 @@ Vec3 parse_position(const std::string& text) {
 }
 
 int run_dump(const DumpOptions& o) {
-  ScenarioConfig cfg = load_scenario_file(o.config, kLaunchSections);
+  ScenarioConfig cfg = load_scenario_file(o.config, kLaunchFileSections);
   if (o.seed_set) cfg.seed = o.seed;
   const Scenario sc(cfg);
   State st = sc.initial_state();

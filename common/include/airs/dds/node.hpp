@@ -134,7 +134,7 @@ void serve_until_stopped(NodeCounters& counters, const RunControlListener& contr
 Expected expected_for(const env::Scenario& sc, std::uint64_t run_id);
 
 // The launch-file sections every node accepts (besides scenario:).
-extern const std::vector<std::string> kLaunchSections;
+extern const std::vector<std::string>& kLaunchSections;  // = env::kLaunchFileSections
 
 // Writes <path> as YAML: the given `key: value` lines, the rejection counts
 // by kind and the peak RSS.

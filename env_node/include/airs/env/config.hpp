@@ -134,6 +134,11 @@ struct ScenarioConfig {
 // values throw ConfigError("scenario.<path>: <reason> (got <value>)").
 ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path = "scenario");
 
+// The top-level sections of a launch file besides `scenario:` (and
+// `scenario_from:`): the physics experiments, the learning section and one
+// per node or tool. Every program that reads a launch file accepts these.
+extern const std::vector<std::string> kLaunchFileSections;
+
 // Loads a launch YAML file and parses its `scenario:` section. The file's
 // other top-level sections must be among `allowed_sections` (plus
 // `scenario`); anything else is rejected.
