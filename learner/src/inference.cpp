@@ -36,6 +36,7 @@ class Reader {
     return v;
   }
   void floats(float* out, std::size_t n) {
+    if (n == 0) return;
     need(n * sizeof(float));
     std::memcpy(out, p_, n * sizeof(float));
     p_ += n * sizeof(float);
@@ -44,6 +45,7 @@ class Reader {
     }
   }
   bool done() const { return p_ == end_; }
+  std::size_t left() const { return static_cast<std::size_t>(end_ - p_); }
 
  private:
   void need(std::size_t n) const {
@@ -121,6 +123,8 @@ DenseNet parse_dense_net(const std::string& blob) {
     const auto out = r.get<std::uint32_t>(), in = r.get<std::uint32_t>();
     if (out < 1 || in < 1 || out > (1u << 20) || in > (1u << 20)) throw ModelFormatError(f + ": bad layer shape");
     if (i > 0 && static_cast<int>(in) != net.layers.back().w.rows()) throw ModelFormatError(f + ": layer shapes do not chain");
+    // The bytes must be there before anything of that size is allocated.
+    if (r.left() / sizeof(float) < static_cast<std::uint64_t>(out) * in + out) throw ModelFormatError(f + ": truncated");
     Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w(out, in);
     r.floats(w.data(), static_cast<std::size_t>(w.size()));
     DenseLayer l;
@@ -132,14 +136,15 @@ DenseNet parse_dense_net(const std::string& blob) {
   if (net.kind == NetKind::kEncoder) {
     const auto d = r.get<std::uint32_t>();
     if (d != 0 && static_cast<int>(d) != net.in_dim()) throw ModelFormatError(f + ": normaliser of another size");
+    if (r.left() / sizeof(float) < 2ULL * d) throw ModelFormatError(f + ": truncated");
     net.in_mean.resize(d);
     net.in_scale.resize(d);
     r.floats(net.in_mean.data(), d);
     r.floats(net.in_scale.data(), d);
     if (d > 0 && (net.in_scale.array() == 0.0f).any()) throw ModelFormatError(f + ": zero normaliser scale");
-    if (net.out_dim() != 2 * static_cast<int>(net.n)) throw ModelFormatError(f + ": encoder output is not 2 x latent");
+    if (static_cast<std::uint64_t>(net.out_dim()) != 2ULL * net.n) throw ModelFormatError(f + ": encoder output is not 2 x latent");
   }
-  if (net.kind == NetKind::kActor && net.out_dim() != static_cast<int>(net.k + 2 * net.n)) {
+  if (net.kind == NetKind::kActor && static_cast<std::uint64_t>(net.out_dim()) != std::uint64_t{net.k} + 2ULL * net.n) {
     throw ModelFormatError(f + ": actor output is not K + 2N");
   }
   if (!r.done()) throw ModelFormatError(f + ": trailing bytes");

@@ -390,7 +390,7 @@ ExpandedPlan expand(const Plan& plan, const std::string& profile) {
         run.scheme = scheme.name;
         run.seed = seed;
         run.episodes = p.episodes;
-        YAML::Node launch = common;
+        YAML::Node launch = YAML::Clone(common);  // a copy: the runs after this one must not see its overrides
         fs::path rel = scheme.name;
         if (p.sweep) {
           run.value = value.IsScalar() ? value.Scalar() : value_label(value);

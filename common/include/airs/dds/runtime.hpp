@@ -158,9 +158,12 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
-    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
+    for (;;) {
+      // A malformed payload makes the generated deserialiser throw (fastcdr's
+      // BadParamException) inside take_next_sample: count it and go on.
       try {
+        if (reader->take_next_sample(&sample_, &info) != ReturnCode_t::RETCODE_OK) break;
+        if (!info.valid_data) continue;
         on_sample_(sample_, info);
       } catch (...) {
         errors_.fetch_add(1);
