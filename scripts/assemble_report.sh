@@ -15,13 +15,13 @@ confidence intervals over Monte-Carlo realisations.
 
 Regenerate the physics figures: `bash scripts/run_physics.sh` (or
 `build/experiments/airs_physics all --out results`). Regenerate the speed
-sections: `bash scripts/bench_env.sh` and `bash scripts/measure_service.sh`.
+sections: `bash scripts/measure_training.sh`, `bash scripts/bench_env.sh` and `bash scripts/measure_service.sh`.
 Regenerate the learning figures (Figs. 7-10), the overhead table and the claims
 table: `bash scripts/run_experiments.sh quick` (or `paper`); their intervals
 are Student-t 95% intervals over seeds.
 
 HEAD
-  for f in fig4 fig5 fig6 fig7 fig8 fig9 fig10 overhead claims bench_env service_speed; do
+  for f in fig4 fig5 fig6 fig7 fig8 fig9 fig10 overhead claims training_speed bench_env service_speed; do
     if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
   done
   if [ -f results/provenance.txt ]; then
