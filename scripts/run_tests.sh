@@ -4,7 +4,7 @@
 # with DDS-Security on and an attacker's participant flooding discovery, a
 # secured participant's handshake has been seen to stall past the start
 # timeout (system.security.unauthenticated, about one run in three on a
-# loaded 2-core machine); ctest's summary still lists every failure.
+# loaded 2-core machine); the log keeps the output of every failed attempt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
