@@ -38,7 +38,7 @@ gnuplot <<GP
 set terminal pngcairo size 1400,900 enhanced font "DejaVu Sans,11"
 set output '$run_dir/plots/learning_curve.png'
 set datafile separator ','
-set multiplot layout 2,2 title 'Learning curve: $(basename "$run_dir")'
+set multiplot layout 2,2 title 'Learning curve: $(basename "$run_dir")' noenhanced
 set grid
 set key bottom right
 set xlabel 'episode'
