@@ -21,6 +21,12 @@ build=$root/build-fuzz
 targets=${FUZZ_TARGETS:-"short_state short_action step_outcome long_state long_action long_outcome policy_weights run_control heartbeat dense_net telemetry_row"}
 jobs=${JOBS:-2}
 
+bash "$root/scripts/install_deps.sh"
+if ! command -v clang++ >/dev/null && ! command -v clang++-14 >/dev/null; then
+  echo "fuzz.sh: installing clang (libFuzzer)"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q clang >/dev/null
+fi
 for cc in clang++ clang++-14; do
   if command -v "$cc" >/dev/null; then CXX_BIN=$(command -v "$cc"); break; fi
 done

@@ -13,6 +13,7 @@ packages=(
   libsqlite3-dev zlib1g-dev
   gnuplot-nox
   python3-numpy
+  openssl iproute2
 )
 
 missing=()
