@@ -120,6 +120,14 @@ void parse_dqn(env::YamlReader r, DqnConfig& c) {
   at_least(r, "target_period", c.target_period, 1);
 }
 
+// Appends an AIRS position mapped to [-1, 1]^3 over the grid's box.
+void push_grid_position(const env::AirsGrid& b, double x, double y, double z, std::vector<float>& out) {
+  auto unit = [](double v, double lo, double hi) { return hi > lo ? (2.0 * (v - lo) / (hi - lo) - 1.0) : 0.0; };
+  out.push_back(static_cast<float>(unit(x, b.x_min_m, b.x_max_m)));
+  out.push_back(static_cast<float>(unit(y, b.y_min_m, b.y_max_m)));
+  out.push_back(static_cast<float>(unit(z, b.z_min_m, b.z_max_m)));
+}
+
 }  // namespace
 
 LearningConfig parse_learning_config(const YAML::Node& section, const env::Scenario& sc) {
@@ -184,12 +192,8 @@ void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::ve
   for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>((state[i] - mid) / half));
   const std::size_t rate0 = state.size() - k - 3;
   for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>(state[rate0 + i] / cfg.rate_scale_bps));
-  const env::AirsGrid& b = sc.config().grid;
-  auto unit = [](double v, double lo, double hi) { return hi > lo ? (2.0 * (v - lo) / (hi - lo) - 1.0) : 0.0; };
   const std::size_t p0 = state.size() - 3;
-  out.push_back(static_cast<float>(unit(state[p0], b.x_min_m, b.x_max_m)));
-  out.push_back(static_cast<float>(unit(state[p0 + 1], b.y_min_m, b.y_max_m)));
-  out.push_back(static_cast<float>(unit(state[p0 + 2], b.z_min_m, b.z_max_m)));
+  push_grid_position(sc.config().grid, state[p0], state[p0 + 1], state[p0 + 2], out);
 }
 
 std::size_t long_obs_dim(const env::Scenario& sc) {
@@ -198,12 +202,8 @@ std::size_t long_obs_dim(const env::Scenario& sc) {
 
 void long_obs(const env::Scenario& sc, const std::array<double, 3>& p, const float* g, std::size_t g_len,
               std::vector<float>& out) {
-  const env::AirsGrid& b = sc.config().grid;
-  auto unit = [](double v, double lo, double hi) { return hi > lo ? (2.0 * (v - lo) / (hi - lo) - 1.0) : 0.0; };
   out.clear();
-  out.push_back(static_cast<float>(unit(p[0], b.x_min_m, b.x_max_m)));
-  out.push_back(static_cast<float>(unit(p[1], b.y_min_m, b.y_max_m)));
-  out.push_back(static_cast<float>(unit(p[2], b.z_min_m, b.z_max_m)));
+  push_grid_position(sc.config().grid, p[0], p[1], p[2], out);
   double ss = 0.0;
   for (std::size_t i = 0; i < g_len; ++i) ss += static_cast<double>(g[i]) * g[i];
   const double rms = g_len > 0 ? std::sqrt(ss / static_cast<double>(g_len)) : 0.0;
