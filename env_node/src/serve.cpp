@@ -28,6 +28,7 @@ struct EnvNodeConfig {
   double action_timeout_s = 30.0;
   double start_timeout_s = 60.0;
   bool require_learner = true;
+  double spin_us = 0.0;  // polls for an action this long before sleeping on it
 };
 
 EnvNodeConfig parse_env_node(const std::string& file) {
@@ -39,11 +40,13 @@ EnvNodeConfig parse_env_node(const std::string& file) {
   r.read("action_timeout_s", c.action_timeout_s);
   r.read("start_timeout_s", c.start_timeout_s);
   r.read("require_learner", c.require_learner);
+  r.read("spin_us", c.spin_us);
   r.finish();
   if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
   if (c.episodes < 1) r.fail("episodes", "must be >= 1");
   if (!(c.start_timeout_s > 0.0)) r.fail("start_timeout_s", "must be > 0");
   if (!(c.action_timeout_s > 0.0)) r.fail("action_timeout_s", "must be > 0");
+  if (!(c.spin_us >= 0.0 && c.spin_us <= 1e6)) r.fail("spin_us", "must be in [0, 1e6]");
   return c;
 }
 
@@ -64,6 +67,22 @@ void put_vec(const Eigen::VectorXd& v, Seq& out) {
 }
 
 std::array<double, 3> arr(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
+
+// An action with the time its reader took it.
+template <typename T>
+struct Received {
+  T msg;
+  std::uint64_t at_ns = 0;
+};
+
+// Moves the draws of one interval (begin_interval's outputs) from `from` to `to`.
+void take_interval(State& from, State& to) {
+  std::swap(from.ch, to.ch);
+  std::swap(from.dirs_state, to.dirs_state);
+  std::swap(from.dirs_coeff, to.dirs_coeff);
+  std::swap(from.jam, to.jam);
+  std::swap(from.workload_bits, to.workload_bits);
+}
 
 }  // namespace
 
@@ -106,21 +125,23 @@ int run_serve(const ServeOptions& o) {
   dds::Writer<msg::LongOutcome, msg::LongOutcomePubSubType> w_long_out(*part, Channel::kData, dds::kLongOutcomeTopic, dds::kReliableProfile);
 
   dds::RejectCounter rejects;
-  dds::BlockingQueue<msg::ShortAction> short_actions;
-  dds::BlockingQueue<msg::LongAction> long_actions;
+  dds::BlockingQueue<Received<msg::ShortAction>> short_actions;
+  dds::BlockingQueue<Received<msg::LongAction>> long_actions;
   dds::Reader<msg::ShortAction, msg::ShortActionPubSubType> r_short(
       *part, Channel::kData, dds::kShortActionTopic, dds::kReliableProfile,
       [&](msg::ShortAction& a, const eprosima::fastdds::dds::SampleInfo&) {
         if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;  // another actor's
+        const std::uint64_t at = dds::now_ns();
         if (!dds::admit(a, expect, nullptr, rejects, counters, dds::kShortActionTopic, log.get())) return;
-        short_actions.push(a);
+        short_actions.push({a, at});
       });
   dds::Reader<msg::LongAction, msg::LongActionPubSubType> r_long(
       *part, Channel::kData, dds::kLongActionTopic, dds::kReliableProfile,
       [&](msg::LongAction& a, const eprosima::fastdds::dds::SampleInfo&) {
         if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;
+        const std::uint64_t at = dds::now_ns();
         if (!dds::admit(a, expect, nullptr, rejects, counters, dds::kLongActionTopic, log.get())) return;
-        long_actions.push(a);
+        long_actions.push({a, at});
       });
 
   // Ready: our agents (and the learner, if required) are matched.
@@ -173,23 +194,46 @@ int run_serve(const ServeOptions& o) {
   double env_ns = 0.0;              // simulating and building/writing the samples, outside the waits
   decision_ns.reserve(static_cast<std::size_t>(cfg.episodes) * sc.config().long_per_episode * sc.config().short_per_long);
 
-  // Pops actions until one answers `seq`; older ones are stale.
-  auto await = [&](auto& queue, std::uint64_t seq, const char* topic) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
-    const auto deadline = std::chrono::steady_clock::now() + wait_ms;
+  // Pops actions until one answers `seq`; older ones are stale. For the first
+  // spin_us it polls rather than sleeps: a sleeping thread costs a wake-up.
+  // A reader that matches `writer` while the answer is pending (a restarted
+  // agent) gets `state` again; agents drop a state they answered already.
+  const auto spin = std::chrono::nanoseconds(static_cast<long>(cfg.spin_us * 1000.0));
+  auto await = [&](auto& queue, std::uint64_t seq, const char* topic, auto& writer,
+                   auto& state) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
+    int readers = writer.matched();
+    const auto start = std::chrono::steady_clock::now();
+    const auto deadline = start + wait_ms;
     while (!dds::shutdown_requested() && !control.stopped()) {
-      const auto left = deadline - std::chrono::steady_clock::now();
+      const auto now = std::chrono::steady_clock::now();
+      const auto left = deadline - now;
       if (left <= std::chrono::nanoseconds(0)) break;
-      auto a = queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
-      if (!a) continue;
-      if (a->state_seq() == seq) {
-        log->debug("{}: accepted the answer to state {} (sender seq {})", topic, seq, a->header().seq());
+      const bool spinning = now - start < spin;
+      auto a = spinning ? queue.try_pop()
+                        : queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
+      if (!a) {
+        if (spinning) continue;
+        const int matched = writer.matched();
+        if (matched > readers) {
+          log->info("{}: a new reader matched; state {} sent again", topic, seq);
+          writer.write(state);
+        }
+        readers = matched;
+        continue;
+      }
+      if (a->msg.state_seq() == seq) {
+        log->debug("{}: accepted the answer to state {} (sender seq {})", topic, seq, a->msg.header().seq());
         return a;
       }
-      rejects.count(dds::Reject::kStale, topic, "answers state " + std::to_string(a->state_seq()) + ", pending " + std::to_string(seq), log.get());
+      rejects.count(dds::Reject::kStale, topic, "answers state " + std::to_string(a->msg.state_seq()) + ", pending " + std::to_string(seq), log.get());
       counters.rejected.store(rejects.total());
     }
     return std::nullopt;
   };
+  // The next interval's draws depend on the clock and the AIRS position only,
+  // so within a long interval they are made while the action is awaited.
+  State pre = st;
+  bool pre_ready = false;
 
   for (int e = o.start_episode; e < cfg.episodes; ++e) {
     g_last.setZero();
@@ -211,15 +255,16 @@ int run_serve(const ServeOptions& o) {
       ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1) : 0);
       w_long.write(ls);
       counters.published.fetch_add(1);
-      auto la = await(long_actions, seq_long, dds::kLongActionTopic);
-      if (!la) {
+      auto la_in = await(long_actions, seq_long, dds::kLongActionTopic, w_long, ls);
+      if (!la_in) {
         if (dds::shutdown_requested() || control.stopped()) return 0;
         log->error("no long action for state {} within {} s", seq_long, cfg.action_timeout_s);
         counters.state.store(dds::kFailed);
         return 1;
       }
-      grid_index = la->airs_grid_index();
+      grid_index = la_in->msg.airs_grid_index();
       set_airs_position(sc, st, grid.position(grid_index));
+      pre.airs = st.airs;
       double long_reward = 0.0;
       std::vector<float> g_at_start(ls.g_last().begin(), ls.g_last().end());
 
@@ -228,7 +273,12 @@ int run_serve(const ServeOptions& o) {
         st.clock.long_index = i;
         st.clock.short_index = j;
         const std::uint64_t t_env0 = dds::now_ns();
-        begin_interval(sc, st);
+        if (pre_ready) {
+          take_interval(pre, st);
+          pre_ready = false;
+        } else {
+          begin_interval(sc, st);
+        }
         s_msg.header(dds::make_header(cli.run_id, cli.actor, e, i, j, ++seq_short));
         s_msg.num_ues(static_cast<std::uint32_t>(k_ues));
         s_msg.ap_antennas(static_cast<std::uint32_t>(m));
@@ -244,17 +294,26 @@ int run_serve(const ServeOptions& o) {
         env_ns += static_cast<double>(t_pub - t_env0);
         w_short.write(s_msg);
         counters.published.fetch_add(1);
-        auto sa = await(short_actions, seq_short, dds::kShortActionTopic);
-        if (sa) {
-          decision_ns.push_back(static_cast<double>(dds::now_ns() - t_pub));
-          agent_ns.push_back(static_cast<double>(sa->decide_ns()));
+        if (j + 1 < sc.config().short_per_long) {
+          const std::uint64_t t_pre = dds::now_ns();
+          pre.clock = st.clock;
+          pre.clock.short_index = j + 1;
+          begin_interval(sc, pre);
+          pre_ready = true;
+          env_ns += static_cast<double>(dds::now_ns() - t_pre);
         }
-        if (!sa) {
+        auto sa_in = await(short_actions, seq_short, dds::kShortActionTopic, w_short, s_msg);
+        if (sa_in) {
+          decision_ns.push_back(static_cast<double>(sa_in->at_ns - t_pub));
+          agent_ns.push_back(static_cast<double>(sa_in->msg.decide_ns()));
+        }
+        if (!sa_in) {
           if (dds::shutdown_requested() || control.stopped()) return 0;
           log->error("no short action for state {} within {} s", seq_short, cfg.action_timeout_s);
           counters.state.store(dds::kFailed);
           return 1;
         }
+        const msg::ShortAction* sa = &sa_in->msg;
         ShortAction action;
         action.offload_ratio = Eigen::Map<const Eigen::VectorXd>(sa->offload_ratio().data(), k_ues);
         action.airs_phase = Eigen::Map<const Eigen::VectorXd>(sa->airs_phase().data(), na);

@@ -146,6 +146,21 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
     set_tests_properties(system.learning.${_case} PROPERTIES LABELS "system;learning" TIMEOUT 900
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
+
+  # Crash recovery: kill -9 each node in turn during a lockstep training run
+  # (restart: on-failure); the run completes byte-identical to an
+  # uninterrupted one, each transition counted once.
+  set(_domain 130)
+  foreach(_node env_node short_agent_node long_agent_node learner)
+    math(EXPR _domain "${_domain} + 1")  # 131 .. 134
+    add_test(NAME system.faults.kill_${_node}
+             COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults_test.py ${_node}
+                     --launch $<TARGET_FILE:airs_launch>
+                     --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                     --workdir ${CMAKE_CURRENT_BINARY_DIR}/faults_${_node} --domain ${_domain})
+    set_tests_properties(system.faults.kill_${_node} PROPERTIES LABELS "system;faults" TIMEOUT 900
+                         ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+  endforeach()
 endif()
 
 # Measured AP telemetry through airs_telemetry into a learner (no env_node),

@@ -48,6 +48,8 @@ struct LaunchConfig {
   double start_timeout_s = 60.0;      // every node ready within this, seconds
   double stop_timeout_s = 30.0;       // after RUN_STOP, nodes exit within this before SIGTERM, seconds
   double kill_timeout_s = 5.0;        // after SIGTERM, before SIGKILL, seconds
+  std::string restart = "never";      // never | on-failure: a node that dies is restarted (launcher --help)
+  int max_restarts = 3;               // on-failure: restarts in all, over the whole run
   std::filesystem::path runs_dir = "runs";  // parent of the default run directory (relative: to the cwd)
   std::filesystem::path profiles;     // Fast DDS XML (absolute)
   bool security = false;              // DDS-Security for every participant (docs/security.md)

@@ -11,6 +11,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cinttypes>
 #include <cstdio>
@@ -156,6 +157,12 @@ class HeartbeatTable {
     auto it = seen_.find(Key{node, actor ? static_cast<long>(*actor) : -1L});
     return it == seen_.end() ? Seen{} : it->second;
   }
+  // Drops what was heard from (node, actor): a restarted node starts unheard.
+  void forget(const std::string& node, std::optional<int> actor) {
+    std::lock_guard<std::mutex> lock(mu_);
+    seen_.erase(Key{node, actor ? static_cast<long>(*actor) : -1L});
+    seen_.erase(Key{node, -1L});
+  }
   // "learner_x (actor 0): ready, ..." for diagnostics.
   std::string heard() const {
     std::lock_guard<std::mutex> lock(mu_);
@@ -244,6 +251,7 @@ class Launcher {
                                      " episodes, not a whole number per actor");
       }
       resume_episode_ /= std::max(config_.actors, 1);
+      resume_learner_ = true;
       if (resume_episode_ >= config_.episodes) {
         throw airs::env::ConfigError("--resume: the checkpoint already holds " + std::to_string(resume_episode_) +
                                      " episodes per actor (asked for " + std::to_string(config_.episodes) + ")");
@@ -294,32 +302,33 @@ class Launcher {
 
   void build_children() {
     write_security_profiles();
-    const fs::path config = run_dir_ / "config.yaml";
     for (const auto& n : config_.nodes) {
       const int count = n.per_actor ? config_.actors : 1;
       for (int a = 0; a < count; ++a) {
         Child c;
         c.name = n.name;
         if (n.per_actor) c.actor = a;
-        c.argv = {n.exe};
-        if (!n.subcommand.empty()) c.argv.push_back(n.subcommand);
-        for (const std::string& s : {std::string("--config"), config.string(), std::string("--run-dir"), run_dir_.string(),
-                                     std::string("--domain"), std::to_string(config_.domain), std::string("--run-id"),
-                                     std::to_string(run_id_)}) {
-          c.argv.push_back(s);
-        }
-        if (n.per_actor) c.argv.insert(c.argv.end(), {"--actor", std::to_string(a)});
-        if (n.pass_actors) c.argv.insert(c.argv.end(), {"--actors", std::to_string(config_.actors)});
-        c.argv.insert(c.argv.end(), {"--profiles", node_profiles(n.name), "--wait-start"});
-        if (resume_episode_ > 0 && n.name == "env_node") {
-          c.argv.insert(c.argv.end(), {"--start-episode", std::to_string(resume_episode_)});
-        }
-        if (cli_.resume && n.name == "learner") c.argv.push_back("--resume");
-        c.argv.insert(c.argv.end(), n.args.begin(), n.args.end());
+        c.argv = argv_of(n, c.actor);
         c.log = run_dir_ / "logs" / (n.per_actor ? n.name + "_" + std::to_string(a) + ".out" : n.name + ".out");
         children_.push_back(std::move(c));
       }
     }
+  }
+
+  // The command line of node `n` (per-actor nodes: of `actor`), resuming at
+  // resume_episode_ (env_node) and from the checkpoint when resume_learner_.
+  std::vector<std::string> argv_of(const NodeSpec& n, std::optional<int> actor) const {
+    std::vector<std::string> argv = {n.exe};
+    if (!n.subcommand.empty()) argv.push_back(n.subcommand);
+    argv.insert(argv.end(), {"--config", (run_dir_ / "config.yaml").string(), "--run-dir", run_dir_.string(), "--domain",
+                             std::to_string(config_.domain), "--run-id", std::to_string(run_id_)});
+    if (actor) argv.insert(argv.end(), {"--actor", std::to_string(*actor)});
+    if (n.pass_actors) argv.insert(argv.end(), {"--actors", std::to_string(config_.actors)});
+    argv.insert(argv.end(), {"--profiles", node_profiles(n.name), "--wait-start"});
+    if (resume_episode_ > 0 && n.name == "env_node") argv.insert(argv.end(), {"--start-episode", std::to_string(resume_episode_)});
+    if (resume_learner_ && n.name == "learner") argv.push_back("--resume");
+    argv.insert(argv.end(), n.args.begin(), n.args.end());
+    return argv;
   }
 
   // ---- the run ------------------------------------------------------------
@@ -369,7 +378,7 @@ class Launcher {
       }
     }
 
-    int rc = wait_ready();
+    int rc = wait_ready(t_start_);
     if (rc == kExitOk) rc = supervise();
     control_ = nullptr;
     console_.clear();
@@ -378,9 +387,10 @@ class Launcher {
     return rc;
   }
 
-  // Every node ready and matched with the run-control writer.
-  int wait_ready() {
-    const auto deadline = t_start_ + std::chrono::milliseconds(static_cast<long>(config_.start_timeout_s * 1000));
+  // Every node ready and matched with the run-control writer, within
+  // start_timeout_s of `since`.
+  int wait_ready(Clock::time_point since) {
+    const auto deadline = since + std::chrono::milliseconds(static_cast<long>(config_.start_timeout_s * 1000));
     while (true) {
       if (g_signals.load() > 0) return interrupt();
       for (Child& c : children_) {
@@ -408,6 +418,10 @@ class Launcher {
       std::this_thread::sleep_for(kPoll);
     }
     publish(airs::msg::RUN_START);
+    if (started_) {
+      log_->info("all {} nodes ready again after {:.1f} s; RUN_START sent", children_.size(), seconds_since(since));
+      return kExitOk;
+    }
     t_run_ = Clock::now();
     started_ = true;
     console_.start();
@@ -422,11 +436,20 @@ class Launcher {
     std::set<std::string> reported_failed;
     while (true) {
       if (g_signals.load() > 0) return interrupt();
+      bool restarted = false;
       for (Child& c : children_) {
         if (!reap(c)) continue;
-        if (!c.status.ok()) return fail(c, "");
+        if (!c.status.ok()) {
+          if (config_.restart != "on-failure" || restarts_ >= config_.max_restarts) return fail(c, "");
+          const int rc = restart(c);
+          if (rc != kExitOk) return rc;
+          last_start = Clock::now() - std::chrono::seconds(static_cast<long>(kResendS) + 1);  // RUN_START as soon as it is ready
+          restarted = true;
+          break;
+        }
         if (c.name != "env_node") log_->warn("{} exited (exit code 0) before the run ended", c.label());
       }
+      if (restarted) continue;
       const bool env_done = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
         return c.name != "env_node" || !c.running;
       });
@@ -467,6 +490,60 @@ class Launcher {
     log_->info("run {} done: {} steps in {:.1f} s ({:.1f} steps/s); {}", run_id_, snap.steps, run_s_,
                run_s_ > 0 ? snap.steps / run_s_ : 0.0, (run_dir_ / "run.yaml").string());
     return kExitOk;
+  }
+
+  // restart: on-failure. An agent holds no state of its own (its weights come
+  // back transient-local, its noise is a function of the step, and the env
+  // sends a pending state again to a newly matched reader): it alone starts
+  // again. The env's and the learner's state is the learner's last checkpoint
+  // (taken between episodes): every node stops and the run resumes from it, as
+  // `airs_launch --resume` would, so a lockstep run ends as if never killed.
+  int restart(Child& dead) {
+    console_.clear();
+    ++restarts_;
+    const std::string how = dead.status.describe();
+    if (dead.name != "env_node" && dead.name != "learner") {
+      log_->warn("{} died ({}); restart {} of {}: starting it again", dead.label(), how, restarts_, config_.max_restarts);
+      respawn(dead, how);
+      return kExitOk;
+    }
+    log_->warn("{} died ({}); restart {} of {}: every node restarts from the learner's last checkpoint", dead.label(), how,
+               restarts_, config_.max_restarts);
+    shutdown(config_.stop_timeout_s);
+    if (g_signals.load() > 0) return interrupt();
+    const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
+    resume_learner_ = fs::is_regular_file(meta);
+    resume_episode_ = 0;
+    if (resume_learner_) {
+      try {
+        resume_episode_ = YAML::LoadFile(meta.string())["episodes_done"].as<int>() / std::max(config_.actors, 1);
+      } catch (const YAML::Exception& e) {
+        failure_ = dead.label() + " died (" + how + ") and " + meta.string() + " is unreadable: " + e.what();
+        log_->error("{}", failure_);
+        return kExitFailed;
+      }
+    }
+    if (resume_episode_ >= config_.episodes) {
+      failure_ = dead.label() + " died (" + how + ") after the checkpoint holds every episode";
+      log_->error("{}", failure_);
+      return kExitFailed;
+    }
+    log_->info("resuming at episode {} ({})", resume_episode_,
+               resume_learner_ ? "learner checkpoint " + meta.string() : "no checkpoint yet: from the start");
+    for (Child& c : children_) {
+      const auto spec = std::find_if(config_.nodes.begin(), config_.nodes.end(), [&](const NodeSpec& n) { return n.name == c.name; });
+      c.argv = argv_of(*spec, c.actor);
+      respawn(c, &c == &dead ? how : c.status.describe() + " (stopped for the restart)");
+    }
+    return wait_ready(Clock::now());
+  }
+
+  void respawn(Child& c, const std::string& how_it_ended) {
+    c.earlier_exits.push_back(how_it_ended);
+    c.signalled_term = c.signalled_kill = false;
+    table_.forget(c.name, c.actor);
+    spawn(c);
+    log_->debug("restarted {} (pid {})", c.label(), c.pid);
   }
 
   int interrupt() {
@@ -571,6 +648,7 @@ class Launcher {
     r.run_s = started_ ? (run_s_ > 0 ? run_s_ : seconds_since(t_run_)) : 0.0;
     r.total_steps = progress_ ? progress_->snapshot().steps : 0;
     r.expected_steps = expected_steps(config_);
+    r.restarts = restarts_;
     r.launcher_peak_rss_kb = static_cast<long>(airs::dds::peak_rss_kb());
     try {
       write_run_yaml(run_dir_ / "run.yaml", r, children_);
@@ -590,7 +668,9 @@ class Launcher {
   Console console_;
   LaunchConfig config_;
   fs::path run_dir_;
-  int resume_episode_ = 0;  // --resume: episodes per actor already done
+  int resume_episode_ = 0;  // --resume or a restart: episodes per actor already done
+  bool resume_learner_ = false;  // the learner loads its checkpoint
+  int restarts_ = 0;             // restart: on-failure, so far
   std::uint64_t run_id_ = 0;
   std::vector<Child> children_;
   HeartbeatTable table_;
@@ -620,6 +700,11 @@ LAUNCH FILE
     start_timeout_s: 60      every node must report "ready" within this
     stop_timeout_s: 30       after RUN_STOP, nodes must exit within this, else SIGTERM
     kill_timeout_s: 5        after SIGTERM, before SIGKILL
+    restart: never           on-failure: a node that dies (non-zero exit, signal) after RUN_START is started
+                             again. An agent alone; for env_node or the learner every node stops and the
+                             run resumes from the learner's last checkpoint (checkpoints/learner.yaml),
+                             or from the start without one (see RESTARTS below)
+    max_restarts: 3          on-failure: restarts allowed over the whole run; one more death fails it
     runs_dir: runs           parent of the default run directory (relative to the cwd)
     profiles: dds_profiles.xml   Fast DDS XML, relative to the launch file
     security: off            on: DDS-Security (PKI-DH, Access-Permissions, AES-GCM) for every node;
@@ -661,6 +746,15 @@ WHAT HAPPENS
      launcher dies.
   6. RUN/run.yaml: run id, domain, mode, actors, episodes, start/end time, wall and run seconds,
      steps, steps/s, and per node its pid, exit status and peak RSS (wait4 ru_maxrss, kB), with a total.
+
+RESTARTS (restart: on-failure)
+  An agent holds no state of its own: its weights come back (transient-local) from the learner, its
+  exploration noise is a function of the step, and env_node sends a pending state again when a new
+  reader matches. env_node's and the learner's state is the learner's checkpoint, taken between
+  episodes (learner.checkpoint_every_episodes): the metrics files are cut back to it and the episodes
+  after it run again, so a lockstep run ends byte-identical to one never interrupted and the
+  learner's ledger counts each transition once. run.yaml lists each node's restarts and how its
+  earlier incarnations ended.
 
 EXIT STATUS
   0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or

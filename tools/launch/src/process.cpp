@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <deque>
@@ -93,7 +94,7 @@ bool reap(Child& c) {
   if (r != c.pid) return false;
   c.running = false;
   c.exited_at = std::chrono::steady_clock::now();
-  c.peak_rss_kb = ru.ru_maxrss;  // kB on Linux
+  c.peak_rss_kb = std::max(c.peak_rss_kb, static_cast<long>(ru.ru_maxrss));  // kB on Linux; the largest over restarts
   if (WIFEXITED(status)) {
     c.status = ExitStatus{true, WEXITSTATUS(status), 0};
   } else {

@@ -38,6 +38,7 @@ struct Child {
   std::chrono::steady_clock::time_point exited_at;
   bool signalled_term = false;      // the launcher sent SIGTERM
   bool signalled_kill = false;      // the launcher sent SIGKILL
+  std::vector<std::string> earlier_exits;  // how each earlier incarnation ended (restarts)
 
   // "env_node (actor 0)" or "learner".
   std::string label() const;

@@ -72,6 +72,8 @@ void write_run_yaml(const std::filesystem::path& file, const RunReport& r, const
     e << YAML::Key << "stopped_by" << YAML::Value
       << (c.signalled_kill ? "SIGKILL" : c.signalled_term ? "SIGTERM" : "itself");
     e << YAML::Key << "peak_rss_kb" << YAML::Value << c.peak_rss_kb;
+    e << YAML::Key << "restarts" << YAML::Value << c.earlier_exits.size();
+    if (!c.earlier_exits.empty()) e << YAML::Key << "earlier_exits" << YAML::Value << YAML::Flow << c.earlier_exits;
     e << YAML::Key << "log" << YAML::Value << c.log.string();
     e << YAML::EndMap;
     total_rss += c.peak_rss_kb;
@@ -82,6 +84,7 @@ void write_run_yaml(const std::filesystem::path& file, const RunReport& r, const
   e << YAML::Key << "processes" << YAML::Value << children.size();
   e << YAML::Key << "not_ok" << YAML::Value << failed;
   e << YAML::Key << "peak_rss_kb" << YAML::Value << total_rss;
+  e << YAML::Key << "restarts" << YAML::Value << r.restarts;
   e << YAML::EndMap;
   e << YAML::EndMap;
   std::ofstream out(file);

@@ -27,6 +27,7 @@ struct RunReport {
   double run_s = 0.0;            // RUN_START to the last env_node exit, seconds (0: never started)
   long long total_steps = 0;     // short intervals seen on airs/step_outcome, all actors
   long long expected_steps = 0;  // actors x episodes x I x J
+  int restarts = 0;               // restart: on-failure events
   long launcher_peak_rss_kb = 0;
 };
 

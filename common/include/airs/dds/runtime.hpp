@@ -199,6 +199,19 @@ class BlockingQueue {
     q_.pop_front();
     return v;
   }
+  // Does not wait; empty optional (after yielding the core) when empty.
+  std::optional<T> try_pop() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (!q_.empty()) {
+        T v = std::move(q_.front());
+        q_.pop_front();
+        return v;
+      }
+    }
+    std::this_thread::yield();
+    return std::nullopt;
+  }
   std::size_t size() const {
     std::lock_guard<std::mutex> lock(mu_);
     return q_.size();
