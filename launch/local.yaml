@@ -16,6 +16,9 @@ launcher:
   mode: lockstep                   # lockstep (bit-reproducible) or async (throughput) (--mode overrides)
   episodes: 300                    # episodes per actor (--episodes overrides); the paper trains 600 (--episodes 600, about twice as long)
   start_timeout_s: 60              # every node must report ready within this many seconds
+  restart: on-failure              # a node that dies is started again: an agent alone, env_node or the learner
+                                   # with every node from the learner's last checkpoint (airs_launch --help)
+  max_restarts: 3                  # restarts over the whole run; one more death fails it
   nodes:                           # started in this order; per_actor: once per actor with --actor A
     - {name: env_node, per_actor: true}          # the jammed-channel simulator (env_node serve)
     - {name: short_agent_node, per_actor: true}  # the AP's fast agent: AIRS phases and offloading ratios
@@ -28,6 +31,7 @@ env_node:
   action_timeout_s: 30             # fail if an agent has not answered a state within this many seconds
   start_timeout_s: 60              # fail if the agents (and learner) are not matched within this many seconds
   require_learner: true            # wait for a learner reading the outcomes before starting
+  spin_us: 0                       # poll this long for an action before sleeping on it (saves a wake-up, burns a core)
 
 short_agent_node:
   policy: learned                  # fixed | random | model_based (coherent AIRS phases, optimal ratio for the last measured rate) | learned (TD3-VAE from the learner)
