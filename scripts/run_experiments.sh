@@ -389,7 +389,7 @@ if v9:
                  'holds' if best_hi == 'DDADSO' else 'does not hold', 'one seed; the mean SINR is identical for every scheme '
                  '(the AIRS hardly changes it), so the ranking is that of the learned ratios'))
 L = ['## Claims of the paper against this repository (%s profile)' % profile, '',
-     ('These are **quick-profile numbers** (%d seed(s) for Fig. 7, one seed per sweep point, 40-100 episodes instead of 600): '
+     ('These are **quick-profile numbers** (%d seed(s) for Fig. 7, one seed per sweep point, 30-50 episodes instead of 600, the end points of each sweep): '
       'the intervals are wide and the convergence episodes are bounded by the short runs. ' % nseeds('fig7')) if profile == 'quick' else '',
      'Relative differences are computed per seed (same scenario seed, hence the same UE placement, for both schemes) and '
      'then averaged, with a Student-t 95% CI over seeds ("n = 1": a single seed, no interval). Verdict: "holds" when the '

@@ -63,13 +63,16 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.airs.initial_position_m: [0, 190, 100]
 
 profiles:
-  quick:                          # 1 seed x 40 episodes at 3 points
-    episodes: 40
+  quick:                          # 1 seed x 30 episodes at the end points
+    episodes: 30
     seeds: 1
-    values: [3, 9, 15]
+    values: [3, 15]
     overrides:
       learning.exploration_states: 500
       learning.dqn.epsilon.steps: 200
-  paper:
-    episodes: 600
+  paper:                          # 5 seeds x 50 episodes at every point (Fig. 7 trains 600)
+    episodes: 50
     seeds: 5
+    overrides:
+      learning.exploration_states: 500
+      learning.dqn.epsilon.steps: 200

@@ -76,12 +76,12 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.airs.initial_position_m: [0, 190, 100]   # ORACLE_POSITION (airs_oracle's best_position_m)
 
 profiles:
-  quick:                          # 2 seeds x 100 episodes; exploration and epsilon scaled to the shorter run
-    episodes: 100
+  quick:                          # 2 seeds x 50 episodes; exploration and epsilon scaled to the shorter run
+    episodes: 50
     seeds: 2
     overrides:
       learning.exploration_states: 500          # 5 episodes of uniform actions before TD3 (paper profile: 2000)
-      learning.dqn.epsilon.steps: 400           # epsilon 1 -> 0.05 over 40 episodes of DDADSO (paper profile: 1500)
+      learning.dqn.epsilon.steps: 300           # epsilon 1 -> 0.05 over 30 episodes of DDADSO (paper profile: 1500)
   paper:                          # Fig. 7: 600 training episodes, 5 seeds
     episodes: 600
     seeds: 5

@@ -82,13 +82,16 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.sizes.airs_elements: 0
 
 profiles:
-  quick:                          # 1 seed x 40 episodes at 3 points
-    episodes: 40
+  quick:                          # 1 seed x 30 episodes at the end points
+    episodes: 30
     seeds: 1
-    values: [16, 128, 200]
+    values: [16, 200]
     overrides:
       learning.exploration_states: 500
       learning.dqn.epsilon.steps: 200
-  paper:
-    episodes: 600
+  paper:                          # 5 seeds x 50 episodes at every point (Fig. 7 trains 600)
+    episodes: 50
     seeds: 5
+    overrides:
+      learning.exploration_states: 500
+      learning.dqn.epsilon.steps: 200
