@@ -234,6 +234,15 @@ int run_serve(const ServeOptions& o) {
   // so within a long interval they are made while the action is awaited.
   State pre = st;
   bool pre_ready = false;
+  // The outcome of step t goes out after state t+1 (or at the end of the long
+  // interval): receivers pair them by index, and the agent decides meanwhile.
+  bool outcome_pending = false;
+  auto write_outcome = [&] {
+    if (!outcome_pending) return;
+    w_outcome.write(o_msg);
+    counters.published.fetch_add(1);
+    outcome_pending = false;
+  };
 
   for (int e = o.start_episode; e < cfg.episodes; ++e) {
     g_last.setZero();
@@ -294,14 +303,15 @@ int run_serve(const ServeOptions& o) {
         env_ns += static_cast<double>(t_pub - t_env0);
         w_short.write(s_msg);
         counters.published.fetch_add(1);
+        const std::uint64_t t_pre = dds::now_ns();
+        write_outcome();
         if (j + 1 < sc.config().short_per_long) {
-          const std::uint64_t t_pre = dds::now_ns();
           pre.clock = st.clock;
           pre.clock.short_index = j + 1;
           begin_interval(sc, pre);
           pre_ready = true;
-          env_ns += static_cast<double>(dds::now_ns() - t_pre);
         }
+        env_ns += static_cast<double>(dds::now_ns() - t_pre);
         auto sa_in = await(short_actions, seq_short, dds::kShortActionTopic, w_short, s_msg);
         if (sa_in) {
           decision_ns.push_back(static_cast<double>(sa_in->at_ns - t_pub));
@@ -342,8 +352,7 @@ int run_serve(const ServeOptions& o) {
         put_vec(out.r_out, o_msg.r_out());
         o_msg.reward(out.reward);
         o_msg.episode_end(episode_end);
-        w_outcome.write(o_msg);
-        counters.published.fetch_add(1);
+        outcome_pending = true;  // written after the next state, off the decision's path
 
         metrics.step(st.clock, grid_index, action, out, sa->policy_version());
         long_reward += out.reward;
@@ -355,6 +364,7 @@ int run_serve(const ServeOptions& o) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         counters.steps_per_s.store(secs > 0 ? static_cast<double>(steps) / secs : 0.0);
       }
+      write_outcome();
       msg::LongOutcome lo;
       lo.header(dds::make_header(cli.run_id, cli.actor, e, i, 0, ++seq_long_out));
       lo.airs_grid_index(grid_index);
