@@ -13,7 +13,7 @@ work=$(mktemp -d /tmp/airs_measure.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 export SKIP_DEFAULT_XML=1
 
-write_launch() {  # file, extra node args, extra scenario keys
+write_launch() {  # file, extra node args, extra scenario keys, extra env_node keys
   cat > "$1" <<YAML
 scenario_from: $root/launch/paper.yaml
 ${3:-}
@@ -25,7 +25,7 @@ launcher:
     - {name: short_agent_node, args: [$2]}
     - {name: long_agent_node, args: [$2]}
     - {name: learner, per_actor: false, args: [$2]}
-env_node: {mode: lockstep, episodes: $episodes, require_learner: true}
+env_node: {mode: lockstep, episodes: $episodes, require_learner: true${4:+, $4}}
 short_agent_node: {policy: model_based}
 long_agent_node: {policy: fixed}
 learner: {replay_capacity: 1000}
@@ -35,7 +35,8 @@ YAML
 write_launch "$work/shm.yaml" ""
 write_launch "$work/udp.yaml" "--participant-profile, airs_participant_udp"
 write_launch "$work/small.yaml" "" "scenario: {sizes: {ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}"
-for t in shm udp small; do
+write_launch "$work/spin.yaml" "" "" "spin_us: 300"
+for t in shm spin udp small; do
   echo "measure_service: $t, $episodes episodes"
   ./build/tools/launch/airs_launch "$work/$t.yaml" --run-dir "$work/run_$t" --quiet
 done
@@ -59,9 +60,10 @@ inproc = float(re.search(r"steps_per_s: ([0-9.]+)", open(f"{work}/run_inproc/inp
 lines = ["## Speed of the DDS service", "",
          f"`bash scripts/measure_service.sh` ({episodes} episodes = {episodes * 100} lockstep steps of the paper's scenario, "
          "model-based short policy, fixed AIRS, every node on this host). Decision latency is measured at the env: "
-         "state published -> matching action received.", "",
+         "state written -> matching action taken by the env's reader.", "",
          "| transport | steps/s | latency p50 (us) | p90 | p99 | max | of which in the agent, p50 |", "|---|---|---|---|---|---|---|"]
-for t, name in (("shm", "shared memory"), ("udp", "UDP loopback"),
+for t, name in (("shm", "shared memory"), ("spin", "shared memory, env polls 300 us for the action (spin_us: 300)"),
+                ("udp", "UDP loopback"),
                 ("small", "shared memory, small state (K=2, M=4, N_A=16: 0.6 kB instead of 15 kB)")):
     sps, lat = env(t)
     lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | {lat['agent_p50']:.1f} |")
