@@ -2,10 +2,13 @@
 // DDS-Security system tests: it counts the heartbeats and short states it
 // receives and publishes well-formed short actions (answers to the env's next
 // states, with the run's id) for --seconds. Each step that DDS refuses is
-// reported instead of failing, so the test sees how far it got:
+// reported instead of failing, so the test sees how far it got. Every line is
+// flushed when written; "armed" means its readers and writer (those DDS
+// allowed) exist and it is listening and injecting from now on:
 //
 //   participant created|failed
 //   action_writer created|failed
+//   armed
 //   sent_actions N
 //   received_heartbeats N
 //   received_short_states N
@@ -26,7 +29,15 @@ namespace {
 using airs::dds::Channel;
 using ActionWriter = airs::dds::Writer<airs::msg::ShortAction, airs::msg::ShortActionPubSubType>;
 
-void report(const char* what, unsigned long long n) { std::printf("%s %llu\n", what, n); }
+void say(const char* line) {
+  std::printf("%s\n", line);
+  std::fflush(stdout);
+}
+
+void report(const char* what, unsigned long long n) {
+  std::printf("%s %llu\n", what, n);
+  std::fflush(stdout);
+}
 
 }  // namespace
 
@@ -51,11 +62,10 @@ int main(int argc, char** argv) {
     part = airs::dds::make_participant(cli, "security_probe", airs::dds::partition_of(cli.actor));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "security_probe: %s\n", e.what());
-    std::printf("participant failed\n");
+    say("participant failed");
     return 0;
   }
-  std::printf("participant created\n");
-  std::fflush(stdout);
+  say("participant created");
 
   std::atomic<unsigned long long> heartbeats{0}, states{0};
   std::unique_ptr<airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType>> r_hb;
@@ -77,11 +87,12 @@ int main(int argc, char** argv) {
   std::unique_ptr<ActionWriter> writer;
   try {
     writer = std::make_unique<ActionWriter>(*part, Channel::kData, airs::dds::kShortActionTopic, airs::dds::kReliableProfile);
-    std::printf("action_writer created\n");
+    say("action_writer created");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "security_probe: %s\n", e.what());
-    std::printf("action_writer failed\n");
+    say("action_writer failed");
   }
+  say("armed");
 
   unsigned long long sent = 0;
   std::uint64_t seq = 2000000;

@@ -2,24 +2,32 @@
 """DDS-Security of the service (docs/security.md), through the launcher.
 
 usage: security_test.py CASE --launch BIN --probe BIN --make-certs SH --profiles XML --workdir DIR --domain N
-                        [--episodes E]
+                        [--episodes E] [--attack-episodes A] [--attack-window-s S]
 
 The certificates are made afresh in WORKDIR/certs by scripts/security/make_certs.sh.
 
 CASE is one of
-  authorised       a lockstep run with `security: on` completes and gives byte-identical
-                   metrics to the same run without security; prints (and writes to
-                   WORKDIR/latency.yaml) env_node's decision latency with security off and on
+  authorised       a lockstep run (E episodes) with `security: on` completes and gives
+                   byte-identical metrics to the same run without security; prints (and writes
+                   to WORKDIR/latency.yaml) env_node's decision latency with security off and on
   unauthenticated  during a secured run, a participant without security and one with an
                    identity of an untrusted CA (self-consistent documents of that CA) each
                    receive no sample and inject no action: env_node counts no extra sample, no
                    rejection, and the metrics equal a clean secured run's. Control: without
-                   security the same probe hears the run.
+                   security the same probe, started the same way, hears the run.
   unauthorised     during a secured run, a participant with a valid identity but no
                    permissions cannot publish airs/short_action (its participant or its writer
                    cannot be created, or nothing it writes arrives), and one with the long
                    agent's identity (allowed airs/long_action) gets no airs/short_action writer;
                    metrics as above.
+
+The attacked runs (A episodes, and their clean twins) start the probes once the run is
+going (env_node has written its first episode, so every node has passed discovery and
+authentication and RUN_START is out) and require that episodes kept completing for at
+least S seconds after every probe was armed: the probes attack the run itself.
+
+A secured start-up that stalls before RUN_START (a node stays unmatched; a Fast DDS 2.9.1
+race, see docs/security.md) is started once more, its run directory kept as RUN.stalled.
 """
 import argparse
 import filecmp
@@ -28,6 +36,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 
 SCENARIO = """scenario:
@@ -38,12 +47,14 @@ SCENARIO = """scenario:
     initial_position_m: [0, 190, 100]
 """
 
+# The learner checkpoints only at the end: after every episode (its default) a long
+# run spends its stop timeout on fsyncs when the disk is busy.
 LAUNCH = """launcher:
   domain: {domain}
   actors: 1
   mode: lockstep
   episodes: {episodes}
-  start_timeout_s: 90
+  start_timeout_s: {start_timeout_s}
   profiles: {profiles}
   security: {security}
   certificates: {certs}
@@ -55,8 +66,14 @@ LAUNCH = """launcher:
 env_node: {{mode: lockstep, episodes: {episodes}, action_timeout_s: 30, start_timeout_s: 90, require_learner: true}}
 short_agent_node: {{policy: model_based}}
 long_agent_node: {{policy: random}}
-learner: {{replay_capacity: 2000}}
+learner: {{replay_capacity: 2000, checkpoint_every_episodes: 0}}
 """
+
+# The launcher's start-up deadline: a secured start takes a few seconds; a stalled one
+# never completes, so it is cut short here and started once more. env_node's own
+# deadline is longer, so the launcher is the one that reports the stall.
+START_TIMEOUT_S = 30
+START_ATTEMPTS = 2
 
 SECURITY_PROPS = [
     ("dds.sec.auth.plugin", "builtin.PKI-DH"),
@@ -106,7 +123,7 @@ def write_launch(args, name, security, certs, seed=31, episodes=None):
     with open(path, "w") as f:
         f.write(SCENARIO.format(seed=seed))
         f.write(LAUNCH.format(domain=args.domain, episodes=episodes or args.episodes, profiles=args.profiles,
-                              security="on" if security else "off", certs=certs))
+                              security="on" if security else "off", certs=certs, start_timeout_s=START_TIMEOUT_S))
     return path
 
 
@@ -114,12 +131,56 @@ def env():
     return dict(os.environ, SKIP_DEFAULT_XML="1")
 
 
+class StartupStall(Exception):
+    """The launcher gave up before RUN_START because a node stayed unmatched."""
+
+
+def check_launch_exit(cmd, rc, out, err):
+    if rc == 0:
+        return
+    stall = re.search(r"^airs_launch: ((?:not ready within|run-control writer matched by) .*)$", err, re.M)
+    if stall:
+        raise StartupStall(stall.group(1))
+    fail(f"{' '.join(cmd)} exited {rc}\n{out[-3000:]}\n{err[-3000:]}")
+
+
+def with_start_retry(launch_file, run_dir, attempt):
+    """attempt() once more if the start-up of a secured run stalled; the stalled run directory is kept beside."""
+    secured = re.search(r"^  security: on$", open(launch_file).read(), re.M) is not None
+    for n in range(1, START_ATTEMPTS + 1):
+        try:
+            return attempt()
+        except StartupStall as e:
+            if not secured:
+                fail(f"{run_dir}: the start-up of a run without security stalled: {e}")
+            if n == START_ATTEMPTS:
+                fail(f"{run_dir}: the start-up stalled {n} times in a row, last: {e}")
+            kept = run_dir + ".stalled"
+            shutil.rmtree(kept, ignore_errors=True)
+            os.rename(run_dir, kept)
+            log(f"{os.path.basename(run_dir)}: start-up stalled ({e}); logs in {kept}; starting it once more")
+
+
+def launch_cmd(args, launch_file, run_dir):
+    return [args.launch, launch_file, "--run-dir", run_dir, "--quiet"]
+
+
 def run_launch(args, launch_file, run_dir, timeout=300):
-    shutil.rmtree(run_dir, ignore_errors=True)
-    cmd = [args.launch, launch_file, "--run-dir", run_dir, "--quiet"]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env())
-    if res.returncode != 0:
-        fail(f"{' '.join(cmd)} exited {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
+    def attempt():
+        shutil.rmtree(run_dir, ignore_errors=True)
+        cmd = launch_cmd(args, launch_file, run_dir)
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env())
+        check_launch_exit(cmd, res.returncode, res.stdout, res.stderr)
+    with_start_retry(launch_file, run_dir, attempt)
+
+
+def episodes_done(run_dir):
+    """Episodes env_node has completed: it flushes its metrics at the end of each."""
+    try:
+        with open(os.path.join(run_dir, "metrics", "episodes_actor0.csv")) as f:
+            return max(0, f.read().count("\n") - 1)
+    except OSError:
+        return 0
 
 
 def metrics(run_dir):
@@ -142,44 +203,97 @@ def env_summary(run_dir):
             "p50": float(lat.group(1)), "p90": float(lat.group(2)), "p99": float(lat.group(3))}
 
 
-def run_attacked(args, launch_file, run_dir, probes):
-    """Runs the launcher; once the run id is known, starts each probe (name, profiles); returns their reports."""
-    shutil.rmtree(run_dir, ignore_errors=True)
-    launch = subprocess.Popen([args.launch, launch_file, "--run-dir", run_dir, "--quiet"], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True, env=env())
-    started = []
-    try:
-        config = os.path.join(run_dir, "config.yaml")
-        deadline = time.monotonic() + 30
-        run_id = None
-        while run_id is None and time.monotonic() < deadline and launch.poll() is None:
-            if os.path.exists(config):
-                m = re.search(r"\(run id (\d+)\)", open(config).read())
-                run_id = m.group(1) if m else None
-            time.sleep(0.05)
-        if run_id is None:
-            fail("the launcher wrote no run id")
-        for name, profiles in probes:
-            p = subprocess.Popen([args.probe, "--domain", str(args.domain), "--run-id", run_id, "--actor", "0",
-                                  "--profiles", profiles, "--seconds", "600", "--ues", "2", "--airs-elements", "16"],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
-            started.append((name, p))
-        out, err = launch.communicate(timeout=300)
-    finally:
-        if launch.poll() is None:
-            launch.terminate()
-            launch.communicate(timeout=60)
-        reports = {}
-        for name, p in started:
-            p.terminate()
+class Probe:
+    """A security_probe process; its stdout and stderr go to WORKDIR/RUN_probe_NAME.out/.err."""
+
+    def __init__(self, args, run, name, profiles, run_id):
+        self.name = name
+        self.out_path = os.path.join(args.workdir, f"{run}_probe_{name}.out")
+        self.err_path = os.path.join(args.workdir, f"{run}_probe_{name}.err")
+        with open(self.out_path, "w") as out, open(self.err_path, "w") as err:
+            self.proc = subprocess.Popen([args.probe, "--domain", str(args.domain), "--run-id", run_id, "--actor", "0",
+                                          "--profiles", profiles, "--seconds", "600", "--ues", "2",
+                                          "--airs-elements", "16"], stdout=out, stderr=err, text=True, env=env())
+
+    def lines(self):
+        with open(self.out_path) as f:
+            return f.read().splitlines()
+
+    def settled(self):
+        """Armed (listening and injecting), or gone (its participant was refused)."""
+        return "armed" in self.lines() or self.proc.poll() is not None
+
+    def stop(self):
+        """Stops it; returns its report ({key: value}) and its stderr."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
             try:
-                o, e = p.communicate(timeout=30)
+                self.proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
-                p.kill()
-                o, e = p.communicate()
-            reports[name] = (dict(line.split(" ", 1) for line in o.splitlines() if " " in line), e)
-    if launch.returncode != 0:
-        fail(f"the attacked run failed ({launch.returncode}):\n{err[-3000:]}")
+                self.proc.kill()
+                self.proc.wait()
+        report = dict(line.split(" ", 1) for line in self.lines() if " " in line)
+        report["armed"] = "yes" if "armed" in self.lines() else "no"
+        return report, open(self.err_path).read()
+
+
+def run_attacked(args, launch_file, run_dir, probes):
+    """Runs the launcher; once the run is going, starts each probe (name, profiles); returns their reports."""
+    return with_start_retry(launch_file, run_dir, lambda: attack_once(args, launch_file, run_dir, probes))
+
+
+def attack_once(args, launch_file, run_dir, probes):
+    shutil.rmtree(run_dir, ignore_errors=True)
+    cmd = launch_cmd(args, launch_file, run_dir)
+    started, unarmed, window = [], False, None
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        launch = subprocess.Popen(cmd, stdout=out, stderr=err, text=True, env=env())
+        try:
+            # Going: env_node has completed an episode, so RUN_START is out and every node
+            # has passed discovery and authentication.
+            deadline = time.monotonic() + START_TIMEOUT_S + 60
+            while episodes_done(run_dir) == 0 and launch.poll() is None:
+                if time.monotonic() > deadline:
+                    fail(f"the run did not get going within {START_TIMEOUT_S + 60} s")
+                time.sleep(0.05)
+            if launch.poll() is None:
+                m = re.search(r"\(run id (\d+)\)", open(os.path.join(run_dir, "config.yaml")).read())
+                if not m:
+                    fail("the launcher wrote no run id")
+                started = [Probe(args, os.path.basename(run_dir), name, profiles, m.group(1)) for name, profiles in probes]
+                deadline = time.monotonic() + 60
+                while not all(p.settled() for p in started) and launch.poll() is None:
+                    if time.monotonic() > deadline:
+                        fail("the probes were not armed within 60 s: " +
+                             ", ".join(f"{p.name}: {p.lines()}" for p in started))
+                    time.sleep(0.02)
+                unarmed = not all(p.settled() for p in started)
+                # From the moment every probe is armed: how long episodes kept completing.
+                armed_at, armed_episodes = time.monotonic(), episodes_done(run_dir)
+                last_at, last_episodes = armed_at, armed_episodes
+                while launch.poll() is None:
+                    if time.monotonic() > armed_at + 300:
+                        fail("the attacked run did not end within 300 s")
+                    n = episodes_done(run_dir)
+                    if n > last_episodes:
+                        last_at, last_episodes = time.monotonic(), n
+                    time.sleep(0.02)
+                window = (last_at - armed_at, last_episodes - armed_episodes, last_episodes)
+        finally:
+            if launch.poll() is None:
+                launch.terminate()
+                launch.wait(timeout=60)
+            reports = {p.name: p.stop() for p in started}
+        out.seek(0)
+        err.seek(0)
+        check_launch_exit(cmd, launch.returncode, out.read(), err.read())
+    if not started or unarmed:
+        fail(f"the run ended before every probe was armed: raise --attack-episodes ({reports})")
+    seconds, during, total = window
+    if seconds < args.attack_window_s:
+        fail(f"episodes went on for only {seconds:.1f} s ({during} episodes) after the probes were armed; "
+             f"at least {args.attack_window_s} s needed: raise --attack-episodes")
+    log(f"{os.path.basename(run_dir)}: every probe was armed during the last {during} of {total} episodes ({seconds:.1f} s)")
     return reports
 
 
@@ -220,14 +334,15 @@ def case_unauthenticated(args):
     certs = make_certs(args)
     # Control: without security the probe hears the run and its writer matches.
     open_run = os.path.join(args.workdir, "open_attacked")
-    r = run_attacked(args, write_launch(args, "open", False, certs), open_run, [("plain", args.profiles)])
+    r = run_attacked(args, write_launch(args, "open", False, certs, episodes=args.attack_episodes), open_run,
+                     [("plain", args.profiles)])
     plain = r["plain"][0]
     if count(plain, "received_heartbeats") == 0 or count(plain, "sent_actions") == 0:
         fail(f"control: the probe heard nothing of an unsecured run: {plain} {r['plain'][1][-2000:]}")
     log(f"control, no security: the probe heard {plain['received_heartbeats']} heartbeats, "
         f"{plain['received_short_states']} short states")
 
-    lf = write_launch(args, "secure", True, certs)
+    lf = write_launch(args, "secure", True, certs, episodes=args.attack_episodes)
     clean = os.path.join(args.workdir, "secure_clean")
     run_launch(args, lf, clean)
     untrusted = probe_profiles(args, certs, "untrusted", ca="untrusted_ca.pem", docs="untrusted_")
@@ -248,7 +363,7 @@ def case_unauthenticated(args):
 
 def case_unauthorised(args):
     certs = make_certs(args)
-    lf = write_launch(args, "secure", True, certs)
+    lf = write_launch(args, "secure", True, certs, episodes=args.attack_episodes)
     clean = os.path.join(args.workdir, "secure_clean")
     run_launch(args, lf, clean)
     intruder = probe_profiles(args, certs, "intruder")
@@ -271,7 +386,8 @@ def case_unauthorised(args):
     if count(rep, "received_heartbeats") != 0 or count(rep, "received_short_states") != 0:
         fail(f"the intruder received samples: {rep}")
     log(f"OK: the intruder (valid identity, no permissions) could not publish airs/short_action: {how}; "
-        f"with the long agent's identity the airs/short_action writer was refused; "
+        f"with the long agent's identity the airs/short_action writer was refused (that participant read "
+        f"{count(ins, 'received_short_states')} short states, as its grant allows); "
         f"env_node received {a['received']} samples, 0 rejected, as in a clean run")
 
 
@@ -290,7 +406,10 @@ def main():
     p.add_argument("--profiles", required=True)
     p.add_argument("--workdir", required=True)
     p.add_argument("--domain", type=int, required=True)
-    p.add_argument("--episodes", type=int, default=4)
+    p.add_argument("--episodes", type=int, default=4, help="episodes of the authorised runs")
+    p.add_argument("--attack-episodes", type=int, default=600, help="episodes of the attacked runs and their clean twins")
+    p.add_argument("--attack-window-s", type=float, default=2.0,
+                   help="episodes must go on at least this long after every probe is armed")
     args = p.parse_args()
     shutil.rmtree(args.workdir, ignore_errors=True)
     os.makedirs(args.workdir)
