@@ -51,6 +51,9 @@ learning:
   long_updates_per_transition: 1   # DQN updates per long transition
   long_warmup_transitions: 32      # DQN updates start once this many long transitions are stored (half a batch)
   explore: true                    # training: exploration noise and epsilon-greedy; false evaluates the policies
+  normalize_rewards: true          # standardise the rewards the critics learn from (short: the exploration phase's mean and spread; long: the first
+                                   # long_warmup_transitions'); the penalty part of the reward does not depend on the ratios and grows with K
+                                   # (about -10 per interval at K = 15), and unstandardised it drove every ratio to 0 (Fig. 10: every deadline missed)
   rate_scale_bps: 2.0e7            # the actor sees R_prev / 2e7 (rates are ~1e7 bit/s at B = 2 MHz) next to the latent
   vae:
     hidden: [16, 8]                # [paper] encoder widths, the decoder mirrors them

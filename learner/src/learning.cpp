@@ -140,6 +140,7 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   r.read("long_updates_per_transition", c.long_updates_per_transition);
   r.read("long_warmup_transitions", c.long_warmup_transitions);
   r.read("explore", c.explore);
+  r.read("normalize_rewards", c.normalize_rewards);
   r.read("rate_scale_bps", c.rate_scale_bps);
   if (r.has("vae")) parse_vae(r.child("vae"), c.vae);
   if (r.has("td3")) parse_td3(r.child("td3"), c.td3);

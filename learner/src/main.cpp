@@ -442,13 +442,15 @@ int run(const Options& o) {
           "\n  short_transitions: {}\n  long_transitions: {}\n  short_updates: {}\n  long_updates: {}\n"
           "  encoder_trained: {}\n  vae_pretrain_s: {}\n  vae_loss_first_epoch: {}\n  vae_loss_last_epoch: {}\n"
           "  update_ms_mean: {}\n  td3_update_ms_median: {}\n  dqn_update_ms_median: {}\n  update_share_percent: {}\n  publish_ms_total: {}\n  checkpoint_ms_total: {}\n"
-          "  wall_s: {}\n  last_critic_loss: {}\n  last_actor_loss: {}\n  last_dqn_loss: {}",
+          "  wall_s: {}\n  last_critic_loss: {}\n  last_actor_loss: {}\n  last_dqn_loss: {}\n"
+          "  reward_shift: {}\n  reward_scale: {}\n  long_reward_shift: {}\n  long_reward_scale: {}",
           st.short_transitions, st.long_transitions, st.short_updates, st.long_updates, st.encoder_trained ? "true" : "false",
           num(st.pretrain_s), num(st.vae_first_loss), num(st.vae_last_loss),
           num(st.short_updates + st.long_updates > 0 ? st.update_ms_total / static_cast<double>(st.short_updates + st.long_updates) : 0.0),
           num(median(st.short_update_ms)), num(median(st.long_update_ms)),
           percent(st.update_ms_total / 1000.0, wall), num(st.publish_ms_total), num(ckpt_ms_total), num(wall),
-          num(st.last_critic_loss), num(st.last_actor_loss), num(st.last_dqn_loss))});
+          num(st.last_critic_loss), num(st.last_actor_loss), num(st.last_dqn_loss), num(st.reward_shift),
+          num(st.reward_scale), num(st.long_reward_shift), num(st.long_reward_scale))});
     }
     airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), fields, rejects);
   }

@@ -481,9 +481,12 @@ struct Td3::Impl {
     return cfg.twin_critics ? concat(critic1->parameters(), critic2->parameters()) : critic1->parameters();
   }
 
-  // Critic features [ratios, cos, sin] from pre-squash logits and angles.
+  // Critic features [2 ratios - 1, cos, sin] from pre-squash logits and
+  // angles: every action feature is centred on 0 over uniform actions, so
+  // fitting a state value does not tilt Q along the ratios.
+  static Tensor centred(const Tensor& ratio) { return 2.0 * ratio - 1.0; }
   static Tensor features(const Tensor& logits, const Tensor& angle) {
-    return torch::cat({torch::sigmoid(logits), torch::cos(angle), torch::sin(angle)}, 1);
+    return torch::cat({centred(torch::sigmoid(logits)), torch::cos(angle), torch::sin(angle)}, 1);
   }
 
   ContinuousAction act(const std::vector<float>& obs, const NormalSource* normal) {
@@ -540,7 +543,7 @@ struct Td3::Impl {
     }
 
     const Tensor phases = a.narrow(1, K, N);
-    const Tensor x = torch::cat({s, a.narrow(1, 0, K), torch::cos(phases), torch::sin(phases)}, 1);
+    const Tensor x = torch::cat({s, centred(a.narrow(1, 0, K)), torch::cos(phases), torch::sin(phases)}, 1);
     const Tensor q1 = critic1->forward(x);
     Tensor critic_loss = torch::mse_loss(q1, y);
     if (cfg.twin_critics) critic_loss = critic_loss + torch::mse_loss(critic2->forward(x), y);
@@ -563,7 +566,7 @@ struct Td3::Impl {
       const Tensor sn = out.narrow(1, K, N), cs = out.narrow(1, K + N, N);
       const Tensor norm2 = sn * sn + cs * cs;
       const Tensor inv = torch::rsqrt(norm2 + 1e-8);
-      const Tensor f = torch::cat({torch::sigmoid(out.narrow(1, 0, K)), cs * inv, sn * inv}, 1);
+      const Tensor f = torch::cat({centred(torch::sigmoid(out.narrow(1, 0, K))), cs * inv, sn * inv}, 1);
       Tensor actor_loss = -critic1->forward(torch::cat({s, f}, 1)).mean();
       if (cfg.phase_norm_penalty > 0.0 && N > 0)
         actor_loss = actor_loss + cfg.phase_norm_penalty * (norm2 - 1.0).pow(2).mean();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <numeric>
@@ -77,7 +78,20 @@ class In {
   const char* end_;
 };
 
-constexpr std::uint32_t kTrainerMagic = 0x54524e31;  // "TRN1"
+constexpr std::uint32_t kTrainerMagic = 0x54524e32;  // "TRN2" (TRN1 had no reward standardisation)
+
+// Mean and standard deviation of `rewards`, accumulated in double in order
+// (deterministic); a spread of 0 (or no rewards) gives scale 1.
+template <typename It>
+void fit_standardisation(It first, It last, double& shift, double& scale) {
+  double n = 0.0, sum = 0.0;
+  for (It i = first; i != last; ++i, n += 1.0) sum += static_cast<double>(*i);
+  shift = n > 0.0 ? sum / n : 0.0;
+  double ss = 0.0;
+  for (It i = first; i != last; ++i) ss += (static_cast<double>(*i) - shift) * (static_cast<double>(*i) - shift);
+  const double sd = n > 0.0 ? std::sqrt(ss / n) : 0.0;
+  scale = sd > 1e-12 ? sd : 1.0;
+}
 
 }  // namespace
 
@@ -317,6 +331,7 @@ void Trainer::pretrain_encoder() {
   }
   stats_.encoder_trained = true;
   stats_.pretrain_s = ms_since(t0) / 1000.0;
+  fit_short_rewards();
   // The explored transitions enter the TD3 replay with their latent states.
   std::vector<float> s(dim), ns(dim);
   for (const Explored& x : explored_) {
@@ -328,6 +343,21 @@ void Trainer::pretrain_encoder() {
   }
   explored_.clear();
   out_.push_back({kShortEncoderPolicy, stats_.short_transitions, vae_.export_encoder()});
+}
+
+void Trainer::fit_short_rewards() {
+  if (!cfg_.normalize_rewards) return;
+  std::vector<float> r;
+  r.reserve(explored_.size());
+  for (const Explored& x : explored_) r.push_back(x.reward);
+  fit_standardisation(r.begin(), r.end(), stats_.reward_shift, stats_.reward_scale);
+}
+
+void Trainer::fit_long_rewards() {
+  long_rewards_fitted_ = true;
+  if (!cfg_.normalize_rewards) return;
+  const auto end = long_ring_.reward.begin() + static_cast<std::ptrdiff_t>(long_ring_.size);
+  fit_standardisation(long_ring_.reward.begin(), end, stats_.long_reward_shift, stats_.long_reward_scale);
 }
 
 void Trainer::short_updates() {
@@ -348,7 +378,7 @@ void Trainer::short_updates() {
       std::copy_n(&short_ring_.obs[i * od], od, &b.obs[r * od]);
       std::copy_n(&short_ring_.act[i * ad], ad, &b.action[r * ad]);
       std::copy_n(&short_ring_.next_obs[i * od], od, &b.next_obs[r * od]);
-      b.reward[r] = short_ring_.reward[i];
+      b.reward[r] = static_cast<float>((short_ring_.reward[i] - stats_.reward_shift) / stats_.reward_scale);
       b.done[r] = short_ring_.done[i];
     }
     const auto tu = Clock::now();
@@ -375,6 +405,7 @@ void Trainer::complete_long(const LongStepIn& o, const std::vector<float>& obs, 
 
 void Trainer::long_updates() {
   if (long_ring_.size < static_cast<std::size_t>(std::max(cfg_.long_warmup_transitions, 1))) return;
+  if (!long_rewards_fitted_) fit_long_rewards();
   const auto t0 = Clock::now();
   const std::size_t bs = std::min(static_cast<std::size_t>(cfg_.dqn.batch_size), long_ring_.size);
   const std::size_t od = long_ring_.obs_dim;
@@ -391,7 +422,7 @@ void Trainer::long_updates() {
       std::copy_n(&long_ring_.obs[i * od], od, &b.obs[r * od]);
       std::copy_n(&long_ring_.next_obs[i * od], od, &b.next_obs[r * od]);
       b.action[r] = static_cast<std::int64_t>(long_ring_.act[i]);
-      b.reward[r] = long_ring_.reward[i];
+      b.reward[r] = static_cast<float>((long_ring_.reward[i] - stats_.long_reward_shift) / stats_.long_reward_scale);
       b.done[r] = long_ring_.done[i];
     }
     const auto tu = Clock::now();
@@ -505,6 +536,8 @@ std::string Trainer::save() const {
   for (double v : {st.vae_first_loss, st.vae_last_loss, st.last_critic_loss, st.last_actor_loss, st.last_q, st.last_dqn_loss}) {
     w.pod(v);
   }
+  for (double v : {st.reward_shift, st.reward_scale, st.long_reward_shift, st.long_reward_scale}) w.pod(v);
+  w.pod<std::uint8_t>(long_rewards_fitted_);
   return w.take();
 }
 
@@ -601,6 +634,10 @@ void Trainer::load(const std::string& blob) {
                     &stats_.last_q, &stats_.last_dqn_loss}) {
     *v = r.pod<double>();
   }
+  for (double* v : {&stats_.reward_shift, &stats_.reward_scale, &stats_.long_reward_shift, &stats_.long_reward_scale}) {
+    *v = r.pod<double>();
+  }
+  long_rewards_fitted_ = r.pod<std::uint8_t>() != 0;
   if (!r.done()) throw ModelFormatError("trainer checkpoint: trailing bytes");
   out_.clear();
 }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iostream>
 #include <limits>
 #include <filesystem>
 #include <random>
@@ -305,6 +306,111 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
 }
 
+// The Fig. 10 failure in miniature: K = 15 UEs and a reward shaped like the
+// environment's, sum_k (lambda1 U_k + lambda2 R_out,k). Each UE's utility
+// term rewards a ratio inside a window (a deadline met; ratios near 0 or 1
+// miss it) and its penalty term is about -0.7 whatever the action (R_out
+// depends on the rate only), so the step reward carries an offset of -10.5.
+// Unstandardised, the critic spends its updates fitting that offset, which
+// tilts Q down along every ratio; the actor follows and drives every ratio
+// to 0, missing every deadline. The trained policy must keep its ratios in
+// the window and beat uniform random ratios.
+//
+// The critic learns at the actor's rate here (1e-4). At the paper's critic
+// rate (2e-5, five times slower than its actor) the actor outruns the
+// critic and sends each ratio to 0 or 1 even without an offset.
+TEST(Trainer, LargeActionIndependentRewardOffsetDoesNotDriveRatiosToTheBounds) {
+  airs::env::ScenarioConfig c;
+  c.num_ues = 15;
+  c.ap_antennas = 16;
+  c.airs_elements = 4;
+  c.dirs_elements = 16;
+  c.short_per_long = 10;
+  c.long_per_episode = 10;
+  const airs::env::Scenario sc(c);
+  const LearningConfig cfg = parse_learning_config(
+      YAML::Load("{exploration_states: 500, vae: {epochs: 2},"
+                 " td3: {actor_hidden: [64, 64], critic_hidden: [64, 64], critic_lr: 1.0e-4}}"),
+      sc);
+  const int k_ues = sc.num_ues(), na = sc.airs_elements();
+  const std::size_t sd = short_state_dim(sc);
+  // Utility term of one UE: 0 outside [0.3, 0.9], 1 at 0.6; 0.4 on average over uniform ratios.
+  const auto window = [](double chi) { return std::max(0.0, 1.0 - (chi - 0.6) * (chi - 0.6) / 0.09); };
+  const double offset = -0.7;  // per UE
+  const fs::path dir = tmp_dir("offset");
+  Trainer tr(cfg, sc, true, false, dir.string());
+  DenseNet actor, encoder;
+  bool have_actor = false, have_encoder = false;
+  std::mt19937 g(5);
+  std::normal_distribution<double> noise(0.0, 0.08);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  airs::env::Rng explore = airs::env::make_stream(3, airs::env::Stream::kAction, 0);
+  const NormalSource normal = [&explore] { return explore.normal(); };
+  auto draw_state = [&] {
+    std::vector<float> s = random_vec(g, sd);
+    for (int k = 0; k < k_ues; ++k) s[static_cast<std::size_t>(k)] = static_cast<float>(2e4 + 2e4 * u(g));
+    return s;
+  };
+  std::vector<float> obs;
+  auto act = [&](const std::vector<float>& s, bool noisy) {
+    short_obs(cfg, sc, encoder_mean(encoder, s), s, obs);
+    return actor_act(actor, obs, cfg.td3.explore_noise_ratio, cfg.td3.explore_noise_phase, noisy ? &normal : nullptr);
+  };
+  // Uniform random actions until the first weights, as the agent; then the
+  // actor with its exploration noise (2000 TD3 updates in all, ~3 s).
+  const std::uint64_t steps = 2500;
+  std::vector<float> state = draw_state();
+  for (std::uint64_t t = 0; t < steps; ++t) {
+    ContinuousAction a;
+    if (have_actor && have_encoder) {
+      a = act(state, true);
+    } else {
+      for (int k = 0; k < k_ues; ++k) a.ratios.push_back(u(g));
+      for (int n = 0; n < na; ++n) a.phases.push_back(6.283 * u(g));
+    }
+    ShortStepIn in;
+    in.step = t;
+    in.state = state;
+    double r = 0.0;
+    for (double chi : a.ratios) r += 0.1 * window(chi) + offset + noise(g);
+    in.reward = static_cast<float>(r);
+    in.action.assign(a.ratios.begin(), a.ratios.end());
+    in.action.insert(in.action.end(), a.phases.begin(), a.phases.end());
+    in.episode_end = (t + 1) % 100 == 0;
+    tr.on_step_outcome(in);
+    state = draw_state();
+    tr.on_short_state(0, t + 1, state);
+    for (const Publication& p : tr.take_publications()) {
+      if (p.policy == kShortActorPolicy) {
+        actor = parse_dense_net(p.blob);
+        have_actor = true;
+      } else if (p.policy == kShortEncoderPolicy) {
+        encoder = parse_dense_net(p.blob);
+        have_encoder = true;
+      }
+    }
+  }
+  ASSERT_TRUE(have_actor && have_encoder);
+  // Fitted on the 500 exploration rewards: mean 15 (0.1 * 0.4 - 0.7) = -9.9.
+  EXPECT_NEAR(tr.stats().reward_shift, k_ues * (0.1 * 0.4 + offset), 0.1);
+  EXPECT_GT(tr.stats().reward_scale, 0.1);
+  double ratio = 0.0, utility = 0.0, in_window = 0.0;
+  const int evals = 200;
+  for (int i = 0; i < evals; ++i) {
+    for (double chi : act(draw_state(), false).ratios) {
+      ratio += chi;
+      utility += window(chi);
+      in_window += window(chi) > 0.0 ? 1.0 : 0.0;
+    }
+  }
+  const double n = static_cast<double>(evals * k_ues);
+  std::cout << "greedy ratios: mean " << ratio / n << ", utility term " << utility / n
+            << " (uniform random 0.4, optimum 1), in the window " << in_window / n << "\n";
+  EXPECT_GT(utility / n, 0.6);
+  EXPECT_GT(in_window / n, 0.9);
+  fs::remove_all(dir);
+}
+
 TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   Fixture f;
   auto bad = [&](const char* yaml, const char* key) {
@@ -330,6 +436,9 @@ TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   EXPECT_EQ(d.td3.num_ratios, 2);
   EXPECT_EQ(d.vae.input_dim, static_cast<int>(short_state_dim(f.sc)));
   EXPECT_EQ(d.dqn.num_actions, f.sc.config().grid.size());
+  EXPECT_TRUE(d.normalize_rewards);
+  EXPECT_FALSE(parse_learning_config(YAML::Load("{normalize_rewards: false}"), f.sc).normalize_rewards);
+  bad("{normalize_rewards: 3}", "learning.normalize_rewards");
 }
 
 }  // namespace

@@ -38,6 +38,16 @@ struct LearningConfig {
   // Training adds exploration noise (TD3) and epsilon-greedy moves (DQN);
   // false evaluates the deterministic / greedy policies.
   bool explore = true;
+  // Standardise the rewards the critics learn from: (r - mean) / spread,
+  // the short rewards' fitted on the exploration phase's, the long rewards'
+  // on the first long_warmup_transitions' (the replays keep raw rewards).
+  // The reward is a sum over the K UEs, and its penalty part (eq. 18) does
+  // not depend on the ratios and grows with K (about -10 per interval at
+  // K = 15). Left in, the critics spend their updates fitting that offset,
+  // the fit tilts Q along the ratio inputs, and the actor follows the tilt
+  // to ratios of 0 (negative mean: every deadline missed) or 1. A shift and
+  // a positive scale change no optimal policy.
+  bool normalize_rewards = true;
   // Scales of the scalar features next to the latent state: rates are
   // divided by rate_scale_bps; workloads map [min, max] to [-1, 1].
   double rate_scale_bps = 2.0e7;

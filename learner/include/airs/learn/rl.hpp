@@ -12,7 +12,8 @@
 // [0, 1], phase = atan2(sin, cos) of an output pair wrapped to [0, 2 pi);
 // exploration and target-smoothing noise are added to the logits and angles
 // before the squashing, never clipped afterwards. The critics see the action
-// as [ratios, cos(theta), sin(theta)], which has no wrap discontinuity.
+// as [2 ratios - 1, cos(theta), sin(theta)]: centred, and with no wrap
+// discontinuity.
 //
 // Every object owns its networks, optimisers, counters and private random
 // generator; save() captures all of them in a checksummed byte string and

@@ -1,7 +1,8 @@
 // The learner's training core (no DDS): assembles transitions from the
 // states and outcomes of each actor, pre-trains the VAE on the exploratory
-// rollouts, runs the TD3 (or DDPG) and DQN updates and produces the policy
-// weights to publish, following the version schedule of schedule.hpp.
+// rollouts, runs the TD3 (or DDPG) and DQN updates on standardised rewards
+// (LearningConfig::normalize_rewards) and produces the policy weights to
+// publish, following the version schedule of schedule.hpp.
 //
 // Inputs may arrive in any order across topics: a short transition t of an
 // actor is complete once its outcome and either the state of step t + 1 or
@@ -62,6 +63,9 @@ struct TrainerStats {
   double vae_first_loss = 0.0, vae_last_loss = 0.0;  // ELBO per sample, first and last pre-training epoch
   double last_critic_loss = 0.0, last_actor_loss = 0.0, last_q = 0.0, last_dqn_loss = 0.0;
   double update_ms_total = 0.0, pretrain_s = 0.0, publish_ms_total = 0.0;
+  // The reward standardisation (LearningConfig::normalize_rewards): the
+  // networks learn from (r - shift) / scale; 0 and 1 until fitted or when off.
+  double reward_shift = 0.0, reward_scale = 1.0, long_reward_shift = 0.0, long_reward_scale = 1.0;
   // Wall time of each TD3 (DDPG) and DQN update of this process, ms (not checkpointed).
   std::vector<float> short_update_ms, long_update_ms;
 };
@@ -151,6 +155,8 @@ class Trainer {
   void pretrain_encoder();
   void features(const std::vector<float>& state, std::vector<float>& out) const;
   std::vector<float> td3_action(const std::vector<float>& action) const;
+  void fit_short_rewards();
+  void fit_long_rewards();
   void short_updates();
   void long_updates();
   void publish_short_actor();
@@ -173,6 +179,7 @@ class Trainer {
   Metrics short_metrics_;
   std::vector<Publication> out_;
   std::vector<float> f_, nf_;
+  bool long_rewards_fitted_ = false;
 };
 
 }  // namespace airs::learn
