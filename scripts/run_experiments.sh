@@ -365,25 +365,28 @@ if v8:
         why = ('the schemes that learn phases were still learning at N_A = %g when the runs ended (DDADSO: %s bit/J in '
                'episode 1, %s at the end), so the gain measures learning speed, not the AIRS; ' % (lo, g(u0, 3), g(uf, 3))
                if s in ('DDADSO', 'DICO-WO-AD', 'DADCO') else
-               'the ratio-only schemes end at the same utility at every N_A (as W/O AIRS): ')
+               'the ratio-only schemes learn only the ratios and the AIRS adds < 1%% SINR, so a gain here is one of learning '
+               'in these short runs (W/O AIRS ends at %s bit/J), not of the AIRS; ' % g(first_last('fig8', 'WO-AIRS', hi)[1], 3))
         claim('Utility gain of %s from N_A = %g to %g (Fig. 8)' % (s, lo, hi), '%.2f%%' % (100 * pc), sweep_gain('fig8', s, lo, hi, 'U'), pc,
               why + 'the AIRS adds < 1% SINR even at N_A = 200 (Fig. 5)')
 if v10:
     lo, hi = min(v10), max(v10)
     e = sweep_gain('fig10', 'DDADSO', lo, hi, 'U')
-    u0, uf = first_last('fig10', 'DDADSO', sorted(v10)[1])
+    u0, uf = first_last('fig10', 'DDADSO', hi)
     rows.append(('Utility of DDADSO at K = %g over K = %g (Fig. 10)' % (hi, lo), '2.45x', fe((e[0] + 1, e[1], e[2]), 3) + ' (ratio)',
-                 verdict(e, 1.45), 'the learned policies miss every deadline at K >= %g (utility 0 at the end, while the uniform '
-                 'exploration of episode 1 earned %s bit/J at K = %g): a failure of the learned agents at larger K in these short '
-                 'runs, not a physics limit' % (sorted(v10)[1], g(u0, 3), sorted(v10)[1])))
+                 verdict(e, 1.45), 'DDADSO ends at %s bit/J at K = %g against %s in its uniform-exploration episode 1: at large K '
+                 'the UEs\' learned ratios drift one by one to 0 or 1, so training does not beat random ratios there (an open '
+                 'learning problem; the reward-scale collapse to 0 at K >= 9 is fixed, README "Learning over DDS")'
+                 % (g(uf, 3), hi, g(u0, 3))))
 if v9:
     lo, hi = min(v9), max(v9)
     drops = {s: sweep_gain('fig9', s, lo, hi, 'U') for s in figs['fig9'][1]}
     rows.append(('Every scheme loses utility from N_D = %g to %g (Fig. 9)' % (lo, hi), 'all decrease',
                  '; '.join('%s %s' % (s, fe(e, 3, True)) for s, e in drops.items()),
                  'holds' if all(e[0] < 0 for e in drops.values()) else 'does not hold',
-                 'a larger DIRS reflects more of the UEs\' own signals and the SINR falls (table above); at N_D = %g some learned '
-                 'policies end missing every deadline (utility 0), which exaggerates the drop' % hi))
+                 'a larger DIRS reflects more of the UEs\' own signals and the SINR falls (table above)' +
+                 ('; at N_D = %g some learned policies end missing every deadline (utility 0), which exaggerates the drop' % hi
+                  if any(r['U'] == 0 for s in figs['fig9'][1] for r in figs['fig9'][0][s].get(hi, {}).values()) else '')))
     best_hi = max(figs['fig9'][1], key=lambda s: est([r['U'] for r in figs['fig9'][0][s].get(hi, {}).values()])[0])
     rows.append(('DDADSO has the largest utility at large N_D (Fig. 9)', 'DDADSO best', 'best at N_D = %g: %s' % (hi, best_hi),
                  'holds' if best_hi == 'DDADSO' else 'does not hold', 'one seed; the mean SINR is identical for every scheme '
