@@ -65,7 +65,6 @@ def episodes_done(run_dir):
         return 0
 
 
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("node", choices=["env_node", "short_agent_node", "long_agent_node", "learner"])
