@@ -1,3 +1,7 @@
 add_executable(env_step_bench env_step_bench.cpp)
 target_link_libraries(env_step_bench PRIVATE airs::env_core benchmark::benchmark)
 airs_set_warnings(env_step_bench)
+
+add_executable(dds_ping dds_ping.cpp)
+target_link_libraries(dds_ping PRIVATE airs::dds CLI11::CLI11)
+airs_set_warnings(dds_ping)

@@ -91,3 +91,4 @@ learning:
 learner:
   replay_capacity: 1000            # raw states kept per actor (15 kB each), checkpointed for inspection and replay checks; the TD3 replay (learning.td3) holds latent states
   checkpoint_every_episodes: 10    # checkpoint networks, optimisers, replay, generators and ledger every N episodes (0: only at the end)
+  checkpoint_min_interval_s: 2     # but skip an episode's checkpoint while the last one is younger than this

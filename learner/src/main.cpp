@@ -38,6 +38,10 @@ using airs::dds::Channel;
 struct LearnerConfig {
   int replay_capacity = 10000;        // steps per actor (paper: 10 000)
   int checkpoint_every_episodes = 1;  // 0: only at the end
+  // An episode's checkpoint is skipped while the last one is younger than
+  // this: a fast run (the model-based policy finishes an episode in tens of
+  // milliseconds) would otherwise spend a core copying the raw replay.
+  double checkpoint_min_interval_s = 2.0;
 };
 
 LearnerConfig parse_config(const std::string& file) {
@@ -46,9 +50,11 @@ LearnerConfig parse_config(const std::string& file) {
   airs::env::YamlReader r(root["learner"], "learner");
   r.read("replay_capacity", c.replay_capacity);
   r.read("checkpoint_every_episodes", c.checkpoint_every_episodes);
+  r.read("checkpoint_min_interval_s", c.checkpoint_min_interval_s);
   r.finish();
   if (c.replay_capacity < 1) r.fail("replay_capacity", "must be >= 1");
   if (c.checkpoint_every_episodes < 0) r.fail("checkpoint_every_episodes", "must be >= 0");
+  if (!(c.checkpoint_min_interval_s >= 0.0)) r.fail("checkpoint_min_interval_s", "must be >= 0");
   return c;
 }
 
@@ -275,6 +281,8 @@ int run(const Options& o) {
   if (training) w_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile);
   std::uint64_t weights_seq = 0, last_ckpt_episodes = episodes_done;
   double ckpt_ms_total = 0.0;
+  std::uint64_t ckpts_written = 0;
+  std::chrono::steady_clock::time_point last_ckpt_at{};  // long ago: the first episode is checkpointed
   airs::msg::PolicyWeights wmsg;
 
   auto checkpoint = [&] {
@@ -287,7 +295,9 @@ int run(const Options& o) {
          << "\nsteps: " << learner.total_steps() << "\n";
     meta.close();
     fs::rename(ckpt_dir / "learner.yaml.tmp", ckpt_dir / "learner.yaml");
-    ckpt_ms_total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    last_ckpt_at = std::chrono::steady_clock::now();
+    ckpt_ms_total += std::chrono::duration<double, std::milli>(last_ckpt_at - t0).count();
+    ++ckpts_written;
   };
   auto publish = [&](const std::vector<airs::learn::Publication>& pubs) {
     for (const auto& p : pubs) {
@@ -356,7 +366,9 @@ int run(const Options& o) {
     if (learner.episodes_done() != episodes_done) {
       episodes_done = learner.episodes_done();
       if (cfg.checkpoint_every_episodes > 0 &&
-          episodes_done - last_ckpt_episodes >= static_cast<std::uint64_t>(cfg.checkpoint_every_episodes)) {
+          episodes_done - last_ckpt_episodes >= static_cast<std::uint64_t>(cfg.checkpoint_every_episodes) &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - last_ckpt_at).count() >=
+              cfg.checkpoint_min_interval_s) {
         last_ckpt_episodes = episodes_done;
         checkpoint();
       }
@@ -434,7 +446,9 @@ int run(const Options& o) {
   if (!cli.run_dir.empty()) {
     std::ostringstream actors;
     learner.write_summary(actors);
-    std::vector<std::pair<std::string, std::string>> fields = {{"actors", actors.str()}};
+    std::vector<std::pair<std::string, std::string>> fields = {
+        {"actors", actors.str()},
+        {"checkpoints", fmt::format("{{written: {}, ms_total: {:.1f}}}", ckpts_written, ckpt_ms_total)}};
     if (trainer) {
       const auto& st = trainer->stats();
       const auto num = [](double v) { return fmt::format("{}", v); };

@@ -118,6 +118,10 @@ bool SeqLedger::record(std::uint32_t actor, std::uint64_t seq) {
     return false;
   }
   a.seen[seq] = true;
+  if (seq > 0) {  // sequence numbers start at 1
+    ++a.unique;
+    a.max_seq = std::max(a.max_seq, seq);
+  }
   return true;
 }
 
@@ -128,12 +132,8 @@ SeqLedger::Counts SeqLedger::counts(std::uint32_t actor) const {
   const PerActor& a = it->second;
   c.received = a.received;
   c.duplicates = a.duplicates;
-  for (std::size_t s = 1; s < a.seen.size(); ++s) {
-    if (a.seen[s]) {
-      ++c.unique;
-      c.max_seq = s;
-    }
-  }
+  c.unique = a.unique;
+  c.max_seq = a.max_seq;
   c.missing = c.max_seq - c.unique;
   return c;
 }
@@ -166,6 +166,13 @@ void SeqLedger::load(const std::uint8_t*& p, const std::uint8_t* end) {
     std::vector<std::uint8_t> bits;
     get_vec(p, end, bits);
     a.seen.assign(bits.begin(), bits.end());
+    a.unique = a.max_seq = 0;
+    for (std::size_t s = 1; s < a.seen.size(); ++s) {
+      if (a.seen[s]) {
+        ++a.unique;
+        a.max_seq = s;
+      }
+    }
   }
 }
 

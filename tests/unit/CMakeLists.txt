@@ -13,6 +13,7 @@ airs_add_gtest(unit_offload unit SOURCES test_offload.cpp LIBS airs::env_core)
 airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
+airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
 
 foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})

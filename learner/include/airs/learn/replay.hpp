@@ -78,6 +78,7 @@ class SeqLedger {
   struct PerActor {
     std::vector<bool> seen;  // index = seq
     std::uint64_t received = 0, duplicates = 0;
+    std::uint64_t unique = 0, max_seq = 0;  // kept with `seen`: counts() is O(1)
   };
   std::map<std::uint32_t, PerActor> per_actor_;
 };

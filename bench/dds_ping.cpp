@@ -1,0 +1,143 @@
+// Round trip of the service's own step over DDS with no simulator and no
+// policy: a ping process writes ShortState samples of the configured size, a
+// pong process (this binary, re-executed) answers each with a ShortAction at
+// once, and the ping stamps the action in its reader listener. The floor under
+// env_node's decision latency for the same transport, QoS and payload.
+//
+//   dds_ping --profiles launch/dds_profiles.xml --samples 10000
+//   dds_ping --ues 2 --ap-antennas 4 --airs-elements 16   # a 0.6 kB state
+#include <unistd.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "airs/dds/node.hpp"
+#include "airs/dds/runtime.hpp"
+#include "airs_mecPubSubTypes.h"
+
+namespace {
+
+struct Options {
+  std::string role = "ping";
+  std::string profiles = "launch/dds_profiles.xml";
+  std::string participant_profile = "airs_participant";
+  int domain = 38;
+  int samples = 10000;
+  int warmup = 200;
+  int ues = 3, ap_antennas = 12, airs_elements = 128;
+};
+
+using StateWriter = airs::dds::Writer<airs::msg::ShortState, airs::msg::ShortStatePubSubType>;
+using StateReader = airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType>;
+using ActionWriter = airs::dds::Writer<airs::msg::ShortAction, airs::msg::ShortActionPubSubType>;
+using ActionReader = airs::dds::Reader<airs::msg::ShortAction, airs::msg::ShortActionPubSubType>;
+
+airs::dds::ParticipantOptions participant_options(const Options& o, const std::string& name) {
+  airs::dds::ParticipantOptions p;
+  p.domain_id = o.domain;
+  p.profiles_file = o.profiles;
+  p.participant_profile = o.participant_profile;
+  p.name = name;
+  return p;
+}
+
+int pong(const Options& o) {
+  airs::dds::Participant part(participant_options(o, "dds_ping_pong"));
+  ActionWriter w(part, airs::dds::Channel::kData, airs::dds::kShortActionTopic, airs::dds::kReliableProfile);
+  airs::msg::ShortAction a;
+  a.offload_ratio().assign(o.ues, 0.5);
+  a.airs_phase().assign(o.airs_elements, 0.0);
+  StateReader r(part, airs::dds::Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
+                [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
+                  a.header(s.header());
+                  a.state_seq(s.header().seq());
+                  w.write(a);
+                });
+  airs::dds::install_shutdown_handlers();
+  while (!airs::dds::shutdown_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  return 0;
+}
+
+int ping(const Options& o, const char* self) {
+  const pid_t child = fork();
+  if (child == 0) {
+    const std::string d = std::to_string(o.domain), k = std::to_string(o.ues), n = std::to_string(o.airs_elements);
+    execl(self, self, "--role", "pong", "--profiles", o.profiles.c_str(), "--participant-profile",
+          o.participant_profile.c_str(), "--domain", d.c_str(), "--ues", k.c_str(), "--airs-elements", n.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  airs::dds::Participant part(participant_options(o, "dds_ping_ping"));
+  StateWriter w(part, airs::dds::Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile);
+  airs::dds::BlockingQueue<std::uint64_t> answers;
+  ActionReader r(part, airs::dds::Channel::kData, airs::dds::kShortActionTopic, airs::dds::kReliableProfile,
+                 [&](airs::msg::ShortAction& a, const eprosima::fastdds::dds::SampleInfo&) {
+                   const std::uint64_t t = airs::dds::now_ns();
+                   answers.push(t - a.header().stamp_ns());
+                 });
+  if (!airs::dds::wait_until([&] { return w.matched() >= 1 && r.matched() >= 1; }, std::chrono::seconds(20))) {
+    std::fprintf(stderr, "dds_ping: the pong process was not discovered within 20 s\n");
+    kill(child, SIGTERM);
+    return 1;
+  }
+  airs::msg::ShortState s;
+  s.num_ues(o.ues);
+  s.ap_antennas(o.ap_antennas);
+  s.airs_elements(o.airs_elements);
+  s.workload_bits().assign(o.ues, 1e6);
+  s.prev_rate_bps().assign(o.ues, 1e7);
+  s.h_as().assign(2 * o.airs_elements * o.ap_antennas, 0.25F);
+  s.h_ua().assign(2 * o.airs_elements * o.ues, 0.25F);
+  std::vector<double> us;
+  us.reserve(o.samples);
+  for (int i = 0; i < o.warmup + o.samples; ++i) {
+    airs::msg::SampleHeader h = airs::dds::make_header(1, 0, 0, 0, 0, static_cast<std::uint64_t>(i) + 1);
+    s.header(h);  // make_header stamps now_ns()
+    w.write(s);
+    const auto rtt = answers.pop(std::chrono::seconds(5));
+    if (!rtt) {
+      std::fprintf(stderr, "dds_ping: no answer to sample %d within 5 s\n", i);
+      kill(child, SIGTERM);
+      return 1;
+    }
+    if (i >= o.warmup) us.push_back(static_cast<double>(*rtt) / 1e3);
+  }
+  kill(child, SIGTERM);
+  waitpid(child, nullptr, 0);
+  std::sort(us.begin(), us.end());
+  auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
+  const std::size_t bytes = 4 * (s.h_as().size() + s.h_ua().size()) + 8 * (2 * o.ues);
+  std::printf("dds_ping: %s, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f\n",
+              o.participant_profile.c_str(), static_cast<double>(bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99),
+              us.back());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"Round trip of a ShortState -> ShortAction exchange over DDS, with no simulator and no policy"};
+  app.add_option("--role", o.role, "ping (measures; starts the pong itself) or pong")->check(CLI::IsMember({"ping", "pong"}));
+  app.add_option("--profiles", o.profiles, "Fast DDS XML profiles")->check(CLI::ExistingFile);
+  app.add_option("--participant-profile", o.participant_profile, "participant profile in that file");
+  app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--samples", o.samples, "measured round trips")->check(CLI::PositiveNumber);
+  app.add_option("--warmup", o.warmup, "round trips before measuring")->check(CLI::NonNegativeNumber);
+  app.add_option("--ues", o.ues, "K")->check(CLI::PositiveNumber);
+  app.add_option("--ap-antennas", o.ap_antennas, "M")->check(CLI::PositiveNumber);
+  app.add_option("--airs-elements", o.airs_elements, "N_A")->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return o.role == "pong" ? pong(o) : ping(o, argv[0]);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dds_ping: %s\n", e.what());
+    return 1;
+  }
+}
