@@ -234,8 +234,10 @@ int run_serve(const ServeOptions& o) {
   // so within a long interval they are made while the action is awaited.
   State pre = st;
   bool pre_ready = false;
-  // The outcome of step t goes out after state t+1 (or at the end of the long
-  // interval): receivers pair them by index, and the agent decides meanwhile.
+  // The outcome of step t goes out once the action for state t+1 is in (or at
+  // the end of the long interval): receivers pair them by index, and neither
+  // its serialisation nor the learner's work on it competes with the agent's
+  // decision for the cores.
   bool outcome_pending = false;
   auto write_outcome = [&] {
     if (!outcome_pending) return;
@@ -304,7 +306,6 @@ int run_serve(const ServeOptions& o) {
         w_short.write(s_msg);
         counters.published.fetch_add(1);
         const std::uint64_t t_pre = dds::now_ns();
-        write_outcome();
         if (j + 1 < sc.config().short_per_long) {
           pre.clock = st.clock;
           pre.clock.short_index = j + 1;
@@ -323,6 +324,7 @@ int run_serve(const ServeOptions& o) {
           counters.state.store(dds::kFailed);
           return 1;
         }
+        write_outcome();
         const msg::ShortAction* sa = &sa_in->msg;
         ShortAction action;
         action.offload_ratio = Eigen::Map<const Eigen::VectorXd>(sa->offload_ratio().data(), k_ues);
@@ -352,7 +354,7 @@ int run_serve(const ServeOptions& o) {
         put_vec(out.r_out, o_msg.r_out());
         o_msg.reward(out.reward);
         o_msg.episode_end(episode_end);
-        outcome_pending = true;  // written after the next state, off the decision's path
+        outcome_pending = true;  // written after the next decision, off its path
 
         metrics.step(st.clock, grid_index, action, out, sa->policy_version());
         long_reward += out.reward;
