@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 episodes=${1:-100}
 root=$(pwd)
-[ -x build/tools/launch/airs_launch ] || bash scripts/build.sh
+[ -x build/tools/launch/airs_launch ] && [ -x build/bench/dds_ping ] || bash scripts/build.sh
 work=$(mktemp -d /tmp/airs_measure.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 export SKIP_DEFAULT_XML=1
@@ -40,6 +40,12 @@ for t in shm spin udp small; do
   echo "measure_service: $t, $episodes episodes"
   ./build/tools/launch/airs_launch "$work/$t.yaml" --run-dir "$work/run_$t" --quiet
 done
+# The transport's own floor: the same state and action over the same QoS,
+# answered at once by a process with no simulator and no policy.
+for p in airs_participant airs_participant_udp; do
+  ./build/bench/dds_ping --profiles launch/dds_profiles.xml --participant-profile "$p" --samples $((episodes * 100)) \
+    --domain 37 | tee "$work/ping_$p.txt"
+done
 ./build/experiments/airs_inproc --config "$work/shm.yaml" --run-dir "$work/run_inproc" --episodes "$episodes" >/dev/null
 cmp -s "$work/run_shm/metrics/steps_actor0.csv" "$work/run_inproc/metrics/steps_actor0.csv" && same=yes || same=no
 
@@ -67,6 +73,11 @@ for t, name in (("shm", "shared memory"), ("spin", "shared memory, env polls 300
                 ("small", "shared memory, small state (K=2, M=4, N_A=16: 0.6 kB instead of 15 kB)")):
     sps, lat = env(t)
     lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | {lat['agent_p50']:.1f} |")
+for p, name in (("airs_participant", "transport floor, shared memory (`dds_ping`: same state, action and QoS; no simulator, no policy, no learner)"),
+                ("airs_participant_udp", "transport floor, UDP loopback (`dds_ping`)")):
+    t = open(f"{work}/ping_{p}.txt").read()
+    q = dict(re.findall(r"(p50|p90|p99|max) ([0-9.]+)", t))
+    lines.append(f"| {name} | - | {float(q['p50']):.1f} | {float(q['p90']):.1f} | {float(q['p99']):.1f} | {float(q['max']):.1f} | - |")
 sps, _ = env("shm")
 lines += ["", f"In one process (`airs_inproc`, same loop, same policies, no DDS): {inproc:,.0f} steps/s; over DDS "
           f"(shared memory) {sps:,.0f} steps/s, a ratio of {sps / inproc:.2f}. The DDS run's metrics file is "
