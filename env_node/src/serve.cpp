@@ -237,7 +237,8 @@ int run_serve(const ServeOptions& o) {
   // The outcome of step t goes out once the action for state t+1 is in (or at
   // the end of the long interval): receivers pair them by index, and neither
   // its serialisation nor the learner's work on it competes with the agent's
-  // decision for the cores.
+  // decision for the cores. When the short policy learns in lockstep, state
+  // t+1 needs weights trained on outcome t: it goes out right after state t+1.
   bool outcome_pending = false;
   auto write_outcome = [&] {
     if (!outcome_pending) return;
@@ -306,6 +307,9 @@ int run_serve(const ServeOptions& o) {
         w_short.write(s_msg);
         counters.published.fetch_add(1);
         const std::uint64_t t_pre = dds::now_ns();
+        // A state that needs weights trained on the previous transition is
+        // answered only once the learner has that transition's outcome.
+        if (sync_short) write_outcome();
         if (j + 1 < sc.config().short_per_long) {
           pre.clock = st.clock;
           pre.clock.short_index = j + 1;
