@@ -161,6 +161,23 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
     set_tests_properties(system.faults.kill_${_node} PROPERTIES LABELS "system;faults" TIMEOUT 900
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
+  # A restarted node that hangs before its first heartbeat is killed by the
+  # launcher after start_timeout_s and started again: an agent restarted
+  # alone, and an agent in the full restart after env_node died.
+  set(_domain 135)
+  foreach(_case "long_agent_node;long_agent_node;restart_hangs" "env_node;long_agent_node;full_restart_hangs")
+    list(GET _case 0 _killed)
+    list(GET _case 1 _hung)
+    list(GET _case 2 _name)
+    add_test(NAME system.faults.${_name}
+             COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults_test.py ${_killed} --hang-on-restart ${_hung}
+                     --launch $<TARGET_FILE:airs_launch>
+                     --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                     --workdir ${CMAKE_CURRENT_BINARY_DIR}/faults_${_name} --domain ${_domain})
+    set_tests_properties(system.faults.${_name} PROPERTIES LABELS "system;faults" TIMEOUT 900
+                         ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+    math(EXPR _domain "${_domain} + 1")  # 135, 136
+  endforeach()
 endif()
 
 # Measured AP telemetry through airs_telemetry into a learner (no env_node),

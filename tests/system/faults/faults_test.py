@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Crash recovery: kill -9 one node in the middle of a lockstep training run.
 
-usage: faults_test.py NODE --launch BIN --profiles XML --workdir DIR --domain N
+usage: faults_test.py NODE --launch BIN --profiles XML --workdir DIR --domain N [--hang-on-restart [HUNG]]
 
 NODE is env_node, short_agent_node, long_agent_node or learner. The launch file
 has `restart: on-failure`. The test runs it once uninterrupted, then again and
@@ -12,6 +12,13 @@ sends SIGKILL to NODE once the first episodes are done. It checks that
   * the metrics files are byte-identical to the uninterrupted run's;
   * the learner's ledger holds every transition once (by sequence number: none
     missing, none duplicated).
+
+With --hang-on-restart HUNG (default NODE), HUNG's first restart hangs before
+it ever reports (a wrapper execs `sleep` instead of the node, once): the
+launcher must kill that silent incarnation after start_timeout_s and start HUNG
+once more, so HUNG restarts one time more than it otherwise would, and the
+checks above still hold. HUNG other than NODE is the case of a node that does
+not come up in the full restart after env_node or the learner died.
 """
 import argparse
 import filecmp
@@ -38,6 +45,40 @@ def write_launch(path, domain):
     learning_test.write_launch(path, 13, domain, EPISODES, exploration=40)
     text = open(path).read()
     text = text.replace("  actors: 1\n", "  actors: 1\n  restart: on-failure\n  max_restarts: 2\n  stop_timeout_s: 20\n", 1)
+    with open(path, "w") as f:
+        f.write(text)
+
+
+HANG_WRAPPER = """#!/bin/sh
+# Start 2 of the node hangs without a heartbeat; every other start is the node.
+n=$(cat "{count}" 2>/dev/null || echo 0)
+n=$((n + 1))
+echo "$n" > "{count}"
+[ "$n" = 2 ] && exec sleep 3600
+exec "{real}" "$@"
+"""
+HANG_START_TIMEOUT_S = 20  # below env_node's action_timeout_s (60): the launcher acts first
+
+
+def write_hanging_launch(path, source, node, workdir, launch_bin):
+    """SOURCE with NODE run through a wrapper whose second start hangs."""
+    build_root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(launch_bin))))  # BUILD/tools/launch/airs_launch
+    real = os.path.join(build_root, node, node)
+    if not os.access(real, os.X_OK):
+        fail(f"no executable {real}")
+    count = os.path.join(workdir, "starts.txt")
+    if os.path.exists(count):
+        os.remove(count)
+    wrapper = os.path.join(workdir, "hang_once.sh")
+    with open(wrapper, "w") as f:
+        f.write(HANG_WRAPPER.format(count=count, real=real))
+    os.chmod(wrapper, 0o755)
+    text = open(source).read()
+    entry = "{name: " + node + ", per_actor: " + ("false" if node == "learner" else "true") + "}"
+    if entry not in text:
+        fail(f"no node entry {entry} in {source}")
+    text = text.replace(entry, entry[:-1] + ", exe: " + wrapper + "}")
+    text = text.replace("  start_timeout_s: 60\n", f"  start_timeout_s: {HANG_START_TIMEOUT_S}\n", 1)
     with open(path, "w") as f:
         f.write(text)
 
@@ -72,7 +113,9 @@ def main():
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
     ap.add_argument("--domain", type=int, required=True)
+    ap.add_argument("--hang-on-restart", nargs="?", const="", default=None, metavar="HUNG")
     args = ap.parse_args()
+    hung = (args.hang_on_restart or args.node) if args.hang_on_restart is not None else None
     os.makedirs(args.workdir, exist_ok=True)
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
     lf = os.path.join(args.workdir, "faults.yaml")
@@ -83,6 +126,10 @@ def main():
 
     killed = os.path.join(args.workdir, "killed")
     shutil.rmtree(killed, ignore_errors=True)
+    if hung:
+        hanging = os.path.join(args.workdir, "faults_hang.yaml")
+        write_hanging_launch(hanging, lf, hung, args.workdir, args.launch)
+        lf = hanging
     env = dict(os.environ, SKIP_DEFAULT_XML="1")
     log = open(os.path.join(args.workdir, "killed_launch.log"), "w")
     launcher = subprocess.Popen([args.launch, lf, "--run-dir", killed, "--quiet"], env=env, stdout=log,
@@ -120,11 +167,11 @@ def main():
         name = block.split("name: ", 1)[1].split("\n", 1)[0].strip()
         count = int(block.split("restarts: ", 1)[1].split("\n", 1)[0])
         restarted[name] = count
-    if restarted.get(args.node) != 1:
-        fail(f"{args.node} restarted {restarted.get(args.node)} times, expected 1: {restarted}")
+    if hung and "no heartbeat within" not in report:
+        fail(f"run.yaml does not say that the silent restart was killed\n{report}")
     stateless = args.node.endswith("_agent_node")
     for name, count in restarted.items():
-        want = 1 if (name == args.node or not stateless) else 0
+        want = (1 if (name == args.node or not stateless) else 0) + (1 if name == hung else 0)
         if count != want:
             fail(f"{name} restarted {count} times, expected {want} after {args.node} was killed: {restarted}")
     if "signal 9" not in report:
@@ -138,6 +185,7 @@ def main():
     if f"short_transitions: {total}\n" not in summary or "duplicates: 0," not in summary or "missing: 0}" not in summary:
         fail(f"learner ledger or counts wrong after {args.node} was killed\n{summary}")
     print(f"faults_test: OK {args.node} killed (SIGKILL) after {at} episodes; restarted "
+          f"{'(' + hung + ' hung on its restart and was killed after ' + str(HANG_START_TIMEOUT_S) + ' s) ' if hung else ''}"
           f"{'alone' if stateless else 'with every node from the checkpoint'}; {total} transitions, none lost or "
           f"counted twice; metrics byte-identical to the uninterrupted run")
 

@@ -402,6 +402,22 @@ class Launcher {
       }
       const int matched = control_->matched();
       if (waiting.empty() && matched >= static_cast<int>(children_.size())) break;
+      const auto unheard = [&](const Child& c) { return table_.get(c.name, c.actor).state.empty(); };
+      if (started_ && Clock::now() >= deadline && restarts_ < config_.max_restarts &&
+          std::any_of(children_.begin(), children_.end(), unheard)) {
+        // After a restart: a node never heard from is started once more (one
+        // that reports "starting" waits for another and is left alone).
+        for (Child& c : children_) {
+          if (!unheard(c) || restarts_ >= config_.max_restarts) continue;
+          ++restarts_;
+          const std::string how = kill_silent(c);
+          const auto until = Clock::now() + std::chrono::seconds(5);
+          while (c.running && !reap(c) && Clock::now() < until) std::this_thread::sleep_for(kPoll);
+          log_->warn("{}: restart {} of {}: starting it again", how, restarts_, config_.max_restarts);
+          respawn(c, c.killed_because);
+        }
+        return wait_ready(Clock::now());
+      }
       if (Clock::now() >= deadline) {
         std::string names;
         for (const auto& w : waiting) names += (names.empty() ? "" : ", ") + w;
@@ -450,6 +466,14 @@ class Launcher {
         if (c.name != "env_node") log_->warn("{} exited (exit code 0) before the run ended", c.label());
       }
       if (restarted) continue;
+      for (Child& c : children_) {
+        if (!c.running || !c.awaiting_heartbeat) continue;
+        if (!table_.get(c.name, c.actor).state.empty()) {
+          c.awaiting_heartbeat = false;
+        } else if (seconds_since(c.started_at) > config_.start_timeout_s) {
+          log_->warn("{}", kill_silent(c));  // reaped as a death on the next pass
+        }
+      }
       const bool env_done = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
         return c.name != "env_node" || !c.running;
       });
@@ -501,7 +525,7 @@ class Launcher {
   int restart(Child& dead) {
     console_.clear();
     ++restarts_;
-    const std::string how = dead.status.describe();
+    const std::string how = dead.killed_because.empty() ? dead.status.describe() : dead.killed_because;
     if (dead.name != "env_node" && dead.name != "learner") {
       log_->warn("{} died ({}); restart {} of {}: starting it again", dead.label(), how, restarts_, config_.max_restarts);
       respawn(dead, how);
@@ -541,9 +565,22 @@ class Launcher {
   void respawn(Child& c, const std::string& how_it_ended) {
     c.earlier_exits.push_back(how_it_ended);
     c.signalled_term = c.signalled_kill = false;
+    c.killed_because.clear();
     table_.forget(c.name, c.actor);
     spawn(c);
+    c.awaiting_heartbeat = true;
+    c.started_at = Clock::now();
     log_->debug("restarted {} (pid {})", c.label(), c.pid);
+  }
+
+  // A restarted node that has sent no heartbeat at all within start_timeout_s
+  // (seen once: a restarted agent that never came up) is killed, so that the
+  // restart policy can try again. Returns what happened, for run.yaml.
+  std::string kill_silent(Child& c) {
+    c.killed_because = "no heartbeat within " + fmt_s(config_.start_timeout_s) + " of its restart (killed by the launcher)";
+    signal_child(c, SIGKILL);
+    c.awaiting_heartbeat = false;
+    return c.label() + ": " + c.killed_because;
   }
 
   int interrupt() {
@@ -753,8 +790,10 @@ RESTARTS (restart: on-failure)
   reader matches. env_node's and the learner's state is the learner's checkpoint, taken between
   episodes (learner.checkpoint_every_episodes): the metrics files are cut back to it and the episodes
   after it run again, so a lockstep run ends byte-identical to one never interrupted and the
-  learner's ledger counts each transition once. run.yaml lists each node's restarts and how its
-  earlier incarnations ended.
+  learner's ledger counts each transition once. A restarted node that has sent no heartbeat on
+  airs/heartbeat within start_timeout_s is killed and counts as one more restart, so a node that
+  hangs on its way up is tried again instead of stalling the run. run.yaml lists each node's
+  restarts and how its earlier incarnations ended.
 
 EXIT STATUS
   0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or
