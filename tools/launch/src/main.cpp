@@ -596,7 +596,8 @@ class Launcher {
   // One clear line, the tail of the node's log, then stop the others.
   int fail(const Child& c, const std::string& when) {
     console_.clear();
-    failure_ = c.label() + " failed: " + c.status.describe() + "; see " + c.log.string();
+    failure_ = c.label() + " failed: " + (c.killed_because.empty() ? c.status.describe() : c.killed_because) + "; see " +
+               c.log.string();
     std::fprintf(stderr, "airs_launch: %s\n", failure_.c_str());
     if (!when.empty()) std::fprintf(stderr, "  (%s)\n", when.c_str());
     const auto tail = tail_lines(c.log, kTailLines);
