@@ -6,12 +6,15 @@
 //
 //   dds_ping --profiles launch/dds_profiles.xml --samples 10000
 //   dds_ping --ues 2 --ap-antennas 4 --airs-elements 16   # a 0.6 kB state
-#include <unistd.h>
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -64,15 +67,34 @@ int pong(const Options& o) {
   return 0;
 }
 
-int ping(const Options& o, const char* self) {
-  const pid_t child = fork();
-  if (child == 0) {
-    const std::string d = std::to_string(o.domain), k = std::to_string(o.ues), n = std::to_string(o.airs_elements);
-    execl(self, self, "--role", "pong", "--profiles", o.profiles.c_str(), "--participant-profile",
-          o.participant_profile.c_str(), "--domain", d.c_str(), "--ues", k.c_str(), "--airs-elements", n.c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
+// The pong process; killed and reaped when the ping returns or throws.
+class Pong {
+ public:
+  explicit Pong(const Options& o) {
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlives the ping
+      const std::string d = std::to_string(o.domain), k = std::to_string(o.ues), n = std::to_string(o.airs_elements);
+      execl("/proc/self/exe", "dds_ping", "--role", "pong", "--profiles", o.profiles.c_str(), "--participant-profile",
+            o.participant_profile.c_str(), "--domain", d.c_str(), "--ues", k.c_str(), "--airs-elements", n.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
   }
+  ~Pong() {
+    kill(pid_, SIGTERM);
+    waitpid(pid_, nullptr, 0);
+  }
+  Pong(const Pong&) = delete;
+  Pong& operator=(const Pong&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+int ping(const Options& o) {
+  const Pong pong_process(o);
   airs::dds::Participant part(participant_options(o, "dds_ping_ping"));
   StateWriter w(part, airs::dds::Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile);
   airs::dds::BlockingQueue<std::uint64_t> answers;
@@ -83,7 +105,6 @@ int ping(const Options& o, const char* self) {
                  });
   if (!airs::dds::wait_until([&] { return w.matched() >= 1 && r.matched() >= 1; }, std::chrono::seconds(20))) {
     std::fprintf(stderr, "dds_ping: the pong process was not discovered within 20 s\n");
-    kill(child, SIGTERM);
     return 1;
   }
   airs::msg::ShortState s;
@@ -96,20 +117,31 @@ int ping(const Options& o, const char* self) {
   s.h_ua().assign(2 * o.airs_elements * o.ues, 0.25F);
   std::vector<double> us;
   us.reserve(o.samples);
+  // Until the pong's writer has matched our reader too, an answer can be
+  // lost (volatile): the first answer is waited for with resends.
+  std::uint64_t seq = 0;
+  bool answered = false;
+  for (int attempt = 0; attempt < 100 && !answered; ++attempt) {
+    s.header(airs::dds::make_header(1, 0, 0, 0, 0, ++seq));
+    w.write(s);
+    answered = answers.pop(std::chrono::milliseconds(100)).has_value();
+  }
+  if (!answered) {
+    std::fprintf(stderr, "dds_ping: no answer from the pong process within 10 s\n");
+    return 1;
+  }
+  while (answers.pop(std::chrono::milliseconds(200))) {
+  }  // late answers to the resends
   for (int i = 0; i < o.warmup + o.samples; ++i) {
-    airs::msg::SampleHeader h = airs::dds::make_header(1, 0, 0, 0, 0, static_cast<std::uint64_t>(i) + 1);
-    s.header(h);  // make_header stamps now_ns()
+    s.header(airs::dds::make_header(1, 0, 0, 0, 0, ++seq));  // stamps now_ns()
     w.write(s);
     const auto rtt = answers.pop(std::chrono::seconds(5));
     if (!rtt) {
       std::fprintf(stderr, "dds_ping: no answer to sample %d within 5 s\n", i);
-      kill(child, SIGTERM);
       return 1;
     }
     if (i >= o.warmup) us.push_back(static_cast<double>(*rtt) / 1e3);
   }
-  kill(child, SIGTERM);
-  waitpid(child, nullptr, 0);
   std::sort(us.begin(), us.end());
   auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
   const std::size_t bytes = 4 * (s.h_as().size() + s.h_ua().size()) + 8 * (2 * o.ues);
@@ -135,7 +167,7 @@ int main(int argc, char** argv) {
   app.add_option("--airs-elements", o.airs_elements, "N_A")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
-    return o.role == "pong" ? pong(o) : ping(o, argv[0]);
+    return o.role == "pong" ? pong(o) : ping(o);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dds_ping: %s\n", e.what());
     return 1;

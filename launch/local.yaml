@@ -19,6 +19,7 @@ launcher:
   restart: on-failure              # a node that dies is started again: an agent alone, env_node or the learner
                                    # with every node from the learner's last checkpoint (airs_launch --help)
   max_restarts: 3                  # restarts over the whole run; one more death fails it
+  restart_heartbeat_timeout_s: 15  # a restarted node silent this long is killed and started again (one more restart)
   nodes:                           # started in this order; per_actor: once per actor with --actor A
     - {name: env_node, per_actor: true}          # the jammed-channel simulator (env_node serve)
     - {name: short_agent_node, per_actor: true}  # the AP's fast agent: AIRS phases and offloading ratios

@@ -4,13 +4,17 @@
 #   bash scripts/run_experiments.sh [quick|paper]
 #
 # 1. airs_oracle: every AIRS grid position with the model-based optimiser over
-#    the plan's seeds -> results/oracle.yaml (best position, genie utility).
+#    the plan's seeds -> runs/experiments_<profile>/oracle.yaml (best position,
+#    genie utility), kept there so that a resumed call does not search again.
 # 2. airs_sweep run for experiments/plans/fig7..fig10.yaml with the profile
 #    (fig7's Oracle scheme gets the best position) -> runs/experiments_<profile>/.
 #    Finished runs are skipped, so an interrupted call resumes.
-# 3. airs_sweep aggregate -> results/fig7..fig10/ (mean and 95% CI over seeds,
-#    PNGs), then the fragments results/fig7..fig10.md, overhead.md, claims.md,
-#    and results/REPORT.md through scripts/assemble_report.sh.
+# 3. Once every plan has its runs: airs_sweep aggregate -> results/fig7..fig10/
+#    (mean and 95% CI over seeds, PNGs; each replaced only when its aggregate
+#    succeeded), the Oracle copied to results/oracle.yaml, then the fragments
+#    results/fig7..fig10.md, overhead.md, claims.md, and results/REPORT.md
+#    through scripts/assemble_report.sh. A call that fails before leaves
+#    results/ as it was.
 # Builds nothing unless the binaries are missing (then scripts/build.sh).
 # Environment: AIRS_BUILD_DIR (default build), AIRS_EXP_DOMAIN (DDS domain of
 # job slot 0, default 195), AIRS_EXP_JOBS (runs at a time, default 2).
@@ -419,11 +423,18 @@ start=$(date +%s)
 timing=$runs/timing.txt
 : > "$timing"
 
-# 1. Oracle
+# 1. Oracle (once per runs directory: the search is the same every call)
 t0=$(date +%s)
-"$oracle" --config launch/local.yaml --seeds "$seeds" --realisations "$realisations" --threads 2 --out results/oracle.yaml
+if [ -s "$runs/oracle.yaml" ] && [ -s "$runs/oracle_positions.csv" ]; then
+  echo "run_experiments: Oracle from $runs/oracle.yaml (searched by an earlier call)"
+else
+  "$oracle" --config launch/local.yaml --seeds "$seeds" --realisations "$realisations" --threads 2 \
+    --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
+  mv "$runs/oracle_positions.part.csv" "$runs/oracle_positions.csv"
+  mv "$runs/oracle.part.yaml" "$runs/oracle.yaml"
+fi
 echo "oracle $(( $(date +%s) - t0 ))" >> "$timing"
-pos=$(python3 -c "import yaml; p = yaml.safe_load(open('results/oracle.yaml'))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))")
+pos=$(python3 -c "import sys, yaml; p = yaml.safe_load(open(sys.argv[1]))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))" "$runs/oracle.yaml")
 
 # 2. The plans; fig7's derived copy has an absolute base and the Oracle position.
 sed -e "s|^base: \.\./\.\./launch/local.yaml|base: $root/launch/local.yaml|" \
@@ -441,11 +452,21 @@ done
 
 # 3. Aggregate and report.
 for fig in fig7 fig8 fig9 fig10; do
+  if [ ! -f "$runs/$fig/sweep.yaml" ]; then
+    echo "run_experiments: $fig has no runs ($runs/$fig); results/ left as it was" >&2
+    exit 1
+  fi
+done
+for fig in fig7 fig8 fig9 fig10; do
   metrics=mean_sum_energy_j,mean_sum_utility
   [ "$fig" = fig9 ] && metrics=mean_sinr,mean_sum_utility
+  rm -rf "results/$fig.new"
+  "$sweep" aggregate "$runs/$fig" --out "results/$fig.new" --plot-metrics "$metrics"
   rm -rf "results/$fig"
-  "$sweep" aggregate "$runs/$fig" --out "results/$fig" --plot-metrics "$metrics"
+  mv "results/$fig.new" "results/$fig"
 done
+cp "$runs/oracle.yaml" results/oracle.yaml
+cp "$runs/oracle_positions.csv" results/oracle_positions.csv
 echo "total $(( $(date +%s) - start ))" >> "$timing"
 report
 bash scripts/assemble_report.sh

@@ -323,7 +323,10 @@ int run_serve(const ServeOptions& o) {
           agent_ns.push_back(static_cast<double>(sa_in->msg.decide_ns()));
         }
         if (!sa_in) {
-          if (dds::shutdown_requested() || control.stopped()) return 0;
+          if (dds::shutdown_requested() || control.stopped()) {
+            write_outcome();  // the previous step's, evaluated and in the metrics already
+            return 0;
+          }
           log->error("no short action for state {} within {} s", seq_short, cfg.action_timeout_s);
           counters.state.store(dds::kFailed);
           return 1;

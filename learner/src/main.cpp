@@ -221,6 +221,11 @@ double median(std::vector<float> v) {
 int run(const Options& o) {
   const airs::dds::NodeCli& cli = o.cli;
   auto log = airs::dds::make_logger("learner", cli.run_dir);
+  // Heartbeats ("starting") before the slow part (LibTorch, a checkpoint to
+  // load): the launcher tells a node that is coming up from one that hangs.
+  airs::dds::NodeCounters counters;
+  auto part = airs::dds::make_participant(cli, "learner", airs::dds::kAllActorsPartition);
+  airs::dds::HeartbeatPublisher heartbeat(*part, "learner", cli.run_id, 0, counters);
   const airs::env::Scenario sc(airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections));
   const LearnerConfig cfg = parse_config(cli.config);
   const YAML::Node root = YAML::LoadFile(cli.config);
@@ -270,9 +275,6 @@ int run(const Options& o) {
     return static_cast<std::uint64_t>(h.episode()) * sc.config().long_per_episode + h.long_index();
   };
 
-  airs::dds::NodeCounters counters;
-  auto part = airs::dds::make_participant(cli, "learner", airs::dds::kAllActorsPartition);
-  airs::dds::HeartbeatPublisher heartbeat(*part, "learner", cli.run_id, 0, counters);
   airs::dds::RunControlListener control(*part, cli.run_id, "learner");
   airs::dds::RejectCounter rejects;
   std::mutex reject_mu;  // rejects is shared by the listener threads

@@ -162,7 +162,7 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
   # A restarted node that hangs before its first heartbeat is killed by the
-  # launcher after start_timeout_s and started again: an agent restarted
+  # launcher after restart_heartbeat_timeout_s and started again: an agent restarted
   # alone, and an agent in the full restart after env_node died.
   set(_domain 135)
   foreach(_case "long_agent_node;long_agent_node;restart_hangs" "env_node;long_agent_node;full_restart_hangs")

@@ -15,7 +15,7 @@ sends SIGKILL to NODE once the first episodes are done. It checks that
 
 With --hang-on-restart HUNG (default NODE), HUNG's first restart hangs before
 it ever reports (a wrapper execs `sleep` instead of the node, once): the
-launcher must kill that silent incarnation after start_timeout_s and start HUNG
+launcher must kill that silent incarnation after restart_heartbeat_timeout_s and start HUNG
 once more, so HUNG restarts one time more than it otherwise would, and the
 checks above still hold. HUNG other than NODE is the case of a node that does
 not come up in the full restart after env_node or the learner died.
@@ -57,7 +57,7 @@ echo "$n" > "{count}"
 [ "$n" = 2 ] && exec sleep 3600
 exec "{real}" "$@"
 """
-HANG_START_TIMEOUT_S = 20  # below env_node's action_timeout_s (60): the launcher acts first
+HANG_TIMEOUT_S = 10  # below env_node's action_timeout_s and start_timeout_s (60): the launcher acts first
 
 
 def write_hanging_launch(path, source, node, workdir, launch_bin):
@@ -78,7 +78,9 @@ def write_hanging_launch(path, source, node, workdir, launch_bin):
     if entry not in text:
         fail(f"no node entry {entry} in {source}")
     text = text.replace(entry, entry[:-1] + ", exe: " + wrapper + "}")
-    text = text.replace("  start_timeout_s: 60\n", f"  start_timeout_s: {HANG_START_TIMEOUT_S}\n", 1)
+    if "  actors: 1\n" not in text:
+        fail(f"no launcher actors key in {source}")
+    text = text.replace("  actors: 1\n", f"  actors: 1\n  restart_heartbeat_timeout_s: {HANG_TIMEOUT_S}\n", 1)
     with open(path, "w") as f:
         f.write(text)
 
@@ -185,7 +187,7 @@ def main():
     if f"short_transitions: {total}\n" not in summary or "duplicates: 0," not in summary or "missing: 0}" not in summary:
         fail(f"learner ledger or counts wrong after {args.node} was killed\n{summary}")
     print(f"faults_test: OK {args.node} killed (SIGKILL) after {at} episodes; restarted "
-          f"{'(' + hung + ' hung on its restart and was killed after ' + str(HANG_START_TIMEOUT_S) + ' s) ' if hung else ''}"
+          f"{'(' + hung + ' hung on its restart and was killed after ' + str(HANG_TIMEOUT_S) + ' s) ' if hung else ''}"
           f"{'alone' if stateless else 'with every node from the checkpoint'}; {total} transitions, none lost or "
           f"counted twice; metrics byte-identical to the uninterrupted run")
 

@@ -125,6 +125,7 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   r.read("kill_timeout_s", c.kill_timeout_s);
   r.read("restart", c.restart);
   r.read("max_restarts", c.max_restarts);
+  r.read("restart_heartbeat_timeout_s", c.restart_heartbeat_timeout_s);
   std::string runs_dir = c.runs_dir.string();
   r.read("runs_dir", runs_dir);
   c.runs_dir = runs_dir;
@@ -166,6 +167,7 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   if (!(c.kill_timeout_s > 0.0)) r.fail("kill_timeout_s", "must be > 0");
   if (c.restart != "never" && c.restart != "on-failure") r.fail("restart", "expected never or on-failure");
   if (c.max_restarts < 0 || c.max_restarts > 1000) r.fail("max_restarts", "expected 0 to 1000");
+  if (!(c.restart_heartbeat_timeout_s > 0.0)) r.fail("restart_heartbeat_timeout_s", "must be > 0");
   c.profiles = absolute_from(dir, profiles);
   if (!fs::is_regular_file(c.profiles)) {
     throw ConfigError("launcher.profiles: " + c.profiles.string() + " does not exist (Fast DDS XML profiles)");
@@ -228,6 +230,7 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   launcher["kill_timeout_s"] = c.kill_timeout_s;
   launcher["restart"] = c.restart;
   launcher["max_restarts"] = c.max_restarts;
+  launcher["restart_heartbeat_timeout_s"] = c.restart_heartbeat_timeout_s;
   launcher["runs_dir"] = c.runs_dir.string();
   launcher["profiles"] = c.profiles.string();
   launcher["security"] = c.security;

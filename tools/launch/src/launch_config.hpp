@@ -50,6 +50,7 @@ struct LaunchConfig {
   double kill_timeout_s = 5.0;        // after SIGTERM, before SIGKILL, seconds
   std::string restart = "never";      // never | on-failure: a node that dies is restarted (launcher --help)
   int max_restarts = 3;               // on-failure: restarts in all, over the whole run
+  double restart_heartbeat_timeout_s = 15.0;  // on-failure: a restarted node silent this long is killed and restarted
   std::filesystem::path runs_dir = "runs";  // parent of the default run directory (relative: to the cwd)
   std::filesystem::path profiles;     // Fast DDS XML (absolute)
   bool security = false;              // DDS-Security for every participant (docs/security.md)

@@ -403,7 +403,7 @@ class Launcher {
       const int matched = control_->matched();
       if (waiting.empty() && matched >= static_cast<int>(children_.size())) break;
       const auto unheard = [&](const Child& c) { return table_.get(c.name, c.actor).state.empty(); };
-      if (started_ && Clock::now() >= deadline && restarts_ < config_.max_restarts &&
+      if (started_ && seconds_since(since) > config_.restart_heartbeat_timeout_s && restarts_ < config_.max_restarts &&
           std::any_of(children_.begin(), children_.end(), unheard)) {
         // After a restart: a node never heard from is started once more (one
         // that reports "starting" waits for another and is left alone).
@@ -413,6 +413,7 @@ class Launcher {
           const std::string how = kill_silent(c);
           const auto until = Clock::now() + std::chrono::seconds(5);
           while (c.running && !reap(c) && Clock::now() < until) std::this_thread::sleep_for(kPoll);
+          if (c.running) return fail(c, "it did not die of SIGKILL within 5 s");
           log_->warn("{}: restart {} of {}: starting it again", how, restarts_, config_.max_restarts);
           respawn(c, c.killed_because);
         }
@@ -470,7 +471,7 @@ class Launcher {
         if (!c.running || !c.awaiting_heartbeat) continue;
         if (!table_.get(c.name, c.actor).state.empty()) {
           c.awaiting_heartbeat = false;
-        } else if (seconds_since(c.started_at) > config_.start_timeout_s) {
+        } else if (seconds_since(c.started_at) > config_.restart_heartbeat_timeout_s) {
           log_->warn("{}", kill_silent(c));  // reaped as a death on the next pass
         }
       }
@@ -557,7 +558,9 @@ class Launcher {
     for (Child& c : children_) {
       const auto spec = std::find_if(config_.nodes.begin(), config_.nodes.end(), [&](const NodeSpec& n) { return n.name == c.name; });
       c.argv = argv_of(*spec, c.actor);
-      respawn(c, &c == &dead ? how : c.status.describe() + " (stopped for the restart)");
+      respawn(c, &c == &dead             ? how
+                 : !c.killed_because.empty() ? c.killed_because
+                                             : c.status.describe() + " (stopped for the restart)");
     }
     return wait_ready(Clock::now());
   }
@@ -573,11 +576,13 @@ class Launcher {
     log_->debug("restarted {} (pid {})", c.label(), c.pid);
   }
 
-  // A restarted node that has sent no heartbeat at all within start_timeout_s
-  // (seen once: a restarted agent that never came up) is killed, so that the
-  // restart policy can try again. Returns what happened, for run.yaml.
+  // A restarted node that has sent no heartbeat at all within
+  // restart_heartbeat_timeout_s (seen once: a restarted agent that never came
+  // up) is killed, so that the restart policy can try again. Returns what
+  // happened, for run.yaml.
   std::string kill_silent(Child& c) {
-    c.killed_because = "no heartbeat within " + fmt_s(config_.start_timeout_s) + " of its restart (killed by the launcher)";
+    c.killed_because =
+        "no heartbeat within " + fmt_s(config_.restart_heartbeat_timeout_s) + " of its restart (killed by the launcher)";
     signal_child(c, SIGKILL);
     c.awaiting_heartbeat = false;
     return c.label() + ": " + c.killed_because;
@@ -743,6 +748,10 @@ LAUNCH FILE
                              run resumes from the learner's last checkpoint (checkpoints/learner.yaml),
                              or from the start without one (see RESTARTS below)
     max_restarts: 3          on-failure: restarts allowed over the whole run; one more death fails it
+    restart_heartbeat_timeout_s: 15
+                             on-failure: a restarted node that has sent no heartbeat within this is
+                             killed and started again (one more restart); keep it below env_node's
+                             action_timeout_s and start_timeout_s, which wait for the node meanwhile
     runs_dir: runs           parent of the default run directory (relative to the cwd)
     profiles: dds_profiles.xml   Fast DDS XML, relative to the launch file
     security: off            on: DDS-Security (PKI-DH, Access-Permissions, AES-GCM) for every node;
@@ -792,7 +801,7 @@ RESTARTS (restart: on-failure)
   episodes (learner.checkpoint_every_episodes): the metrics files are cut back to it and the episodes
   after it run again, so a lockstep run ends byte-identical to one never interrupted and the
   learner's ledger counts each transition once. A restarted node that has sent no heartbeat on
-  airs/heartbeat within start_timeout_s is killed and counts as one more restart, so a node that
+  airs/heartbeat within restart_heartbeat_timeout_s is killed and counts as one more restart, so a node that
   hangs on its way up is tried again instead of stalling the run. run.yaml lists each node's
   restarts and how its earlier incarnations ended.
 
