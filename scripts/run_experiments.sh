@@ -222,7 +222,9 @@ v9 = sweep_md('fig9', 'Fig. 9: SINR and utility versus the number of DIRS elemen
               [('S', 'Final mean SINR'), ('U', 'Final mean sum utility (bit/J)')], '') if 'fig9' in figs else []
 v10 = sweep_md('fig10', 'Fig. 10: utility versus the number of UEs', 'K',
                [('U', 'Final mean sum utility (bit/J)'), ('E', 'Final mean sum energy per step (J)')],
-               'Every run has M = 16 AP antennas (zero-forcing needs M >= K).') if 'fig10' in figs else []
+               'Every run has M = 16 AP antennas (zero-forcing needs M >= K). Model-based is no learner: the model-based '
+               'short policy, which knows the interval\'s channels, with the AIRS fixed at its start position, a '
+               'per-interval genie reference for what any policy can reach at each K.') if 'fig10' in figs else []
 
 # ------------------------------------------------------------ overhead
 paper_oh = {'DDADSO': (1256, 1.42, 90), 'DDPG-DDADSO': (924, 1.31, 443), 'DICO-WO-AD': (768, 0.82, 450), 'DADCO': (818, 0.83, 480)}
@@ -377,11 +379,22 @@ if v10:
     lo, hi = min(v10), max(v10)
     e = sweep_gain('fig10', 'DDADSO', lo, hi, 'U')
     u0, uf = first_last('fig10', 'DDADSO', hi)
+    why = ('DDADSO ends at %s bit/J at K = %g against %s in its uniform-exploration episode 1: at large K the UEs\' '
+           'learned ratios drift one by one to 0 or 1, so training does not beat random ratios there'
+           % (g(uf, 3), hi, g(u0, 3)))
+    if 'Model-based' in figs['fig10'][0]:
+        em = sweep_gain('fig10', 'Model-based', lo, hi, 'U')
+        m_lo, m_hi = first_last('fig10', 'Model-based', lo)[1], first_last('fig10', 'Model-based', hi)[1]
+        s_lo = est(list(per_seed('fig10', 'Model-based', lo, 'S').values()))[0]
+        s_hi = est(list(per_seed('fig10', 'Model-based', hi, 'S').values()))[0]
+        why = ('mostly the physics: the model-based optimiser, which knows the channels and optimises every interval, '
+               'itself goes from %s to %s bit/J (%sx). With M = 16 antennas, zero-forcing %g UEs leaves M - K + 1 = %g '
+               'degrees of freedom instead of %g, and the mean SINR falls from %s to %s, so most deadlines are missed '
+               'whatever the ratios. ' % (g(m_lo, 3), g(m_hi, 3), g(em[0] + 1, 3), hi, 16 - hi + 1, 16 - lo + 1,
+                                          g(s_lo, 3), g(s_hi, 3)) + why +
+               ' (%s%% of the model-based value)' % g(100 * uf / m_hi, 2))
     rows.append(('Utility of DDADSO at K = %g over K = %g (Fig. 10)' % (hi, lo), '2.45x', fe((e[0] + 1, e[1], e[2]), 3) + ' (ratio)',
-                 verdict(e, 1.45), 'DDADSO ends at %s bit/J at K = %g against %s in its uniform-exploration episode 1: at large K '
-                 'the UEs\' learned ratios drift one by one to 0 or 1, so training does not beat random ratios there (an open '
-                 'learning problem; the reward-scale collapse to 0 at K >= 9 is fixed, README "Learning over DDS")'
-                 % (g(uf, 3), hi, g(u0, 3))))
+                 verdict(e, 1.45), why))
 if v9:
     lo, hi = min(v9), max(v9)
     drops = {s: sweep_gain('fig9', s, lo, hi, 'U') for s in figs['fig9'][1]}

@@ -4,8 +4,11 @@
 #
 #   build/experiments/sweep/airs_sweep run experiments/plans/fig10.yaml --profile quick --out runs/experiments_quick/fig10
 #
-# Schemes as in fig7.yaml (without the Oracle). Each run's final value is its
-# mean over the last 10 episodes.
+# Schemes as in fig7.yaml, and in place of the Oracle a Model-based reference
+# (the model-based short policy with the AIRS at its start position): a grid
+# search per K would cost more than the learned runs, and the AIRS position
+# barely matters here (Fig. 6). Each run's final value is its mean over the
+# last 10 episodes.
 base: ../../launch/local.yaml
 # airs_sweep carries a scheme's overrides into the runs after it, so each
 # scheme below spells out every key that any scheme changes.
@@ -60,6 +63,16 @@ schemes:                          # every scheme sets every key any scheme chang
       short_agent_node.phases: random
       scenario.clock.short_per_long: 1
       scenario.clock.long_per_episode: 100
+      scenario.airs.initial_position_m: [0, 190, 100]
+  - name: Model-based             # no learner: what a policy that knows the channels reaches at each K
+    overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: fixed
+      short_agent_node.policy: model_based
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
       scenario.airs.initial_position_m: [0, 190, 100]
 
 profiles:
