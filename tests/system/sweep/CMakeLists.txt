@@ -19,3 +19,15 @@ add_test(NAME system.sweep.mini
                  --workdir ${CMAKE_CURRENT_BINARY_DIR}/mini --domain 171)
 set_tests_properties(system.sweep.mini PROPERTIES LABELS system TIMEOUT 240
                      ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+
+# Every shipped plan (experiments/plans) expands for both profiles and every
+# derived launch file passes the launcher's strict parser (a dry run: nothing
+# runs, nothing is written).
+foreach(_plan fig7 fig8 fig9 fig10)
+  foreach(_profile quick paper)
+    add_test(NAME system.sweep.plan_${_plan}_${_profile}
+             COMMAND $<TARGET_FILE:airs_sweep> run ${PROJECT_SOURCE_DIR}/experiments/plans/${_plan}.yaml
+                     --profile ${_profile} --out ${CMAKE_CURRENT_BINARY_DIR}/plans/${_plan}_${_profile} --dry-run)
+    set_tests_properties(system.sweep.plan_${_plan}_${_profile} PROPERTIES LABELS system TIMEOUT 60)
+  endforeach()
+endforeach()
