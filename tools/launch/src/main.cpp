@@ -402,9 +402,8 @@ class Launcher {
       }
       const int matched = control_->matched();
       if (waiting.empty() && matched >= static_cast<int>(children_.size())) break;
-      const auto unheard = [&](const Child& c) { return table_.get(c.name, c.actor).state.empty(); };
       if (started_ && seconds_since(since) > config_.restart_heartbeat_timeout_s && restarts_ < config_.max_restarts &&
-          std::any_of(children_.begin(), children_.end(), unheard)) {
+          std::any_of(children_.begin(), children_.end(), [&](const Child& c) { return unheard(c); })) {
         // After a restart: a node never heard from is started once more (one
         // that reports "starting" waits for another and is left alone).
         for (Child& c : children_) {
@@ -468,10 +467,8 @@ class Launcher {
       }
       if (restarted) continue;
       for (Child& c : children_) {
-        if (!c.running || !c.awaiting_heartbeat) continue;
-        if (!table_.get(c.name, c.actor).state.empty()) {
-          c.awaiting_heartbeat = false;
-        } else if (seconds_since(c.started_at) > config_.restart_heartbeat_timeout_s) {
+        const bool restarted_silent = c.running && !c.earlier_exits.empty() && !c.signalled_kill && unheard(c);
+        if (restarted_silent && seconds_since(c.started_at) > config_.restart_heartbeat_timeout_s) {
           log_->warn("{}", kill_silent(c));  // reaped as a death on the next pass
         }
       }
@@ -526,7 +523,7 @@ class Launcher {
   int restart(Child& dead) {
     console_.clear();
     ++restarts_;
-    const std::string how = dead.killed_because.empty() ? dead.status.describe() : dead.killed_because;
+    const std::string how = dead.ended_how();
     if (dead.name != "env_node" && dead.name != "learner") {
       log_->warn("{} died ({}); restart {} of {}: starting it again", dead.label(), how, restarts_, config_.max_restarts);
       respawn(dead, how);
@@ -558,9 +555,8 @@ class Launcher {
     for (Child& c : children_) {
       const auto spec = std::find_if(config_.nodes.begin(), config_.nodes.end(), [&](const NodeSpec& n) { return n.name == c.name; });
       c.argv = argv_of(*spec, c.actor);
-      respawn(c, &c == &dead             ? how
-                 : !c.killed_because.empty() ? c.killed_because
-                                             : c.status.describe() + " (stopped for the restart)");
+      respawn(c, &c == &dead || !c.killed_because.empty() ? c.ended_how()
+                                                           : c.status.describe() + " (stopped for the restart)");
     }
     return wait_ready(Clock::now());
   }
@@ -571,7 +567,6 @@ class Launcher {
     c.killed_because.clear();
     table_.forget(c.name, c.actor);
     spawn(c);
-    c.awaiting_heartbeat = true;
     c.started_at = Clock::now();
     log_->debug("restarted {} (pid {})", c.label(), c.pid);
   }
@@ -584,9 +579,11 @@ class Launcher {
     c.killed_because =
         "no heartbeat within " + fmt_s(config_.restart_heartbeat_timeout_s) + " of its restart (killed by the launcher)";
     signal_child(c, SIGKILL);
-    c.awaiting_heartbeat = false;
     return c.label() + ": " + c.killed_because;
   }
+
+  // Nothing heard on airs/heartbeat from this incarnation yet.
+  bool unheard(const Child& c) const { return table_.get(c.name, c.actor).state.empty(); }
 
   int interrupt() {
     console_.clear();
@@ -601,8 +598,7 @@ class Launcher {
   // One clear line, the tail of the node's log, then stop the others.
   int fail(const Child& c, const std::string& when) {
     console_.clear();
-    failure_ = c.label() + " failed: " + (c.killed_because.empty() ? c.status.describe() : c.killed_because) + "; see " +
-               c.log.string();
+    failure_ = c.label() + " failed: " + c.ended_how() + "; see " + c.log.string();
     std::fprintf(stderr, "airs_launch: %s\n", failure_.c_str());
     if (!when.empty()) std::fprintf(stderr, "  (%s)\n", when.c_str());
     const auto tail = tail_lines(c.log, kTailLines);

@@ -24,6 +24,8 @@ std::string ExitStatus::describe() const {
 
 std::string Child::label() const { return actor ? name + " (actor " + std::to_string(*actor) + ")" : name; }
 
+std::string Child::ended_how() const { return killed_because.empty() ? status.describe() : killed_because; }
+
 void spawn(Child& c) {
   if (c.argv.empty()) throw std::runtime_error(c.label() + ": empty command");
   // Everything the child needs is prepared before fork: after it, only

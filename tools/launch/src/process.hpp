@@ -39,14 +39,15 @@ struct Child {
   bool signalled_term = false;      // the launcher sent SIGTERM
   bool signalled_kill = false;      // the launcher sent SIGKILL
   std::vector<std::string> earlier_exits;  // how each earlier incarnation ended (restarts)
-  // A restarted incarnation that has not reported on airs/heartbeat yet, and
-  // when it was started; why the launcher killed it, if it did.
-  bool awaiting_heartbeat = false;
+  // When this incarnation was started; why the launcher killed it, if it did.
   std::chrono::steady_clock::time_point started_at;
   std::string killed_because;
 
   // "env_node (actor 0)" or "learner".
   std::string label() const;
+  // How the incarnation ended: the launcher's reason if it killed it, else
+  // the exit status.
+  std::string ended_how() const;
 };
 
 // Starts `c` (argv, log) and sets pid and running. Throws std::runtime_error
