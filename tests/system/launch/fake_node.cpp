@@ -12,6 +12,7 @@
 // env_node.episodes, I and J from scenario.clock of the config), then exits 0.
 // role peer: waits for RUN_STOP, then exits 0.
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -72,6 +73,9 @@ int main(int argc, char** argv) {
                static_cast<int>(::getpid()), role.c_str(), episodes, i_len, j_len);
 
   dds::NodeCounters counters;
+  if (!cli.run_dir.empty()) {  // the niceness it was started with (launcher.nodes[].nice)
+    std::ofstream(cli.run_dir + "/fake_" + name + "_" + std::to_string(cli.actor) + ".nice") << ::getpriority(PRIO_PROCESS, 0) << "\n";
+  }
   auto part = dds::make_participant(cli, "fake_" + name, dds::partition_of(cli.actor));
   dds::HeartbeatPublisher heartbeat(*part, name, cli.run_id, cli.actor, counters);
   dds::RunControlListener control(*part, cli.run_id, name);

@@ -116,10 +116,10 @@ env_node:
 {sections}""",
         )
 
-    def fake(self, name, role="peer", per_actor=True, extra=()):
+    def fake(self, name, role="peer", per_actor=True, extra=(), nice=None):
         args = ["--name", name, "--role", role, *extra]
         return (f"{{name: {name}, exe: {self.a.fake}, per_actor: {'true' if per_actor else 'false'}, "
-                f"args: [{', '.join(args)}]}}")
+                f"{'' if nice is None else f'nice: {nice}, '}args: [{', '.join(args)}]}}")
 
     def run(self, launch, *extra, timeout=60):
         cmd = [self.a.launcher, launch, *extra]
@@ -218,7 +218,7 @@ def case_node_fails(c):
 def case_fake_run(c):
     """A complete run on fake nodes: 2 actors, 1 episode of 4 x 5, a learner once."""
     launch = c.launch_file([c.fake("env_node", "env"), c.fake("short_agent_node"),
-                            c.fake("learner", per_actor=False)])
+                            c.fake("learner", per_actor=False, nice=7)])
     run = os.path.join(c.tmp, "run")
     p, _ = c.run(launch, "--run-dir", run, "--actors", "2")
     check(p.returncode == 0, "a complete run must exit 0")
@@ -243,6 +243,12 @@ def case_fake_run(c):
         with open(os.path.join(run, f"fake_env_node_{a}.steps")) as f:
             check(f.read().strip() == "20", "env_node.episodes from the launcher (1) must win over the file's 3")
     check(os.path.isfile(os.path.join(run, "logs", "airs_launch.log")), "launcher log")
+    # launcher.nodes[].nice: the learner runs 7 below the launcher, the others at its niceness.
+    own = os.getpriority(os.PRIO_PROCESS, 0)
+    for name, want in (("learner_0", min(own + 7, 19)), ("env_node_0", own), ("env_node_1", own), ("short_agent_node_1", own)):
+        with open(os.path.join(run, f"fake_{name}.nice")) as f:
+            got = int(f.read())
+        check(got == want, f"{name} started at niceness {got}, expected {want}")
     assert_no_leftovers(run)
 
 

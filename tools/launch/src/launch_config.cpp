@@ -75,6 +75,8 @@ NodeSpec parse_node(const YAML::Node& entry, const std::string& path, const fs::
   r.read("subcommand", n.subcommand);
   r.read("per_actor", n.per_actor);
   r.read("pass_actors", n.pass_actors);
+  r.read("nice", n.nice);
+  if (n.nice < 0 || n.nice > 19) r.fail("nice", "must be 0 to 19 (a node may only be given a lower priority)");
   const YAML::Node args = r.raw("args");
   if (args.IsDefined() && !args.IsNull()) {
     if (!args.IsSequence()) r.fail("args", "expected a list of arguments");
@@ -94,6 +96,7 @@ YAML::Node node_entry_yaml(const NodeSpec& n) {
   if (!n.subcommand.empty()) e["subcommand"] = n.subcommand;
   e["per_actor"] = n.per_actor;
   e["pass_actors"] = n.pass_actors;
+  if (n.nice != 0) e["nice"] = n.nice;
   YAML::Node args(YAML::NodeType::Sequence);
   for (const auto& a : n.args) args.push_back(a);
   e["args"] = args;

@@ -29,6 +29,7 @@ struct NodeSpec {
   bool per_actor = true;          // one process per actor, each with --actor a
   bool pass_actors = false;       // add --actors N (default: true for the learner)
   std::vector<std::string> args;  // extra arguments, appended after the standard ones
+  int nice = 0;                   // added to the launcher's niceness (as nice -n), 0 to 19
 };
 
 // Command-line overrides; unset keeps the launch file's value.

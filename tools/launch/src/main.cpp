@@ -309,6 +309,7 @@ class Launcher {
         c.name = n.name;
         if (n.per_actor) c.actor = a;
         c.argv = argv_of(n, c.actor);
+        c.nice = n.nice;
         c.log = run_dir_ / "logs" / (n.per_actor ? n.name + "_" + std::to_string(a) + ".out" : n.name + ".out");
         children_.push_back(std::move(c));
       }
@@ -762,6 +763,9 @@ LAUNCH FILE
         exe         executable (default <build>/<name>/<name>, where <build> holds tools/launch/airs_launch)
         subcommand  leading argument (default "serve" for env_node, none otherwise)
         pass_actors add --actors N (default true for the learner only)
+        nice        0 (default) to 19, added to the launcher's niceness as nice -n does. A learner that only stores
+                    transitions (no learned policy in lockstep) is off the step's critical path;
+                    at nice 10 it yields a shared core to the agents at once
   scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file); a scenario:
                              beside it is merged on top, key by key
   scenario:, physics:, env_node:, short_agent_node:, long_agent_node:, learner:, <node name>:

@@ -59,6 +59,15 @@ void spawn(Child& c) {
     ::dup2(null_fd, STDIN_FILENO);
     ::dup2(log_fd, STDOUT_FILENO);
     ::dup2(log_fd, STDERR_FILENO);
+    // `nice` is added to the launcher's own niceness, as nice(1) does. Threads
+    // inherit the niceness of the thread that creates them: set before exec,
+    // it holds for every thread of the node.
+    if (c.nice != 0 && ::setpriority(PRIO_PROCESS, 0, std::min(19, ::getpriority(PRIO_PROCESS, 0) + c.nice)) != 0) {
+      const int err = errno;
+      ssize_t ignored = ::write(pipe_fd[1], &err, sizeof err);
+      (void)ignored;
+      ::_exit(127);
+    }
     ::execv(argv[0], argv.data());
     const int err = errno;
     ssize_t ignored = ::write(pipe_fd[1], &err, sizeof err);

@@ -31,6 +31,7 @@ struct Child {
   std::optional<int> actor;         // set for per-actor nodes
   std::vector<std::string> argv;    // argv[0] is the executable
   std::filesystem::path log;        // stdout and stderr, appended
+  int nice = 0;                     // added to the launcher's niceness before exec
   pid_t pid = -1;
   bool running = false;
   ExitStatus status;
