@@ -6,12 +6,15 @@
 //
 //   dds_ping --profiles launch/dds_profiles.xml --samples 10000
 //   dds_ping --ues 2 --ap-antennas 4 --airs-elements 16   # a 0.6 kB state
+//   dds_ping --pipes     # the operating system's floor: the same bytes over two pipes, no DDS
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
@@ -28,6 +31,7 @@ namespace {
 
 struct Options {
   std::string role = "ping";
+  bool pipes = false;
   std::string profiles = "launch/dds_profiles.xml";
   std::string participant_profile = "airs_participant";
   int domain = 38;
@@ -151,12 +155,91 @@ int ping(const Options& o) {
   return 0;
 }
 
+// Reads exactly n bytes; false at end of file or on error.
+bool read_all(int fd, char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t r = read(fd, p, n);
+    if (r <= 0) {
+      if (r < 0 && errno == EINTR) continue;
+      return false;
+    }
+    p += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+bool write_all(int fd, const char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t r = write(fd, p, n);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+// What any two processes on this host pay for one exchange: a forked child
+// reads a state's worth of bytes from one pipe and answers an action's worth
+// on another, with no serialisation, no middleware and no policy; each
+// direction wakes a sleeping process once, as a DDS sample does.
+int pipe_floor(const Options& o) {
+  const std::size_t state_bytes = 4 * (2 * o.airs_elements * o.ap_antennas + 2 * o.airs_elements * o.ues) + 8 * (2 * o.ues) + 64;
+  const std::size_t action_bytes = 4 * (o.ues + o.airs_elements) + 64;
+  int down[2], up[2];
+  if (pipe(down) != 0 || pipe(up) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    close(down[1]);
+    close(up[0]);
+    std::vector<char> in(state_bytes), out(action_bytes, 0);
+    while (read_all(down[0], in.data(), in.size())) {
+      std::copy(in.begin(), in.begin() + 8, out.begin());  // the stamp goes back
+      if (!write_all(up[1], out.data(), out.size())) break;
+    }
+    _exit(0);
+  }
+  close(down[0]);
+  close(up[1]);
+  std::vector<char> state(state_bytes, 1), answer(action_bytes);
+  std::vector<double> us;
+  us.reserve(o.samples);
+  bool ok = true;
+  for (int i = 0; i < o.warmup + o.samples && ok; ++i) {
+    const std::uint64_t t0 = airs::dds::now_ns();
+    std::memcpy(state.data(), &t0, sizeof t0);
+    ok = write_all(down[1], state.data(), state.size()) && read_all(up[0], answer.data(), answer.size());
+    std::uint64_t back = 0;
+    std::memcpy(&back, answer.data(), sizeof back);
+    ok = ok && back == t0;
+    if (ok && i >= o.warmup) us.push_back(static_cast<double>(airs::dds::now_ns() - t0) / 1e3);
+  }
+  close(down[1]);
+  close(up[0]);
+  waitpid(pid, nullptr, 0);
+  if (!ok) {
+    std::fprintf(stderr, "dds_ping: the pipe exchange failed\n");
+    return 1;
+  }
+  std::sort(us.begin(), us.end());
+  auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
+  std::printf("dds_ping: pipes, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f\n",
+              static_cast<double>(state_bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99), us.back());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Options o;
   CLI::App app{"Round trip of a ShortState -> ShortAction exchange over DDS, with no simulator and no policy"};
   app.add_option("--role", o.role, "ping (measures; starts the pong itself) or pong")->check(CLI::IsMember({"ping", "pong"}));
+  app.add_flag("--pipes", o.pipes, "no DDS: the same bytes between two processes over two pipes (the OS floor)");
   app.add_option("--profiles", o.profiles, "Fast DDS XML profiles")->check(CLI::ExistingFile);
   app.add_option("--participant-profile", o.participant_profile, "participant profile in that file");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
@@ -167,6 +250,7 @@ int main(int argc, char** argv) {
   app.add_option("--airs-elements", o.airs_elements, "N_A")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
+    if (o.pipes) return pipe_floor(o);
     return o.role == "pong" ? pong(o) : ping(o);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dds_ping: %s\n", e.what());

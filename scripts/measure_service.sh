@@ -13,7 +13,9 @@ work=$(mktemp -d /tmp/airs_measure.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 export SKIP_DEFAULT_XML=1
 
-write_launch() {  # file, extra node args, extra scenario keys, extra env_node keys
+write_launch() {  # file, extra node args, extra scenario keys, extra env_node keys, learner entry, require_learner
+  local learner="    - {name: learner, per_actor: false, args: [$2]}"
+  [ $# -ge 5 ] && learner=$5
   cat > "$1" <<YAML
 scenario_from: $root/launch/paper.yaml
 ${3:-}
@@ -24,8 +26,8 @@ launcher:
     - {name: env_node, args: [$2]}
     - {name: short_agent_node, args: [$2]}
     - {name: long_agent_node, args: [$2]}
-    - {name: learner, per_actor: false, args: [$2]}
-env_node: {mode: lockstep, episodes: $episodes, require_learner: true${4:+, $4}}
+$learner
+env_node: {mode: lockstep, episodes: $episodes, require_learner: ${6:-true}${4:+, $4}}
 short_agent_node: {policy: model_based}
 long_agent_node: {policy: fixed}
 learner: {replay_capacity: 1000}
@@ -36,7 +38,9 @@ write_launch "$work/shm.yaml" ""
 write_launch "$work/udp.yaml" "--participant-profile, airs_participant_udp"
 write_launch "$work/small.yaml" "" "scenario: {sizes: {ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}"
 write_launch "$work/spin.yaml" "" "" "spin_us: 300"
-for t in shm spin udp small; do
+write_launch "$work/nice.yaml" "" "" "" "    - {name: learner, per_actor: false, nice: 10}"
+write_launch "$work/nolearner.yaml" "" "" "" "" false
+for t in shm spin udp small nice nolearner; do
   echo "measure_service: $t, $episodes episodes"
   ./build/tools/launch/airs_launch "$work/$t.yaml" --run-dir "$work/run_$t" --quiet
 done
@@ -46,6 +50,8 @@ for p in airs_participant airs_participant_udp; do
   ./build/bench/dds_ping --profiles launch/dds_profiles.xml --participant-profile "$p" --samples $((episodes * 100)) \
     --domain 37 | tee "$work/ping_$p.txt"
 done
+# Under DDS, the operating system's own: the same bytes between two processes over two pipes.
+./build/bench/dds_ping --pipes --samples $((episodes * 100)) | tee "$work/ping_pipes.txt"
 ./build/experiments/airs_inproc --config "$work/shm.yaml" --run-dir "$work/run_inproc" --episodes "$episodes" >/dev/null
 cmp -s "$work/run_shm/metrics/steps_actor0.csv" "$work/run_inproc/metrics/steps_actor0.csv" && same=yes || same=no
 
@@ -70,18 +76,27 @@ lines = ["## Speed of the DDS service", "",
          "| transport | steps/s | latency p50 (us) | p90 | p99 | max | of which in the agent, p50 |", "|---|---|---|---|---|---|---|"]
 for t, name in (("shm", "shared memory"), ("spin", "shared memory, env polls 300 us for the action (spin_us: 300)"),
                 ("udp", "UDP loopback"),
-                ("small", "shared memory, small state (K=2, M=4, N_A=16: 0.6 kB instead of 15 kB)")):
+                ("small", "shared memory, small state (K=2, M=4, N_A=16: 0.6 kB instead of 15 kB)"),
+                ("nice", "shared memory, learner at nice 10 (launcher.nodes[].nice)"),
+                ("nolearner", "shared memory, no learner (nothing stores the transitions)")):
     sps, lat = env(t)
     lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | {lat['agent_p50']:.1f} |")
 for p, name in (("airs_participant", "transport floor, shared memory (`dds_ping`: same state, action and QoS; no simulator, no policy, no learner)"),
-                ("airs_participant_udp", "transport floor, UDP loopback (`dds_ping`)")):
+                ("airs_participant_udp", "transport floor, UDP loopback (`dds_ping`)"),
+                ("pipes", "operating-system floor (`dds_ping --pipes`: the same bytes over two pipes between two processes, no DDS)")):
     t = open(f"{work}/ping_{p}.txt").read()
     q = dict(re.findall(r"(p50|p90|p99|max) ([0-9.]+)", t))
     lines.append(f"| {name} | - | {float(q['p50']):.1f} | {float(q['p90']):.1f} | {float(q['p99']):.1f} | {float(q['max']):.1f} | - |")
 sps, _ = env("shm")
+floor = float(dict(re.findall(r"(p50) ([0-9.]+)", open(f"{work}/ping_airs_participant.txt").read()))["p50"])
+step_us = 1e6 / inproc
+bound = 1e6 / (step_us + floor)
 lines += ["", f"In one process (`airs_inproc`, same loop, same policies, no DDS): {inproc:,.0f} steps/s; over DDS "
           f"(shared memory) {sps:,.0f} steps/s, a ratio of {sps / inproc:.2f}. The DDS run's metrics file is "
           f"{'byte-identical' if same == 'yes' else 'NOT identical'} to the in-process one.", "",
+          f"A lockstep step over DDS does the in-process step's work ({step_us:.1f} us) and waits for one state -> "
+          f"action round trip, which costs at least the transport floor ({floor:.1f} us p50): at most "
+          f"{bound:,.0f} steps/s, a ratio of at most {bound / inproc:.2f}, with nothing else on the cores.", "",
           "| node | peak RSS (MB) |", "|---|---|"]
 total = 0
 for name, actor, kb in rss("shm"):
