@@ -283,19 +283,31 @@ for fig in ['fig7', 'fig8', 'fig9', 'fig10']:
                 run_s += r * eps * seeds
     est_rows.append((fig, len(plan['schemes']) * len(values) * seeds, eps, run_s / 2))
     est_total += run_s / 2
-L += ['', '### Run time', '',
-      'Measured wall time of this profile (`runs/experiments_%s/timing.txt`, two runs at a time on the 2-core machine): '
+plan_s = {f: sum(r['wall'] for sc in figs[f][0].values() for v in sc.values() for r in v.values()) / 2
+          for f in ['fig7', 'fig8', 'fig9', 'fig10'] if f in figs}
+of = os.path.join(runs, 'oracle_wall_s.txt')
+oracle_s = float(open(of).read().split()[0]) if os.path.exists(of) else None
+L += ['', '### Run time', '']
+if profile == 'paper':
+    total_s = sum(plan_s.values()) + (oracle_s or 0.0)
+    L += ['Measured time of this profile, however many calls it took (an interrupted call reruns only its unfinished runs, '
+          'whose lost time is not counted): the Oracle search %s, then per plan the sum of its runs\' `run.yaml` wall_s, '
+          'halved for two runs at a time: %s; in all **%.2f h** on this 2-core machine.'
+          % ('%d s' % oracle_s if oracle_s is not None else '(time not recorded)',
+             ', '.join('%s %d s (%.2f h)' % (f, v, v / 3600) for f, v in plan_s.items()), total_s / 3600), '']
+L += ['Measured wall time of this profile (`runs/experiments_%s/timing.txt`, two runs at a time on the 2-core machine): '
       % profile + ', '.join('%s %d s' % (k, v) for k, v in timing.items()) + ' (the last call only: runs finished by an '
       'earlier call are skipped and take no time). Sum over each plan\'s runs of their `run.yaml` wall_s, halved for two '
-      'at a time: ' + ', '.join('%s %d s' % (f, sum(r['wall'] for sc in figs[f][0].values() for v in sc.values() for r in v.values()) / 2)
-                                for f in ['fig7', 'fig8', 'fig9', 'fig10'] if f in figs) + '.', '',
+      'at a time: ' + ', '.join('%s %d s' % (f, v) for f, v in plan_s.items()) + '.', '']
+if profile != 'paper':
+    L += [
       'Estimated time of the paper profile (`bash scripts/run_experiments.sh paper`, not run): each scheme\'s measured '
       'wall seconds per episode in this profile (interpolated linearly between measured sweep points), times the paper '
       'profile\'s episodes and seeds, summed over runs and halved for two runs at a time:', '',
       '| plan | runs | episodes per run | estimated wall time |', '|---|---|---|---|']
-for fig, n, eps, sec in est_rows:
-    L.append('| %s | %d | %d | %.1f h |' % (fig, n, eps, sec / 3600))
-L.append('| all | | | %.1f h (%.1f days) |' % (est_total / 3600, est_total / 86400))
+    for fig, n, eps, sec in est_rows:
+        L.append('| %s | %d | %d | %.1f h |' % (fig, n, eps, sec / 3600))
+    L.append('| all | | | %.1f h (%.1f days) |' % (est_total / 3600, est_total / 86400))
 open(os.path.join(res, 'overhead.md'), 'w').write('\n'.join(L) + '\n')
 
 # ------------------------------------------------------------ claims
@@ -445,6 +457,7 @@ else
     --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
   mv "$runs/oracle_positions.part.csv" "$runs/oracle_positions.csv"
   mv "$runs/oracle.part.yaml" "$runs/oracle.yaml"
+  echo "$(( $(date +%s) - t0 ))" > "$runs/oracle_wall_s.txt"  # kept for the report of a later, resumed call
 fi
 echo "oracle $(( $(date +%s) - t0 ))" >> "$timing"
 pos=$(python3 -c "import sys, yaml; p = yaml.safe_load(open(sys.argv[1]))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))" "$runs/oracle.yaml")
