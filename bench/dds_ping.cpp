@@ -34,6 +34,7 @@ struct Options {
   bool pipes = false;
   std::string profiles = "launch/dds_profiles.xml";
   std::string participant_profile = "airs_participant";
+  std::string reader_profile = airs::dds::kStepReaderProfile;  // of both readers; writers are airs_reliable
   int domain = 38;
   int samples = 10000;
   int warmup = 200;
@@ -60,7 +61,7 @@ int pong(const Options& o) {
   airs::msg::ShortAction a;
   a.offload_ratio().assign(o.ues, 0.5);
   a.airs_phase().assign(o.airs_elements, 0.0);
-  StateReader r(part, airs::dds::Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
+  StateReader r(part, airs::dds::Channel::kData, airs::dds::kShortStateTopic, o.reader_profile,
                 [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
                   a.header(s.header());
                   a.state_seq(s.header().seq());
@@ -81,8 +82,8 @@ class Pong {
       prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlives the ping
       const std::string d = std::to_string(o.domain), k = std::to_string(o.ues), n = std::to_string(o.airs_elements);
       execl("/proc/self/exe", "dds_ping", "--role", "pong", "--profiles", o.profiles.c_str(), "--participant-profile",
-            o.participant_profile.c_str(), "--domain", d.c_str(), "--ues", k.c_str(), "--airs-elements", n.c_str(),
-            static_cast<char*>(nullptr));
+            o.participant_profile.c_str(), "--reader-profile", o.reader_profile.c_str(), "--domain", d.c_str(), "--ues",
+            k.c_str(), "--airs-elements", n.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
   }
@@ -102,7 +103,7 @@ int ping(const Options& o) {
   airs::dds::Participant part(participant_options(o, "dds_ping_ping"));
   StateWriter w(part, airs::dds::Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile);
   airs::dds::BlockingQueue<std::uint64_t> answers;
-  ActionReader r(part, airs::dds::Channel::kData, airs::dds::kShortActionTopic, airs::dds::kReliableProfile,
+  ActionReader r(part, airs::dds::Channel::kData, airs::dds::kShortActionTopic, o.reader_profile,
                  [&](airs::msg::ShortAction& a, const eprosima::fastdds::dds::SampleInfo&) {
                    const std::uint64_t t = airs::dds::now_ns();
                    answers.push(t - a.header().stamp_ns());
@@ -149,8 +150,8 @@ int ping(const Options& o) {
   std::sort(us.begin(), us.end());
   auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
   const std::size_t bytes = 4 * (s.h_as().size() + s.h_ua().size()) + 8 * (2 * o.ues);
-  std::printf("dds_ping: %s, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f\n",
-              o.participant_profile.c_str(), static_cast<double>(bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99),
+  std::printf("dds_ping: %s, %s readers, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f\n",
+              o.participant_profile.c_str(), o.reader_profile.c_str(), static_cast<double>(bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99),
               us.back());
   return 0;
 }
@@ -242,6 +243,8 @@ int main(int argc, char** argv) {
   app.add_flag("--pipes", o.pipes, "no DDS: the same bytes between two processes over two pipes (the OS floor)");
   app.add_option("--profiles", o.profiles, "Fast DDS XML profiles")->check(CLI::ExistingFile);
   app.add_option("--participant-profile", o.participant_profile, "participant profile in that file");
+  app.add_option("--reader-profile", o.reader_profile,
+                 "data_reader profile of both readers (airs_step, as the service's; airs_reliable for reliable readers)");
   app.add_option("--domain", o.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--samples", o.samples, "measured round trips")->check(CLI::PositiveNumber);
   app.add_option("--warmup", o.warmup, "round trips before measuring")->check(CLI::NonNegativeNumber);

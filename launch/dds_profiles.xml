@@ -9,10 +9,13 @@
 
   Endpoints (see docs/topics.md for who uses which):
     airs_reliable   states, actions, outcomes, run control. RELIABLE, VOLATILE,
-                    KEEP_ALL: a lost or overwritten state or action would change
-                    a lockstep run, so nothing is dropped; resource limits cap
+                    KEEP_ALL: a lost or overwritten sample would change a
+                    lockstep run or its record, so nothing is dropped; resource limits cap
                     memory if a reader stalls (the writer then blocks up to
                     max_blocking_time).
+    airs_step       readers of states (agents) and actions (env_node) only:
+                    BEST_EFFORT, KEEP_ALL, against the RELIABLE writers; the
+                    nodes repair a lost state or action (written again).
     airs_weights    policy weights. RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a
                     late or restarted agent gets the newest weights at once and
                     older versions are never wanted.
@@ -31,6 +34,12 @@
       <transport_descriptor>
         <transport_id>airs_udp_loopback</transport_id>
         <type>UDPv4</type>
+        <!-- 4 MiB socket buffers (the kernel caps them at net.core.rmem_max and
+             wmem_max): a receiver that is slow to run, such as a learner that
+             lowers its priority, must not overflow the 208 KiB default with
+             15 kB samples, or every loss is a reliable repair. -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
@@ -104,6 +113,31 @@
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- Readers on a step's critical path: the agents' state readers and the
+         env's action readers. BEST_EFFORT against the RELIABLE writers above:
+         a reliable reader makes the state -> action round trip on this host
+         much slower (bench/dds_ping, docs/topics.md), and every other reader of the same writers
+         (learner, recorder, monitor) still gets every sample reliably. A state
+         or action lost on the way is repaired by the nodes: env_node writes an
+         unanswered state again after env_node.resend_ms (then twice as long
+         each time, up to 1 s) and an agent answers a state it has answered
+         already with the same action. -->
+    <data_reader profile_name="airs_step">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4096</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>

@@ -26,6 +26,10 @@
       <transport_descriptor>
         <transport_id>airs_udp_hosts</transport_id>
         <type>UDPv4</type>
+        <!-- 4 MiB socket buffers (capped by net.core.rmem_max / wmem_max): a
+             slow receiver must not overflow the default with 15 kB samples. -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
         <maxInitialPeersRange>16</maxInitialPeersRange>
         <interfaceWhiteList>
           <address>192.0.2.1</address>
@@ -91,6 +95,31 @@
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <!-- Readers on a step's critical path: the agents' state readers and the
+         env's action readers. BEST_EFFORT against the RELIABLE writers above:
+         a reliable reader makes the state -> action round trip on this host
+         much slower (bench/dds_ping, docs/topics.md), and every other reader of the same writers
+         (learner, recorder, monitor) still gets every sample reliably. A state
+         or action lost on the way is repaired by the nodes: env_node writes an
+         unanswered state again after env_node.resend_ms (then twice as long
+         each time, up to 1 s) and an agent answers a state it has answered
+         already with the same action. -->
+    <data_reader profile_name="airs_step">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4096</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>

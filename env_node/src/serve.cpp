@@ -29,6 +29,9 @@ struct EnvNodeConfig {
   double start_timeout_s = 60.0;
   bool require_learner = true;
   double spin_us = 0.0;  // polls for an action this long before sleeping on it
+  // A state unanswered this long is written again, then after twice as long,
+  // up to once a second: the agents read states best-effort (docs/topics.md).
+  double resend_ms = 20.0;
 };
 
 EnvNodeConfig parse_env_node(const std::string& file) {
@@ -39,6 +42,7 @@ EnvNodeConfig parse_env_node(const std::string& file) {
   r.read("episodes", c.episodes);
   r.read("action_timeout_s", c.action_timeout_s);
   r.read("start_timeout_s", c.start_timeout_s);
+  r.read("resend_ms", c.resend_ms);
   r.read("require_learner", c.require_learner);
   r.read("spin_us", c.spin_us);
   r.finish();
@@ -47,6 +51,7 @@ EnvNodeConfig parse_env_node(const std::string& file) {
   if (!(c.start_timeout_s > 0.0)) r.fail("start_timeout_s", "must be > 0");
   if (!(c.action_timeout_s > 0.0)) r.fail("action_timeout_s", "must be > 0");
   if (!(c.spin_us >= 0.0 && c.spin_us <= 1e6)) r.fail("spin_us", "must be in [0, 1e6]");
+  if (!(c.resend_ms > 0.0 && c.resend_ms <= 1000.0)) r.fail("resend_ms", "must be in (0, 1000]");
   return c;
 }
 
@@ -128,7 +133,7 @@ int run_serve(const ServeOptions& o) {
   dds::BlockingQueue<Received<msg::ShortAction>> short_actions;
   dds::BlockingQueue<Received<msg::LongAction>> long_actions;
   dds::Reader<msg::ShortAction, msg::ShortActionPubSubType> r_short(
-      *part, Channel::kData, dds::kShortActionTopic, dds::kReliableProfile,
+      *part, Channel::kData, dds::kShortActionTopic, dds::kStepReaderProfile,
       [&](msg::ShortAction& a, const eprosima::fastdds::dds::SampleInfo&) {
         if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;  // another actor's
         const std::uint64_t at = dds::now_ns();
@@ -136,7 +141,7 @@ int run_serve(const ServeOptions& o) {
         short_actions.push({a, at});
       });
   dds::Reader<msg::LongAction, msg::LongActionPubSubType> r_long(
-      *part, Channel::kData, dds::kLongActionTopic, dds::kReliableProfile,
+      *part, Channel::kData, dds::kLongActionTopic, dds::kStepReaderProfile,
       [&](msg::LongAction& a, const eprosima::fastdds::dds::SampleInfo&) {
         if (a.header().actor_id() != cli.actor && a.header().run_id() == cli.run_id) return;
         const std::uint64_t at = dds::now_ns();
@@ -194,29 +199,46 @@ int run_serve(const ServeOptions& o) {
   double env_ns = 0.0;              // simulating and building/writing the samples, outside the waits
   decision_ns.reserve(static_cast<std::size_t>(cfg.episodes) * sc.config().long_per_episode * sc.config().short_per_long);
 
-  // Pops actions until one answers `seq`; older ones are stale. For the first
-  // spin_us it polls rather than sleeps: a sleeping thread costs a wake-up.
-  // A reader that matches `writer` while the answer is pending (a restarted
-  // agent) gets `state` again; agents drop a state they answered already.
+  // Pops actions until one answers `seq`. A second answer to the state
+  // before (seq - 1: the agent answered a state written twice) is a repeat;
+  // any other is stale. For the first spin_us it polls rather than sleeps: a
+  // sleeping thread costs a wake-up. Agents read states best-effort, so a
+  // state (or its answer) can be lost: `state` is written again after
+  // resend_ms without an answer, then after twice as long each time, up to a
+  // second, and at once when a new reader matches `writer` (a restarted
+  // agent). An agent answers a state it has answered already with the same
+  // action, and ignores one it is still deciding.
   const auto spin = std::chrono::nanoseconds(static_cast<long>(cfg.spin_us * 1000.0));
-  auto await = [&](auto& queue, std::uint64_t seq, const char* topic, auto& writer,
-                   auto& state) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
+  const auto first_resend = std::chrono::nanoseconds(static_cast<long>(cfg.resend_ms * 1e6));
+  std::uint64_t short_resent = 0, long_resent = 0, repeats = 0;
+  auto await = [&](auto& queue, std::uint64_t seq, const char* topic, auto& writer, auto& state,
+                   std::uint64_t& resent) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
     int readers = writer.matched();
     const auto start = std::chrono::steady_clock::now();
     const auto deadline = start + wait_ms;
+    auto resend_every = first_resend;
+    auto resend_at = start + resend_every;
     while (!dds::shutdown_requested() && !control.stopped()) {
       const auto now = std::chrono::steady_clock::now();
       const auto left = deadline - now;
       if (left <= std::chrono::nanoseconds(0)) break;
       const bool spinning = now - start < spin;
       auto a = spinning ? queue.try_pop()
-                        : queue.pop(std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(100)));
+                        : queue.pop(std::max<std::chrono::nanoseconds>(
+                              std::chrono::nanoseconds(0),
+                              std::min<std::chrono::nanoseconds>({left, resend_at - now, std::chrono::milliseconds(100)})));
       if (!a) {
         if (spinning) continue;
         const int matched = writer.matched();
-        if (matched > readers) {
-          log->info("{}: a new reader matched; state {} sent again", topic, seq);
+        const auto t = std::chrono::steady_clock::now();
+        if (matched > readers || t >= resend_at) {
+          if (matched > readers) log->info("{}: a new reader matched; state {} sent again", topic, seq);
+          log->debug("{}: state {} unanswered after {:.1f} ms; sent again", topic, seq,
+                     std::chrono::duration<double, std::milli>(t - start).count());
           writer.write(state);
+          ++resent;
+          resend_every = std::min<std::chrono::nanoseconds>(2 * resend_every, std::chrono::seconds(1));
+          resend_at = t + resend_every;
         }
         readers = matched;
         continue;
@@ -224,6 +246,10 @@ int run_serve(const ServeOptions& o) {
       if (a->msg.state_seq() == seq) {
         log->debug("{}: accepted the answer to state {} (sender seq {})", topic, seq, a->msg.header().seq());
         return a;
+      }
+      if (a->msg.state_seq() + 1 == seq) {
+        ++repeats;
+        continue;
       }
       rejects.count(dds::Reject::kStale, topic, "answers state " + std::to_string(a->msg.state_seq()) + ", pending " + std::to_string(seq), log.get());
       counters.rejected.store(rejects.total());
@@ -267,7 +293,7 @@ int run_serve(const ServeOptions& o) {
       ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1) : 0);
       w_long.write(ls);
       counters.published.fetch_add(1);
-      auto la_in = await(long_actions, seq_long, dds::kLongActionTopic, w_long, ls);
+      auto la_in = await(long_actions, seq_long, dds::kLongActionTopic, w_long, ls, long_resent);
       if (!la_in) {
         if (dds::shutdown_requested() || control.stopped()) return 0;
         log->error("no long action for state {} within {} s", seq_long, cfg.action_timeout_s);
@@ -317,7 +343,7 @@ int run_serve(const ServeOptions& o) {
           pre_ready = true;
         }
         env_ns += static_cast<double>(dds::now_ns() - t_pre);
-        auto sa_in = await(short_actions, seq_short, dds::kShortActionTopic, w_short, s_msg);
+        auto sa_in = await(short_actions, seq_short, dds::kShortActionTopic, w_short, s_msg, short_resent);
         if (sa_in) {
           decision_ns.push_back(static_cast<double>(sa_in->at_ns - t_pub));
           agent_ns.push_back(static_cast<double>(sa_in->msg.decide_ns()));
@@ -404,8 +430,9 @@ int run_serve(const ServeOptions& o) {
   };
   auto pct = [&](double q) { return pct_of(decision_ns, q); };
   log->info("actor {}: done, {} steps in {:.2f} s ({:.0f} steps/s), decision latency p50 {:.1f} us p99 {:.1f} us, {} "
-            "samples rejected, peak RSS {} kB",
-            cli.actor, steps, wall, steps / wall, pct(0.5), pct(0.99), rejects.total(), dds::peak_rss_kb());
+            "samples rejected, {} states sent again, peak RSS {} kB",
+            cli.actor, steps, wall, steps / wall, pct(0.5), pct(0.99), rejects.total(), short_resent + long_resent,
+            dds::peak_rss_kb());
   if (!cli.run_dir.empty()) {
     const auto num = [](double v) { return fmt::format("{}", v); };
     dds::write_summary((fs::path(cli.run_dir) / ("env_node_" + std::to_string(cli.actor) + "_summary.yaml")).string(),
@@ -417,6 +444,9 @@ int run_serve(const ServeOptions& o) {
                                                     num(pct(0.99)) + ", max: " + num(pct(1.0)) + "}"},
                         {"agent_decide_us", "{p50: " + num(pct_of(agent_ns, 0.5)) + ", p99: " + num(pct_of(agent_ns, 0.99)) + "}"},
                         {"env_compute_us_mean", num(steps > 0 ? env_ns / 1000.0 / static_cast<double>(steps) : 0.0)},
+                        {"short_states_resent", std::to_string(short_resent)},
+                        {"long_states_resent", std::to_string(long_resent)},
+                        {"repeated_answers", std::to_string(repeats)},
                         {"received", std::to_string(counters.received.load())}},
                        rejects);
   }

@@ -79,12 +79,24 @@ int run(const airs::dds::NodeCli& cli) {
     if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
   };
 
+  // A state read again (written again by env_node) gets its first answer,
+  // or none while it still waits for weights.
+  std::uint64_t repeats = 0, answers_resent = 0;
   airs::dds::Reader<airs::msg::LongState, airs::msg::LongStatePubSubType> r_state(
-      *part, Channel::kData, airs::dds::kLongStateTopic, airs::dds::kReliableProfile,
+      *part, Channel::kData, airs::dds::kLongStateTopic, airs::dds::kStepReaderProfile,
       [&](airs::msg::LongState& s, const eprosima::fastdds::dds::SampleInfo&) {
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
-        if (!airs::dds::admit(s, expect, &fresh, rejects, counters, airs::dds::kLongStateTopic, log.get())) return;
+        const bool repeat = s.header().seq() != 0 && s.header().seq() == fresh.last(s.header().actor_id());
+        if (!airs::dds::admit(s, expect, repeat ? nullptr : &fresh, rejects, counters, airs::dds::kLongStateTopic, log.get())) return;
         std::lock_guard<std::mutex> lock(mu);
+        if (repeat) {
+          ++repeats;
+          if (a.state_seq() == s.header().seq()) {
+            w_action.write(a);
+            ++answers_resent;
+          }
+          return;
+        }
         if (learned != nullptr && (!learned->has_weights() || s.min_policy_version() > learned->version())) {
           pending = s;
           counters.lag.store(s.min_policy_version() - learned->version());
@@ -127,7 +139,9 @@ int run(const airs::dds::NodeCli& cli) {
     airs::dds::write_summary(cli.run_dir + "/long_agent_" + std::to_string(cli.actor) + "_summary.yaml",
                              {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()}, {"published", std::to_string(seq)},
                               {"weights_loaded", std::to_string(weights_loaded)}, {"policy_version", std::to_string(policy->version())},
-                              {"received", std::to_string(counters.received.load())}},
+                              {"received", std::to_string(counters.received.load())},
+                              {"repeated_states", std::to_string(repeats)},
+                              {"answers_resent", std::to_string(answers_resent)}},
                              rejects);
   }
   log->info("actor {}: {} placements, {} samples rejected, peak RSS {} kB", cli.actor, seq, rejects.total(),

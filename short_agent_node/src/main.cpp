@@ -113,13 +113,26 @@ int run(const airs::dds::NodeCli& cli) {
   };
   auto loaded_version = [&] { return learned != nullptr ? learned->version() : 0; };
 
+  // A state read again (env_node writes a state again when its answer is
+  // late or lost) gets the answer it got the first time, or none while it
+  // still waits for weights.
+  std::uint64_t repeats = 0, answers_resent = 0;
   airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType> r_state(
-      *part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kReliableProfile,
+      *part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kStepReaderProfile,
       [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
         const std::uint64_t t_in = airs::dds::now_ns();
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
-        if (!airs::dds::admit(s, expect, &fresh, rejects, counters, airs::dds::kShortStateTopic, log.get())) return;
+        const bool repeat = s.header().seq() != 0 && s.header().seq() == fresh.last(s.header().actor_id());
+        if (!airs::dds::admit(s, expect, repeat ? nullptr : &fresh, rejects, counters, airs::dds::kShortStateTopic, log.get())) return;
         std::lock_guard<std::mutex> lock(mu);
+        if (repeat) {
+          ++repeats;
+          if (a.state_seq() == s.header().seq()) {
+            w_action.write(a);
+            ++answers_resent;
+          }
+          return;
+        }
         if (learned != nullptr && s.min_policy_version() > loaded_version()) {
           pending = s;  // a newer state supersedes an older one still waiting
           pending_in_ns = t_in;
@@ -166,6 +179,8 @@ int run(const airs::dds::NodeCli& cli) {
                              {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()},
                               {"published", std::to_string(steps)},
                               {"received", std::to_string(counters.received.load())},
+                              {"repeated_states", std::to_string(repeats)},
+                              {"answers_resent", std::to_string(answers_resent)},
                               {"weights_loaded", std::to_string(weights_loaded)},
                               {"policy_version", std::to_string(loaded_version())},
                               {"policy_selection_us", "{p50: " + num(percentile_us(select_ns, 0.5)) + ", p99: " +

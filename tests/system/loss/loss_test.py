@@ -10,7 +10,10 @@ memory. The lossy run preloads udp_loss_shim into the launcher and every node
 is dropped with probability P/100. The test checks that
   - the step and episode metrics of the two runs are byte-identical (60 steps),
   - every process of the lossy run went through the shim, with no transport
-    other than UDP, and about P% of its datagrams were dropped.
+    other than UDP, and about P% of its datagrams were dropped,
+  - the nodes repaired the losses that DDS does not (the agents and the env
+    read states and actions best-effort): the env wrote states again and the
+    agents answered a state they had answered already.
 """
 import argparse
 import filecmp
@@ -111,11 +114,21 @@ def main():
         fb = os.path.join(lossy, "metrics", f"{kind}_actor0.csv")
         if not filecmp.cmp(fa, fb, shallow=False):
             fail(f"{args.percent}% UDP loss changed the results: {fa} vs {fb}")
+    def counts(run, name, keys):
+        text = open(os.path.join(run, name)).read()
+        return sum(int(re.search(rf"^{k}: (\d+)", text, re.M).group(1)) for k in keys)
+    resent = counts(lossy, "env_node_0_summary.yaml", ("short_states_resent", "long_states_resent"))
+    answered = (counts(lossy, "short_agent_0_summary.yaml", ("answers_resent",)) +
+                counts(lossy, "long_agent_0_summary.yaml", ("answers_resent",)))
+    if resent == 0 or answered == 0:
+        fail(f"at {args.percent}% loss the env wrote {resent} states again and the agents answered {answered} "
+             "repeated states: lost states and actions were not repaired by the nodes")
     n = sum(1 for _ in open(os.path.join(lossy, "metrics", "steps_actor0.csv"))) - 1
     if n != 3 * 4 * 5:
         fail(f"expected 60 step rows, got {n}")
     print(f"loss_test: OK UDP only, {dropped} of {sent} datagrams dropped ({100.0 * dropped / sent:.1f}%) over "
-          f"{len(procs)} processes; {n} steps and the episode metrics byte-identical to the loss-free run")
+          f"{len(procs)} processes; {resent} states written again, {answered} answers sent again; {n} steps and the "
+          "episode metrics byte-identical to the loss-free run")
 
 
 if __name__ == "__main__":

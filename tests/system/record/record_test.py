@@ -13,7 +13,8 @@ CASE is one of
                    the env's metrics file, and metadata.yaml agrees with the database
   sigkill          the recorder is killed with SIGKILL mid-run: the file opens, passes
                    SQLite's integrity check, holds at least the rows committed before the kill
-                   as a gap-free prefix of every topic, and --reindex writes its metadata.yaml
+                   as a gap-free prefix of every topic (a state written again, or an answer sent
+                   again, counted once), and --reindex writes its metadata.yaml
   replay_learner   the step and long outcomes of a recorded run replayed --fast into a fresh
                    learner give a replay buffer (ledgers and per-actor replay in
                    checkpoints/learner.ckpt) equal to the original learner's
@@ -238,12 +239,18 @@ def case_lockstep_counts(args):
     headers = headers_by_topic(db)
     want = {"airs/short_state": steps, "airs/short_action": steps, "airs/step_outcome": steps,
             "airs/long_state": i, "airs/long_action": i, "airs/long_outcome": i}
+    # A state whose answer is late is written again, and an agent answers a
+    # state it has answered again: the recording holds every copy.
+    again = {"airs/short_state": yaml_int(os.path.join(rd, "env_node_0_summary.yaml"), "short_states_resent"),
+             "airs/long_state": yaml_int(os.path.join(rd, "env_node_0_summary.yaml"), "long_states_resent"),
+             "airs/short_action": yaml_int(os.path.join(rd, "short_agent_0_summary.yaml"), "answers_resent"),
+             "airs/long_action": yaml_int(os.path.join(rd, "long_agent_0_summary.yaml"), "answers_resent")}
     for name, n in want.items():
         got = headers.get(name, [])
-        if len(got) != n:
-            fail(f"{name}: {len(got)} messages recorded, the env published {n}")
+        if len(got) != n + again.get(name, 0):
+            fail(f"{name}: {len(got)} messages recorded, the env published {n} (and {again.get(name, 0)} copies)")
         seqs = [h["seq"] for h in got]
-        if seqs != list(range(1, n + 1)):
+        if list(dict.fromkeys(seqs)) != list(range(1, n + 1)):
             fail(f"{name}: seqs in receive order {seqs[:10]}..., expected 1..{n}")
         for h in got:
             if h["contract_version"] != version or h["run_id"] != rid or h["actor_id"] != 0:
@@ -350,9 +357,11 @@ def case_sigkill(args):
     version = contract_version(args.source)
     headers = headers_by_topic(db)
     for name in DATA_TOPICS:
-        seqs = [h["seq"] for h in headers.get(name, [])]
+        # A state whose answer was late is written again (and its answer
+        # repeated): copies are recorded too, and collapse to one seq.
+        seqs = list(dict.fromkeys(h["seq"] for h in headers.get(name, [])))
         if seqs != list(range(1, len(seqs) + 1)):
-            fail(f"{name}: recorded seqs are not a gap-free prefix: {seqs[:5]}... ({len(seqs)} rows)")
+            fail(f"{name}: recorded seqs are not a gap-free prefix: {seqs[:5]}... ({len(seqs)} distinct)")
         if any(h["contract_version"] != version for h in headers.get(name, [])):
             fail(f"{name}: a payload with another contract version")
     if len(headers.get("airs/step_outcome", [])) == 0:

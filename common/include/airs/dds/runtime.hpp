@@ -52,6 +52,10 @@ inline constexpr const char* kHeartbeatTopic = "airs/heartbeat";
 
 // QoS profile names in launch/dds_profiles.xml.
 inline constexpr const char* kReliableProfile = "airs_reliable";
+// Readers on a step's critical path (agents' state readers, the env's action
+// readers): best-effort against the reliable writers, which every other
+// reader still gets reliably; env_node and the agents repair a loss.
+inline constexpr const char* kStepReaderProfile = "airs_step";
 inline constexpr const char* kWeightsProfile = "airs_weights";
 inline constexpr const char* kHeartbeatProfile = "airs_heartbeat";
 
@@ -234,5 +238,10 @@ bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds tim
 
 // Peak resident set size of this process, kB (from /proc/self/status).
 std::uint64_t peak_rss_kb();
+
+// Adds `increment` to the niceness of every thread of this process (up to
+// 19); threads started later inherit it from the thread that starts them.
+// Returns the number of threads changed.
+int lower_priority(int increment);
 
 }  // namespace airs::dds
