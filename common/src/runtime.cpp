@@ -1,6 +1,11 @@
 #include "airs/dds/runtime.hpp"
 
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -113,6 +118,19 @@ std::uint64_t peak_rss_kb() {
     }
   }
   return 0;
+}
+
+int lower_priority(int increment) {
+  int lowered = 0;
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    const id_t tid = static_cast<id_t>(std::stoul(task.path().filename().string()));
+    errno = 0;
+    const int now = ::getpriority(PRIO_PROCESS, tid);
+    if (errno != 0) continue;  // the thread has ended
+    if (::setpriority(PRIO_PROCESS, tid, std::min(19, now + increment)) == 0) ++lowered;
+  }
+  return lowered;
 }
 
 }  // namespace airs::dds

@@ -42,6 +42,10 @@ struct LearnerConfig {
   // this: a fast run (the model-based policy finishes an episode in tens of
   // milliseconds) would otherwise spend a core copying the raw replay.
   double checkpoint_min_interval_s = 2.0;
+  // With no learned policy the learner only stores transitions, off every
+  // step's critical path: it lowers its priority by this much (0: not), so
+  // that on shared cores the env and the agents run first when they wake.
+  int nice_when_storing = 10;
 };
 
 LearnerConfig parse_config(const std::string& file) {
@@ -51,10 +55,12 @@ LearnerConfig parse_config(const std::string& file) {
   r.read("replay_capacity", c.replay_capacity);
   r.read("checkpoint_every_episodes", c.checkpoint_every_episodes);
   r.read("checkpoint_min_interval_s", c.checkpoint_min_interval_s);
+  r.read("nice_when_storing", c.nice_when_storing);
   r.finish();
   if (c.replay_capacity < 1) r.fail("replay_capacity", "must be >= 1");
   if (c.checkpoint_every_episodes < 0) r.fail("checkpoint_every_episodes", "must be >= 0");
   if (!(c.checkpoint_min_interval_s >= 0.0)) r.fail("checkpoint_min_interval_s", "must be >= 0");
+  if (c.nice_when_storing < 0 || c.nice_when_storing > 19) r.fail("nice_when_storing", "must be 0 to 19");
   return c;
 }
 
@@ -231,6 +237,10 @@ int run(const Options& o) {
   const YAML::Node root = YAML::LoadFile(cli.config);
   const bool train_short = airs::learn::short_learned(root), train_long = airs::learn::long_learned(root);
   const bool training = train_short || train_long;
+  if (!training && cfg.nice_when_storing > 0) {
+    const int n = airs::dds::lower_priority(cfg.nice_when_storing);
+    log->info("nothing to train: {} threads at niceness +{} (learner.nice_when_storing)", n, cfg.nice_when_storing);
+  }
   Learner learner(sc, cfg, o.actors);
   const fs::path ckpt_dir = cli.run_dir.empty() ? fs::path() : fs::path(cli.run_dir) / "checkpoints";
   const std::string ckpt = cli.run_dir.empty() ? std::string() : (ckpt_dir / "learner.ckpt").string();
