@@ -204,10 +204,11 @@ int run_serve(const ServeOptions& o) {
   // any other is stale. For the first spin_us it polls rather than sleeps: a
   // sleeping thread costs a wake-up. Agents read states best-effort, so a
   // state (or its answer) can be lost: `state` is written again after
-  // resend_ms without an answer, then after twice as long each time, up to a
-  // second, and at once when a new reader matches `writer` (a restarted
-  // agent). An agent answers a state it has answered already with the same
-  // action, and ignores one it is still deciding.
+  // resend_ms without an answer (ten times that for a state that waits for
+  // trained weights, whose answer is late by design), then after twice as
+  // long each time, up to a second, and at once when a new reader matches
+  // `writer` (a restarted agent). An agent answers a state it has answered
+  // already with the same action, and ignores one it is still deciding.
   const auto spin = std::chrono::nanoseconds(static_cast<long>(cfg.spin_us * 1000.0));
   const auto first_resend = std::chrono::nanoseconds(static_cast<long>(cfg.resend_ms * 1e6));
   std::uint64_t short_resent = 0, long_resent = 0, repeats = 0;
@@ -216,12 +217,23 @@ int run_serve(const ServeOptions& o) {
     int readers = writer.matched();
     const auto start = std::chrono::steady_clock::now();
     const auto deadline = start + wait_ms;
-    auto resend_every = first_resend;
+    auto resend_every = state.min_policy_version() > 0 ? 10 * first_resend : first_resend;
     auto resend_at = start + resend_every;
+    auto send_again = [&](std::chrono::steady_clock::time_point t) {
+      log->debug("{}: state {} unanswered after {:.1f} ms; sent again", topic, seq,
+                 std::chrono::duration<double, std::milli>(t - start).count());
+      writer.write(state);
+      ++resent;
+      resend_every = std::min<std::chrono::nanoseconds>(2 * resend_every, std::chrono::seconds(1));
+      resend_at = t + resend_every;
+    };
     while (!dds::shutdown_requested() && !control.stopped()) {
       const auto now = std::chrono::steady_clock::now();
       const auto left = deadline - now;
       if (left <= std::chrono::nanoseconds(0)) break;
+      // Every pass, so that unwanted answers arriving faster than the
+      // interval (repeats, a rogue's) cannot hold a resend off.
+      if (now >= resend_at) send_again(now);
       const bool spinning = now - start < spin;
       auto a = spinning ? queue.try_pop()
                         : queue.pop(std::max<std::chrono::nanoseconds>(
@@ -230,15 +242,9 @@ int run_serve(const ServeOptions& o) {
       if (!a) {
         if (spinning) continue;
         const int matched = writer.matched();
-        const auto t = std::chrono::steady_clock::now();
-        if (matched > readers || t >= resend_at) {
-          if (matched > readers) log->info("{}: a new reader matched; state {} sent again", topic, seq);
-          log->debug("{}: state {} unanswered after {:.1f} ms; sent again", topic, seq,
-                     std::chrono::duration<double, std::milli>(t - start).count());
-          writer.write(state);
-          ++resent;
-          resend_every = std::min<std::chrono::nanoseconds>(2 * resend_every, std::chrono::seconds(1));
-          resend_at = t + resend_every;
+        if (matched > readers) {
+          log->info("{}: a new reader matched; state {} sent again", topic, seq);
+          send_again(std::chrono::steady_clock::now());
         }
         readers = matched;
         continue;
