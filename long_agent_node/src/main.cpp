@@ -13,6 +13,7 @@
 #include "airs/agent/learned_long_policy.hpp"
 #include "airs/agent/long_policy.hpp"
 #include "airs/dds/node.hpp"
+#include "airs/dds/repeated_states.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/yaml_reader.hpp"
@@ -79,22 +80,16 @@ int run(const airs::dds::NodeCli& cli) {
     if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
   };
 
-  // A state read again (written again by env_node) gets its first answer,
-  // or none while it still waits for weights.
-  std::uint64_t repeats = 0, answers_resent = 0;
+  airs::dds::RepeatedStates again;  // states env_node wrote a second time
   airs::dds::Reader<airs::msg::LongState, airs::msg::LongStatePubSubType> r_state(
       *part, Channel::kData, airs::dds::kLongStateTopic, airs::dds::kStepReaderProfile,
       [&](airs::msg::LongState& s, const eprosima::fastdds::dds::SampleInfo&) {
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
-        const bool repeat = s.header().seq() != 0 && s.header().seq() == fresh.last(s.header().actor_id());
+        const bool repeat = airs::dds::RepeatedStates::is_repeat(fresh, s.header().actor_id(), s.header().seq());
         if (!airs::dds::admit(s, expect, repeat ? nullptr : &fresh, rejects, counters, airs::dds::kLongStateTopic, log.get())) return;
         std::lock_guard<std::mutex> lock(mu);
         if (repeat) {
-          ++repeats;
-          if (a.state_seq() == s.header().seq()) {
-            w_action.write(a);
-            ++answers_resent;
-          }
+          again.answer_again(s.header().seq(), w_action, a);
           return;
         }
         if (learned != nullptr && (!learned->has_weights() || s.min_policy_version() > learned->version())) {
@@ -140,8 +135,8 @@ int run(const airs::dds::NodeCli& cli) {
                              {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()}, {"published", std::to_string(seq)},
                               {"weights_loaded", std::to_string(weights_loaded)}, {"policy_version", std::to_string(policy->version())},
                               {"received", std::to_string(counters.received.load())},
-                              {"repeated_states", std::to_string(repeats)},
-                              {"answers_resent", std::to_string(answers_resent)}},
+                              {"repeated_states", std::to_string(again.repeats())},
+                              {"answers_resent", std::to_string(again.answers_resent())}},
                              rejects);
   }
   log->info("actor {}: {} placements, {} samples rejected, peak RSS {} kB", cli.actor, seq, rejects.total(),

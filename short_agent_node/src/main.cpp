@@ -17,6 +17,7 @@
 #include "airs/agent/learned_short_policy.hpp"
 #include "airs/agent/short_policy.hpp"
 #include "airs/dds/node.hpp"
+#include "airs/dds/repeated_states.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/yaml_reader.hpp"
@@ -113,24 +114,17 @@ int run(const airs::dds::NodeCli& cli) {
   };
   auto loaded_version = [&] { return learned != nullptr ? learned->version() : 0; };
 
-  // A state read again (env_node writes a state again when its answer is
-  // late or lost) gets the answer it got the first time, or none while it
-  // still waits for weights.
-  std::uint64_t repeats = 0, answers_resent = 0;
+  airs::dds::RepeatedStates again;  // states env_node wrote a second time
   airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType> r_state(
       *part, Channel::kData, airs::dds::kShortStateTopic, airs::dds::kStepReaderProfile,
       [&](airs::msg::ShortState& s, const eprosima::fastdds::dds::SampleInfo&) {
         const std::uint64_t t_in = airs::dds::now_ns();
         if (s.header().actor_id() != cli.actor && s.header().run_id() == cli.run_id) return;
-        const bool repeat = s.header().seq() != 0 && s.header().seq() == fresh.last(s.header().actor_id());
+        const bool repeat = airs::dds::RepeatedStates::is_repeat(fresh, s.header().actor_id(), s.header().seq());
         if (!airs::dds::admit(s, expect, repeat ? nullptr : &fresh, rejects, counters, airs::dds::kShortStateTopic, log.get())) return;
         std::lock_guard<std::mutex> lock(mu);
         if (repeat) {
-          ++repeats;
-          if (a.state_seq() == s.header().seq()) {
-            w_action.write(a);
-            ++answers_resent;
-          }
+          again.answer_again(s.header().seq(), w_action, a);
           return;
         }
         if (learned != nullptr && s.min_policy_version() > loaded_version()) {
@@ -179,8 +173,8 @@ int run(const airs::dds::NodeCli& cli) {
                              {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()},
                               {"published", std::to_string(steps)},
                               {"received", std::to_string(counters.received.load())},
-                              {"repeated_states", std::to_string(repeats)},
-                              {"answers_resent", std::to_string(answers_resent)},
+                              {"repeated_states", std::to_string(again.repeats())},
+                              {"answers_resent", std::to_string(again.answers_resent())},
                               {"weights_loaded", std::to_string(weights_loaded)},
                               {"policy_version", std::to_string(loaded_version())},
                               {"policy_selection_us", "{p50: " + num(percentile_us(select_ns, 0.5)) + ", p99: " +
