@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cstdio>
 #include <stdexcept>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -137,10 +138,17 @@ int ping(const Options& o) {
   }
   while (answers.pop(std::chrono::milliseconds(200))) {
   }  // late answers to the resends
+  // The readers may be best-effort: a sample or its answer lost on the way
+  // is written again (a new stamp) after 200 ms, and counted.
+  int lost = 0;
   for (int i = 0; i < o.warmup + o.samples; ++i) {
-    s.header(airs::dds::make_header(1, 0, 0, 0, 0, ++seq));  // stamps now_ns()
-    w.write(s);
-    const auto rtt = answers.pop(std::chrono::seconds(5));
+    std::optional<std::uint64_t> rtt;
+    for (int attempt = 0; attempt < 25 && !rtt; ++attempt) {
+      if (attempt > 0) ++lost;
+      s.header(airs::dds::make_header(1, 0, 0, 0, 0, ++seq));  // stamps now_ns()
+      w.write(s);
+      rtt = answers.pop(std::chrono::milliseconds(200));
+    }
     if (!rtt) {
       std::fprintf(stderr, "dds_ping: no answer to sample %d within 5 s\n", i);
       return 1;
@@ -150,9 +158,10 @@ int ping(const Options& o) {
   std::sort(us.begin(), us.end());
   auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
   const std::size_t bytes = 4 * (s.h_as().size() + s.h_ua().size()) + 8 * (2 * o.ues);
-  std::printf("dds_ping: %s, %s readers, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f\n",
+  std::printf("dds_ping: %s, %s readers, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f; "
+              "%d written again\n",
               o.participant_profile.c_str(), o.reader_profile.c_str(), static_cast<double>(bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99),
-              us.back());
+              us.back(), lost);
   return 0;
 }
 
