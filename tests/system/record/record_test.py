@@ -9,7 +9,8 @@ CASE is one of
   lockstep_counts  a one-episode lockstep run of launch/local.yaml with the recorder as a node
                    of the launch file: the file is well formed (WAL, the documented tables),
                    every topic's count equals what the env published, every payload decodes
-                   as CDR with this run's header and seq 1..n, the step outcomes' rewards equal
+                   as CDR with this run's header and seq 1..n (a state written again, and its
+                   second answer, recorded as copies and counted), the step outcomes' rewards equal
                    the env's metrics file, and metadata.yaml agrees with the database
   sigkill          the recorder is killed with SIGKILL mid-run: the file opens, passes
                    SQLite's integrity check, holds at least the rows committed before the kill

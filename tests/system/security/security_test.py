@@ -199,7 +199,9 @@ def env_summary(run_dir):
     text = open(os.path.join(run_dir, "env_node_0_summary.yaml")).read()
     get = lambda key: int(re.search(rf"^{key}: (\d+)", text, re.M).group(1))
     lat = re.search(r"^decision_latency_us: \{p50: ([0-9.e+-]+), p90: ([0-9.e+-]+), p99: ([0-9.e+-]+)", text, re.M)
-    return {"steps": get("steps"), "received": get("received"), "rejected": get("rejected"),
+    # A second answer to a state written again (late, not attacked) is
+    # received too: it is counted as a repeat, and not as the attack's.
+    return {"steps": get("steps"), "received": get("received") - get("repeated_answers"), "rejected": get("rejected"),
             "p50": float(lat.group(1)), "p90": float(lat.group(2)), "p99": float(lat.group(3))}
 
 
@@ -305,7 +307,7 @@ def check_untouched(clean, attacked, what):
     same_metrics(clean, attacked, what)
     c, a = env_summary(clean), env_summary(attacked)
     if a["rejected"] != 0 or a["received"] != c["received"]:
-        fail(f"{what}: env_node received {a['received']} samples ({a['rejected']} rejected), "
+        fail(f"{what}: env_node received {a['received']} samples besides repeated answers ({a['rejected']} rejected), "
              f"a clean run {c['received']} (0 rejected)")
     return a
 
