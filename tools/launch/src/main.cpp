@@ -763,9 +763,10 @@ LAUNCH FILE
         exe         executable (default <build>/<name>/<name>, where <build> holds tools/launch/airs_launch)
         subcommand  leading argument (default "serve" for env_node, none otherwise)
         pass_actors add --actors N (default true for the learner only)
-        nice        0 (default) to 19, added to the launcher's niceness as nice -n does. A learner that only stores
-                    transitions (no learned policy in lockstep) is off the step's critical path;
-                    at nice 10 it yields a shared core to the agents at once
+        nice        0 (default) to 19, added to the launcher's niceness as nice -n does: a node off the
+                    step's critical path (a recorder, a monitor) yields shared cores to the env and
+                    the agents. A learner with nothing to train lowers its own priority already
+                    (learner.nice_when_storing); both add up, to at most 19
   scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file); a scenario:
                              beside it is merged on top, key by key
   scenario:, physics:, env_node:, short_agent_node:, long_agent_node:, learner:, <node name>:
