@@ -409,7 +409,7 @@ def main():
     p.add_argument("--workdir", required=True)
     p.add_argument("--domain", type=int, required=True)
     p.add_argument("--episodes", type=int, default=4, help="episodes of the authorised runs")
-    p.add_argument("--attack-episodes", type=int, default=600, help="episodes of the attacked runs and their clean twins")
+    p.add_argument("--attack-episodes", type=int, default=1500, help="episodes of the attacked runs and their clean twins")
     p.add_argument("--attack-window-s", type=float, default=2.0,
                    help="episodes must go on at least this long after every probe is armed")
     args = p.parse_args()
