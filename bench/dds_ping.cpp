@@ -14,11 +14,11 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <chrono>
 #include <cstdio>
-#include <stdexcept>
+#include <cstring>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -99,6 +99,15 @@ class Pong {
   pid_t pid_ = -1;
 };
 
+// Prints "dds_ping: <what>, state <kB> kB, <n> round trips: p50 .. us, p90 ..,
+// p99 .., max ..<tail>" for the round trips `us` (microseconds; sorted here).
+void print_round_trips(const std::string& what, std::size_t state_bytes, std::vector<double>& us, const std::string& tail) {
+  std::sort(us.begin(), us.end());
+  auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
+  std::printf("dds_ping: %s, state %.1f kB, %zu round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f%s\n", what.c_str(),
+              static_cast<double>(state_bytes) / 1e3, us.size(), q(0.5), q(0.9), q(0.99), us.back(), tail.c_str());
+}
+
 int ping(const Options& o) {
   const Pong pong_process(o);
   airs::dds::Participant part(participant_options(o, "dds_ping_ping"));
@@ -155,13 +164,8 @@ int ping(const Options& o) {
     }
     if (i >= o.warmup) us.push_back(static_cast<double>(*rtt) / 1e3);
   }
-  std::sort(us.begin(), us.end());
-  auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
-  const std::size_t bytes = 4 * (s.h_as().size() + s.h_ua().size()) + 8 * (2 * o.ues);
-  std::printf("dds_ping: %s, %s readers, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f; "
-              "%d written again\n",
-              o.participant_profile.c_str(), o.reader_profile.c_str(), static_cast<double>(bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99),
-              us.back(), lost);
+  print_round_trips(o.participant_profile + ", " + o.reader_profile + " readers",
+                    4 * (s.h_as().size() + s.h_ua().size()) + 8 * (2 * o.ues), us, "; " + std::to_string(lost) + " written again");
   return 0;
 }
 
@@ -236,10 +240,7 @@ int pipe_floor(const Options& o) {
     std::fprintf(stderr, "dds_ping: the pipe exchange failed\n");
     return 1;
   }
-  std::sort(us.begin(), us.end());
-  auto q = [&](double p) { return us[static_cast<std::size_t>(p * static_cast<double>(us.size() - 1))]; };
-  std::printf("dds_ping: pipes, state %.1f kB, %d round trips: p50 %.1f us, p90 %.1f, p99 %.1f, max %.1f\n",
-              static_cast<double>(state_bytes) / 1e3, o.samples, q(0.5), q(0.9), q(0.99), us.back());
+  print_round_trips("pipes", state_bytes, us, "");
   return 0;
 }
 
