@@ -1,3 +1,11 @@
+# The learning report's statistical rules (experiments/report/rules.py):
+# standard library only, no build targets needed.
+find_program(AIRS_REPORT_TEST_PYTHON NAMES python3 PATHS /usr/bin /usr/local/bin NO_DEFAULT_PATH)
+if(AIRS_REPORT_TEST_PYTHON)
+  add_test(NAME report.rules COMMAND ${AIRS_REPORT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_rules_test.py)
+  set_tests_properties(report.rules PROPERTIES LABELS unit TIMEOUT 60)
+endif()
+
 # System test of airs_sweep: the miniature plan mini_plan.yaml end to end on
 # the real nodes (run, aggregate, skip everything on a rerun, rerun one run
 # whose run.yaml is gone, Ctrl-C). sweep_test.py needs only the Python
