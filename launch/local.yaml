@@ -33,6 +33,9 @@ env_node:
   start_timeout_s: 60              # fail if the agents (and learner) are not matched within this many seconds
   require_learner: true            # wait for a learner reading the outcomes before starting
   spin_us: 0                       # poll this long for an action before sleeping on it (saves a wake-up, burns a core)
+  resend_ms: 20                    # write an unanswered state again after this long (then twice as long, up to 1 s;
+                                   # ten times as long for a state that waits for trained weights): the agents read
+                                   # states best-effort, and an agent answers a repeated state with its cached action
 
 short_agent_node:
   policy: learned                  # fixed | random | model_based (coherent AIRS phases, optimal ratio for the last measured rate) | learned (TD3-VAE from the learner)
@@ -93,3 +96,5 @@ learner:
   replay_capacity: 1000            # raw states kept per actor (15 kB each), checkpointed for inspection and replay checks; the TD3 replay (learning.td3) holds latent states
   checkpoint_every_episodes: 10    # checkpoint networks, optimisers, replay, generators and ledger every N episodes (0: only at the end)
   checkpoint_min_interval_s: 2     # but skip an episode's checkpoint while the last one is younger than this
+  nice_when_storing: 10            # a learner with nothing to train (no learned agent) lowers its threads' priority
+                                   # by this much, leaving the cores to the step's critical path (0: keep it)
