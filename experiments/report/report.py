@@ -373,11 +373,23 @@ if v9:
                   if any(r['U'] == 0 for s in figs['fig9'][1] for r in figs['fig9'][0][s].get(hi, {}).values()) else '')))
     sinr_hi = [est([r['S'] for r in figs['fig9'][0][s].get(hi, {}).values()])[0] for s in figs['fig9'][1]]
     best_hi = max(figs['fig9'][1], key=lambda s: est([r['U'] for r in figs['fig9'][0][s].get(hi, {}).values()])[0])
-    rows.append(('DDADSO has the largest utility at large N_D (Fig. 9)', 'DDADSO best', 'best at N_D = %g: %s' % (hi, best_hi),
-                 'holds' if best_hi == 'DDADSO' else 'does not hold', '%s; the schemes\' mean SINRs at N_D = %g differ by at most '
-                 '%s%% (the AIRS hardly changes it), so the ranking is that of the learned ratios'
-                 % ('one seed' if nseeds('fig9') == 1 else '%d seeds, means compared without regard to their intervals' % nseeds('fig9'),
-                    hi, g(100 * (max(sinr_hi) / min(sinr_hi) - 1), 2))))
+    others = [s for s in figs['fig9'][1] if s != 'DDADSO']
+    margins = {s: paired_rel('fig9', 'DDADSO', s, hi, 'U', 'higher') for s in others}
+    unresolved = [s for s, e in margins.items() if not (e[2] > 1 and e[0] - e[1] > 0)]
+    if 'DDADSO' not in figs['fig9'][1]:
+        v9b = 'not measured'
+    elif best_hi != 'DDADSO':
+        v9b = 'does not hold'
+    elif unresolved:
+        v9b = 'not resolved (DDADSO ranks first; its margin over %s is inside the CI)' % ', '.join(unresolved)
+    else:
+        v9b = 'holds'
+    rows.append(('DDADSO has the largest utility at large N_D (Fig. 9)', 'DDADSO best',
+                 'best at N_D = %g: %s; DDADSO over ' % (hi, best_hi) + ', '.join('%s %s' % (s, fe(e, 2, True)) for s, e in margins.items()),
+                 v9b, '%s, paired by seed; the schemes\' mean SINRs at N_D = %g differ by at most %s%% (the AIRS hardly '
+                 'changes it), so the ranking is that of the learned ratios'
+                 % ('one seed' if nseeds('fig9') == 1 else '%d seeds' % nseeds('fig9'), hi,
+                    g(100 * (max(sinr_hi) / min(sinr_hi) - 1), 2))))
 L = ['## Claims of the paper against this repository (%s profile)' % profile, '',
      ('These are **quick-profile numbers** (%d seed(s) for Fig. 7, one seed per sweep point, 30-50 episodes instead of 600, the end points of each sweep): '
       'the intervals are wide and the convergence episodes are bounded by the short runs. ' % nseeds('fig7')) if profile == 'quick' else
