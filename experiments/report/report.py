@@ -406,7 +406,7 @@ for r in rows:
     L.append('| %s | %s | %s | %s | %s |' % r)
 try:
     commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
-    dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no', '--', '.', ':!results'], capture_output=True, text=True).stdout.strip()
 except Exception:
     commit, dirty = '?', ''
 L += ['', 'Provenance: `%s` at commit %s%s, %s UTC; plans `experiments/plans/fig7..fig10.yaml` (profile `%s`), '
