@@ -415,3 +415,61 @@ L += ['', 'Provenance: `%s` at commit %s%s, %s UTC; plans `experiments/plans/fig
          profile, runs, ','.join(str(s) for s in oracle['seeds']), oracle['realisations_per_seed'])]
 open(os.path.join(res, 'claims.md'), 'w').write('\n'.join(L) + '\n')
 print('run_experiments: wrote %s/fig7.md fig8.md fig9.md fig10.md overhead.md claims.md' % res)
+
+# ------------------------------------------------------------ what each figure shows
+def shows(fig, text):
+    with open(os.path.join(res, fig + '.md'), 'a') as f:
+        f.write('**What it shows.** ' + text + '\n')
+
+def mean_at(fig, scheme, value, key='U'):
+    return est([r[key] for r in figs[fig][0].get(scheme, {}).get(value, {}).values()])[0]
+
+if learned:
+    conv_txt = ', '.join('%s %s' % (s, fe(est([r['conv'] for r in fig7[s][None].values()]), 3)) for s in order7 if s in learned)
+    ddadso_u = mean_at('fig7', 'DDADSO', None) if 'DDADSO' in fig7 else float('nan')
+    shows('fig7', 'The four learned schemes end within %s%% of each other in utility (DDADSO at %s%% of the genie value%s), '
+          'because the AIRS barely changes the rates here (the Oracle\'s best position beats its worst by %s%%). They differ '
+          'in how they get there: convergence episodes %s. %s' % (
+              g(100 * learned_spread, 2), g(100 * ddadso_u / genie, 3),
+              ', the Oracle scheme at %s%%' % g(100 * mean_at('fig7', 'Oracle', None) / genie, 3) if 'Oracle' in fig7 else '',
+              g(100 * oracle['spread_best_over_worst'], 2), conv_txt,
+              ('After episode 50, DDPG-DDADSO\'s 10-episode means fall below 80%% of its settled utility in %s of the '
+               'blocks, against %s for DDADSO: one critic without target smoothing is the least stable learner.'
+               % (fe(relapses('DDPG-DDADSO'), 2, True), fe(relapses('DDADSO'), 2, True)))
+              if 'DDPG-DDADSO' in fig7 and relapses('DDPG-DDADSO')[2] and relapses('DDADSO')[2] else ''))
+if v8:
+    lo, hi = min(v8), max(v8)
+    clean_gains = []
+    for s in figs['fig8'][1]:
+        d = figs['fig8'][0][s]
+        a_, b_ = d.get(lo, {}), d.get(hi, {})
+        e = est([b_[k]['U'] / a_[k]['U'] - 1 for k in sorted(set(a_) & set(b_)) if (s, lo, k) not in poor8 and (s, hi, k) not in poor8])
+        if e[2]:
+            clean_gains.append('%s %s' % (s, fe(e, 2, True)))
+    shows('fig8', 'Utility and energy are flat in N_A: every scheme stays within the intervals of W/O AIRS, the AIRS adding < 1%% SINR '
+          '(Fig. 5). The wide intervals come from %d of the %d runs that end in a poor optimum (energy %s times their seed\'s '
+          'median) at scattered points. Leaving those out, the paired utility gain from N_A = %g to %g is %s.'
+          % (len(poor8), n_runs8, fe(ratio8, 2), lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
+if v9:
+    lo, hi = min(v9), max(v9)
+    ref = figs['fig9'][1][0]
+    txt = ('The SINR falls from %s at N_D = %g to %s at %g, the same for every scheme (the jamming IRS reflects more of the '
+           'UEs\' own signals as it grows; the AIRS cannot offset it), and the utility with it: %s. '
+           % (g(mean_at('fig9', ref, lo, 'S'), 3), lo, g(mean_at('fig9', ref, hi, 'S'), 3), hi,
+              '; '.join('%s %s' % (s, fe(e, 2, True)) for s, e in drops.items())))
+    if 'DDPG-DDADSO' in figs['fig9'][0] and 'DDADSO' in figs['fig9'][0]:
+        txt += ('DDPG-DDADSO reaches %s%% of DDADSO\'s utility at N_D = %g in these %d-episode runs (it learns slowest, Fig. 7).'
+                % (g(100 * mean_at('fig9', 'DDPG-DDADSO', lo) / mean_at('fig9', 'DDADSO', lo), 2), lo,
+                   max(r['episodes'] for sc in figs['fig9'][0].values() for v in sc.values() for r in v.values())))
+    shows('fig9', txt)
+if v10 and 'DDADSO' in figs['fig10'][0]:
+    peak = max(v10, key=lambda v: mean_at('fig10', 'DDADSO', v))
+    txt = ('DDADSO\'s sum utility rises from K = %g to a peak at K = %g (%s bit/J) and then falls to %s at K = %g. '
+           % (min(v10), peak, g(mean_at('fig10', 'DDADSO', peak), 3), g(mean_at('fig10', 'DDADSO', max(v10)), 3), max(v10)))
+    if 'Model-based' in figs['fig10'][0]:
+        txt += ('The model-based reference, which knows the channels, follows the same shape (peak %s bit/J), so most of the fall '
+                'is zero-forcing running out of antennas; learning loses more as K grows: DDADSO reaches %s of it.'
+                % (g(max(mean_at('fig10', 'Model-based', v) for v in v10), 3),
+                   ', '.join('%s%% at K = %g' % (g(100 * mean_at('fig10', 'DDADSO', v) / mean_at('fig10', 'Model-based', v), 2), v)
+                             for v in v10)))
+    shows('fig10', txt)
