@@ -49,8 +49,21 @@ def load_run(d):
         ps = sy.get('policy_selection_us')
         if isinstance(ps, dict):
             sel = (ps.get('p50'), ps.get('p99'))
+    # the mean offloading ratio over the last WINDOW episodes' steps, and its range there
+    ratio = ratio_range = None
+    stp = os.path.join(d, 'metrics', 'steps_actor0.csv')
+    if os.path.exists(stp):
+        first = len(u) - min(WINDOW, len(u))
+        xs = []
+        with open(stp) as f:
+            for row in csv.DictReader(f):
+                if int(row['episode']) >= first and row.get('mean_offload_ratio') not in (None, ''):
+                    xs.append(float(row['mean_offload_ratio']))
+        if xs:
+            ratio, ratio_range = sum(xs) / len(xs), (min(xs), max(xs))
     return dict(u=u, e=e, sinr=s, U=final_value(u), E=final_value(e), S=final_value(s), conv=convergence_episode(u),
-                conv_last=convergence_episode(u, settled_episodes=WINDOW), wall=float(ry.get('wall_s', 0)), episodes=len(u), rss=rss, sel=sel)
+                conv_last=convergence_episode(u, settled_episodes=WINDOW), wall=float(ry.get('wall_s', 0)), episodes=len(u),
+                rss=rss, sel=sel, ratio=ratio, ratio_range=ratio_range)
 
 def load_fig(fig):
     # -> {scheme: {value: {seed: run}}}, value None without a sweep; plus the scheme order and sweep name
@@ -424,21 +437,47 @@ def shows(fig, text):
 def mean_at(fig, scheme, value, key='U'):
     return est([r[key] for r in figs[fig][0].get(scheme, {}).get(value, {}).values()])[0]
 
+lr7 = [r['ratio'] for s in learned for r in fig7[s][None].values() if r['ratio'] is not None]
+or7 = [r['ratio'] for r in fig7.get('Oracle', {}).get(None, {}).values() if r['ratio'] is not None]
 if learned:
     conv_txt = ', '.join('%s %s' % (s, fe(est([r['conv'] for r in fig7[s][None].values()]), 3)) for s in order7 if s in learned)
     ddadso_u = mean_at('fig7', 'DDADSO', None) if 'DDADSO' in fig7 else float('nan')
-    shows('fig7', 'The four learned schemes end within %s%% of each other in utility (DDADSO at %s%% of the genie value%s), '
-          'because the AIRS barely changes the rates here (the Oracle\'s best position beats its worst by %s%%). They differ '
-          'in how they get there: convergence episodes %s. %s' % (
+    shows('fig7', (('The four learned schemes end within %s%% of each other in utility (DDADSO at %s%% of the genie value%s), '
+           'because the AIRS barely changes the rates here (the Oracle\'s best position beats its worst by %s%%). '
+           if learned_spread < 0.05 else
+           'The learned schemes\' final utilities differ by %s%% (DDADSO at %s%% of the genie value%s): in runs this short '
+           'not all of them have settled (the Oracle\'s best position beats its worst by only %s%%). ') +
+          'They differ in how they get there: convergence episodes %s. %s%s') % (
               g(100 * learned_spread, 2), g(100 * ddadso_u / genie, 3),
               ', the Oracle scheme at %s%%' % g(100 * mean_at('fig7', 'Oracle', None) / genie, 3) if 'Oracle' in fig7 else '',
               g(100 * oracle['spread_best_over_worst'], 2), conv_txt,
               ('After episode 50, DDPG-DDADSO\'s 10-episode means fall below 80%% of its settled utility in %s of the '
                'blocks, against %s for DDADSO: one critic without target smoothing is the least stable learner.'
                % (fe(relapses('DDPG-DDADSO'), 2, True), fe(relapses('DDADSO'), 2, True)))
-              if 'DDPG-DDADSO' in fig7 and relapses('DDPG-DDADSO')[2] and relapses('DDADSO')[2] else ''))
+              if 'DDPG-DDADSO' in fig7 and relapses('DDPG-DDADSO')[2] and relapses('DDADSO')[2] else '',
+              (' What they learn is mostly one decision: %d of the %d learned runs end offloading (nearly) every bit '
+               '(mean offloading ratio >= 0.99 over the last %d episodes%s), a corner of the action space that does not '
+               'depend on the AIRS.' % (sum(1 for x in lr7 if x >= 0.99), len(lr7), WINDOW,
+                                        '; the others: ' + ', '.join('%.2f' % x for x in sorted(x for x in lr7 if x < 0.99))
+                                        if any(x < 0.99 for x in lr7) else '') +
+               (' The Oracle scheme\'s model-based ratios average %s and reach %s%% more utility than DDADSO (means over seeds): the '
+                'learned corner is near the optimum but not at it.'
+                % (fe(est(or7), 3), g(100 * (mean_at('fig7', 'Oracle', None) / ddadso_u - 1), 2)) if or7 and 'DDADSO' in fig7 else ''))
+              if lr7 else ''))
 if v8:
     lo, hi = min(v8), max(v8)
+    pr = [data8[sc][v][sd] for (sc, v, sd) in poor8 if data8[sc][v][sd]['ratio'] is not None]
+    good = [r['ratio'] for sc, x in data8.items() for v, y in x.items() for sd, r in y.items()
+            if (sc, v, sd) not in poor8 and r['ratio'] is not None]
+    poor_ratio_txt = ''
+    if pr and good:
+        poor_ratio_txt = (': their mean offloading ratio over the last %d episodes is %s (steps from %.4f to %.4f, under '
+                          'exploration noise), against a median of %.3f for the other runs; so narrow a range means '
+                          'saturated ratios, consistent with one UE of %d stuck computing locally (ratio 0) while the '
+                          'others offload everything, a corner the policy does not leave'
+                          % (WINDOW, fe(est([r['ratio'] for r in pr]), 3), min(r['ratio_range'][0] for r in pr),
+                             max(r['ratio_range'][1] for r in pr), sorted(good)[len(good) // 2],
+                             int(round(1.0 / (1.0 - est([r['ratio'] for r in pr])[0]))) if est([r['ratio'] for r in pr])[0] < 1 else 0))
     clean_gains = []
     for s in figs['fig8'][1]:
         d = figs['fig8'][0][s]
@@ -448,8 +487,8 @@ if v8:
             clean_gains.append('%s %s' % (s, fe(e, 2, True)))
     shows('fig8', 'Utility and energy are flat in N_A: every scheme stays within the intervals of W/O AIRS, the AIRS adding < 1%% SINR '
           '(Fig. 5). The wide intervals come from %d of the %d runs that end in a poor optimum (energy %s times their seed\'s '
-          'median) at scattered points. Leaving those out, the paired utility gain from N_A = %g to %g is %s.'
-          % (len(poor8), n_runs8, fe(ratio8, 2), lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
+          'median) at scattered points%s. Leaving those out, the paired utility gain from N_A = %g to %g is %s.'
+          % (len(poor8), n_runs8, fe(ratio8, 2), poor_ratio_txt, lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
 if v9:
     lo, hi = min(v9), max(v9)
     ref = figs['fig9'][1][0]
