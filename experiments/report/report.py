@@ -471,23 +471,30 @@ if v8:
             if (sc, v, sd) not in poor8 and r['ratio'] is not None]
     poor_ratio_txt = ''
     if pr and good:
+        lo_r, hi_r = min(r['ratio_range'][0] for r in pr), max(r['ratio_range'][1] for r in pr)
+        pm = est([r['ratio'] for r in pr])
         poor_ratio_txt = (': their mean offloading ratio over the last %d episodes is %s (steps from %.4f to %.4f, under '
-                          'exploration noise), against a median of %.3f for the other runs; so narrow a range means '
-                          'saturated ratios, consistent with one UE of %d stuck computing locally (ratio 0) while the '
-                          'others offload everything, a corner the policy does not leave'
-                          % (WINDOW, fe(est([r['ratio'] for r in pr]), 3), min(r['ratio_range'][0] for r in pr),
-                             max(r['ratio_range'][1] for r in pr), sorted(good)[len(good) // 2],
-                             int(round(1.0 / (1.0 - est([r['ratio'] for r in pr])[0]))) if est([r['ratio'] for r in pr])[0] < 1 else 0))
-    clean_gains = []
+                          'exploration noise), against a median of %.3f for the other runs'
+                          % (WINDOW, fe(pm, 3), lo_r, hi_r, sorted(good)[len(good) // 2]))
+        if hi_r - lo_r < 0.05 and pm[0] < 1:
+            poor_ratio_txt += ('; so narrow a range means saturated ratios, consistent with one UE of %d stuck computing '
+                               'locally (ratio 0) while the others offload everything, a corner the policy does not leave'
+                               % int(round(1.0 / (1.0 - pm[0]))))
+    clean_gains, clean_flat = [], True
     for s in figs['fig8'][1]:
         d = figs['fig8'][0][s]
         a_, b_ = d.get(lo, {}), d.get(hi, {})
         e = est([b_[k]['U'] / a_[k]['U'] - 1 for k in sorted(set(a_) & set(b_)) if (s, lo, k) not in poor8 and (s, hi, k) not in poor8])
         if e[2]:
             clean_gains.append('%s %s' % (s, fe(e, 2, True)))
-    shows('fig8', 'Utility and energy are flat in N_A: every scheme stays within the intervals of W/O AIRS, the AIRS adding < 1%% SINR '
-          '(Fig. 5). The wide intervals come from %d of the %d runs that end in a poor optimum (energy %s times their seed\'s '
-          'median) at scattered points%s. Leaving those out, the paired utility gain from N_A = %g to %g is %s.'
+            clean_flat = clean_flat and abs(e[0]) <= max(e[1], 0.05)
+        else:
+            clean_flat = False
+    shows('fig8', (('Utility is flat in N_A once the runs below are left out (every paired gain within 5%% or its interval), '
+                   'the AIRS adding < 1%% SINR (Fig. 5). ' if clean_flat else
+                   'The AIRS adds < 1%% SINR (Fig. 5); the utility\'s changes with N_A here are learning\'s, not the AIRS\'s. ') +
+          '%d of the %d runs end in a poor optimum (energy %s times their seed\'s median) at scattered points, and '
+          'they make the wide intervals%s. Leaving those out, the paired utility gain from N_A = %g to %g is %s.')
           % (len(poor8), n_runs8, fe(ratio8, 2), poor_ratio_txt, lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
 if v9:
     lo, hi = min(v9), max(v9)
@@ -503,8 +510,12 @@ if v9:
     shows('fig9', txt)
 if v10 and 'DDADSO' in figs['fig10'][0]:
     peak = max(v10, key=lambda v: mean_at('fig10', 'DDADSO', v))
-    txt = ('DDADSO\'s sum utility rises from K = %g to a peak at K = %g (%s bit/J) and then falls to %s at K = %g. '
-           % (min(v10), peak, g(mean_at('fig10', 'DDADSO', peak), 3), g(mean_at('fig10', 'DDADSO', max(v10)), 3), max(v10)))
+    if peak == min(v10):
+        txt = ('DDADSO\'s sum utility falls from %s bit/J at K = %g to %s at K = %g. '
+               % (g(mean_at('fig10', 'DDADSO', peak), 3), peak, g(mean_at('fig10', 'DDADSO', max(v10)), 3), max(v10)))
+    else:
+        txt = ('DDADSO\'s sum utility rises from K = %g to a peak at K = %g (%s bit/J) and then falls to %s at K = %g. '
+               % (min(v10), peak, g(mean_at('fig10', 'DDADSO', peak), 3), g(mean_at('fig10', 'DDADSO', max(v10)), 3), max(v10)))
     if 'Model-based' in figs['fig10'][0]:
         txt += ('The model-based reference, which knows the channels, follows the same shape (peak %s bit/J), so most of the fall '
                 'is zero-forcing running out of antennas; learning loses more as K grows: DDADSO reaches %s of it.'
