@@ -100,10 +100,15 @@ def paired_rel(fig, a, b, value, key, kind):
         xs.append(1 - pa[s] / pb[s] if kind == 'lower' else pa[s] / pb[s] - 1)
     return est(xs)
 
-def sweep_gain(fig, scheme, v0, v1, key):
+def sweep_gain(fig, scheme, v0, v1, key, exclude=()):
+    # per seed: the value at v1 over the value at v0, minus 1; seeds with a run (scheme, value, seed) in exclude left out
     d = figs[fig][0].get(scheme, {})
     a, b = d.get(v0, {}), d.get(v1, {})
-    return est([b[s][key] / a[s][key] - 1 for s in sorted(set(a) & set(b))])
+    return est([b[s][key] / a[s][key] - 1 for s in sorted(set(a) & set(b))
+                if (scheme, v0, s) not in exclude and (scheme, v1, s) not in exclude])
+
+def mean_at(fig, scheme, value, key='U'):
+    return est([r[key] for r in figs[fig][0].get(scheme, {}).get(value, {}).values()])[0]
 
 nseeds = lambda fig: max([len(v) for sc in figs[fig][0].values() for v in sc.values()] or [0])
 
@@ -265,7 +270,6 @@ open(os.path.join(res, 'overhead.md'), 'w').write('\n'.join(L) + '\n')
 
 # ------------------------------------------------------------ claims
 rows = []
-ddadso_conv = est([r['conv'] for r in fig7.get('DDADSO', {}).get(None, {}).values()])
 def claim(text, paper_txt, e, paper, reason, pct=True):
     rows.append((text, paper_txt, fe(e, 3, pct), verdict(e, paper), reason))
 
@@ -343,12 +347,10 @@ if v8:
     poor8 = poor_runs(energy8, lambda k: k[2])
     n_runs8 = len(energy8)
     ratio8 = est(list(poor8.values()))
+    clean8 = {s: sweep_gain('fig8', s, lo, hi, 'U', poor8) for s in figs['fig8'][1]}   # without the poor-optimum runs
     for s, pc in [('DDADSO', 0.47), ('DICO-WO-AD', 0.3889), ('DADCO', 0.33), ('Fixed-AIRS', 0.3056), ('Random-AIRS', 0.0455)]:
         mine = sorted((v, sd) for (sc, v, sd) in poor8 if sc == s)
-        d = data8.get(s, {})
-        a_, b_ = d.get(lo, {}), d.get(hi, {})
-        clean = est([b_[k]['U'] / a_[k]['U'] - 1 for k in sorted(set(a_) & set(b_))
-                     if (s, lo, k) not in poor8 and (s, hi, k) not in poor8])
+        clean = clean8.get(s, (float('nan'), float('nan'), 0))
         why = ('%d of the figure\'s %d runs end in a poor optimum (final energy %s times the median of the same seed\'s '
                'runs; flagged above %gx), at no particular N_A' % (len(poor8), n_runs8, fe(ratio8, 2), POOR_ENERGY_FACTOR) +
                ('; of this scheme\'s: %s' % ', '.join('N_A = %g seed %d' % x for x in mine) if mine else '; none of this scheme\'s') +
@@ -363,9 +365,8 @@ if v10:
            % (g(uf, 3), hi, g(u0, 3), g(uf / u0, 3)))
     if 'Model-based' in figs['fig10'][0]:
         em = sweep_gain('fig10', 'Model-based', lo, hi, 'U')
-        m_lo, m_hi = first_last('fig10', 'Model-based', lo)[1], first_last('fig10', 'Model-based', hi)[1]
-        s_lo = est(list(per_seed('fig10', 'Model-based', lo, 'S').values()))[0]
-        s_hi = est(list(per_seed('fig10', 'Model-based', hi, 'S').values()))[0]
+        m_lo, m_hi = mean_at('fig10', 'Model-based', lo), mean_at('fig10', 'Model-based', hi)
+        s_lo, s_hi = mean_at('fig10', 'Model-based', lo, 'S'), mean_at('fig10', 'Model-based', hi, 'S')
         why = ('mostly the physics: the model-based optimiser, which knows the channels and optimises every interval, '
                'itself goes from %s to %s bit/J (%sx). With M = 16 antennas, zero-forcing %g UEs leaves M - K + 1 = %g '
                'degrees of freedom instead of %g, and the mean SINR falls from %s to %s, so most deadlines are missed '
@@ -434,9 +435,6 @@ def shows(fig, text):
     with open(os.path.join(res, fig + '.md'), 'a') as f:
         f.write('**What it shows.** ' + text + '\n')
 
-def mean_at(fig, scheme, value, key='U'):
-    return est([r[key] for r in figs[fig][0].get(scheme, {}).get(value, {}).values()])[0]
-
 lr7 = [r['ratio'] for s in learned for r in fig7[s][None].values() if r['ratio'] is not None]
 or7 = [r['ratio'] for r in fig7.get('Oracle', {}).get(None, {}).values() if r['ratio'] is not None]
 if learned:
@@ -480,16 +478,8 @@ if v8:
             poor_ratio_txt += ('; so narrow a range means saturated ratios, consistent with one UE of %d stuck computing '
                                'locally (ratio 0) while the others offload everything, a corner the policy does not leave'
                                % int(round(1.0 / (1.0 - pm[0]))))
-    clean_gains, clean_flat = [], True
-    for s in figs['fig8'][1]:
-        d = figs['fig8'][0][s]
-        a_, b_ = d.get(lo, {}), d.get(hi, {})
-        e = est([b_[k]['U'] / a_[k]['U'] - 1 for k in sorted(set(a_) & set(b_)) if (s, lo, k) not in poor8 and (s, hi, k) not in poor8])
-        if e[2]:
-            clean_gains.append('%s %s' % (s, fe(e, 2, True)))
-            clean_flat = clean_flat and abs(e[0]) <= max(e[1], 0.05)
-        else:
-            clean_flat = False
+    clean_gains = ['%s %s' % (s, fe(e, 2, True)) for s, e in clean8.items() if e[2]]
+    clean_flat = all(e[2] and abs(e[0]) <= max(e[1], 0.05) for e in clean8.values())
     shows('fig8', (('Utility is flat in N_A once the runs below are left out (every paired gain within 5%% or its interval), '
                    'the AIRS adding < 1%% SINR (Fig. 5). ' if clean_flat else
                    'The AIRS adds < 1%% SINR (Fig. 5); the utility\'s changes with N_A here are learning\'s, not the AIRS\'s. ') +

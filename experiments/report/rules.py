@@ -34,6 +34,15 @@ def final_value(u, window=WINDOW):
     return sum(u[-w:]) / w if w else float('nan')
 
 
+def settled_value(u, window=WINDOW, settled_fraction=SETTLED_FRACTION, settled_episodes=None):
+    """Mean of the last settled_fraction of the episodes (at least `window`, at most all);
+    settled_episodes fixes the count instead."""
+    n = len(u)
+    k = settled_episodes if settled_episodes is not None else max(window, int(round(settled_fraction * n)))
+    k = min(max(k, 1), n)
+    return sum(u[-k:]) / k
+
+
 def convergence_episode(u, window=WINDOW, tol=TOL, settled_fraction=SETTLED_FRACTION, settled_episodes=None):
     """The first episode (1-based) from which the `window`-episode moving average of u
     stays within tol of the settled value, the mean of the last settled_fraction of the
@@ -47,9 +56,7 @@ def convergence_episode(u, window=WINDOW, tol=TOL, settled_fraction=SETTLED_FRAC
     n = len(u)
     if n < window:
         return None
-    k = settled_episodes if settled_episodes is not None else max(window, int(round(settled_fraction * n)))
-    k = min(max(k, 1), n)
-    settled = sum(u[-k:]) / k
+    settled = settled_value(u, window, settled_fraction, settled_episodes)
     ma = [sum(u[i - window + 1:i + 1]) / window for i in range(window - 1, n)]
     conv = n
     for j in range(len(ma) - 1, -1, -1):
@@ -103,9 +110,8 @@ def relapse_fraction(u, start=50, window=WINDOW, level=0.8, settled_fraction=SET
     of the last settled_fraction of the episodes, at least `window`): how often a
     trained policy falls back. None when no block fits."""
     n = len(u)
-    k = min(n, max(window, int(round(settled_fraction * n))))
     if n == 0 or start + window > n:
         return None
-    settled = sum(u[-k:]) / k
+    settled = settled_value(u, window, settled_fraction)
     blocks = [sum(u[i:i + window]) / window for i in range(start, n - window + 1, window)]
     return sum(1 for b in blocks if b < level * settled) / len(blocks)
