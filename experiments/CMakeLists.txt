@@ -1,6 +1,13 @@
 # Experiments that need no learning: the physics figures (Figs. 4-6).
+# The calibration of the scenario to the paper's reported points (airs_physics calibrate).
+add_library(airs_calibration STATIC calibrate.cpp)
+add_library(airs::calibration ALIAS airs_calibration)
+target_include_directories(airs_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(airs_calibration PUBLIC airs::env_core yaml-cpp Threads::Threads)
+airs_set_warnings(airs_calibration)
+
 add_executable(airs_physics physics_main.cpp montecarlo.cpp)
-target_link_libraries(airs_physics PRIVATE airs::env_core yaml-cpp CLI11::CLI11 Threads::Threads)
+target_link_libraries(airs_physics PRIVATE airs::calibration airs::env_core yaml-cpp CLI11::CLI11 Threads::Threads)
 target_compile_definitions(airs_physics PRIVATE AIRS_PLOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
 airs_set_warnings(airs_physics)
 

@@ -1,12 +1,16 @@
 // airs_physics: the physics figures of the paper that need no learning.
 //
 //   airs_physics all --config launch/paper.yaml --out results
+//   airs_physics calibrate --config launch/paper.yaml --write launch/paper_calibrated.yaml
 //
 // Fig. 4: SINR vs transmit power under an active jammer and a DIRS.
 // Fig. 5: SINR vs transmit power with and without the AIRS, and the AIRS's
 //         SINR gain vs N_A under extra blockage of the UE-side links.
 // Fig. 6: utility heat maps over AIRS positions with the model-based
-//         optimiser (MM phases, optimal ratios).
+//         optimiser (optimised phases, optimal ratios).
+// calibrate: fits the scenario's blockage and noise knobs to the paper's
+//         reported SINR points (calibrate.hpp) and writes the calibrated
+//         launch file and calibration.md.
 // Each writes CSVs, a gnuplot PNG and a markdown fragment <fig>.md that
 // scripts/assemble_report.sh gathers into results/REPORT.md.
 #include <cstdio>
@@ -28,6 +32,7 @@
 #include "airs/env/random.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/env/yaml_reader.hpp"
+#include "calibrate.hpp"
 #include "montecarlo.hpp"
 
 namespace fs = std::filesystem;
@@ -52,13 +57,21 @@ struct PhysicsConfig {
   double fig6_xy_altitude_m = 100.0;
   double fig6_yz_x_m = 0.0;
   std::vector<double> fig6_blockage_db{0, 20};
+  PhaseObjective phase_optimizer = PhaseObjective::kZfSumRate;  // Figs. 5-6
+  airs::experiments::CalibrationTargets calibration;
+  YAML::Node section;  // the physics: mapping as read (copied into a calibrated file)
 };
 
 PhysicsConfig parse_physics(const std::string& file) {
   PhysicsConfig c;
   YAML::Node root = YAML::LoadFile(file);
+  c.section = root["physics"];
   YamlReader r(root["physics"], "physics");
   r.read("realisations", c.realisations);
+  std::string optimizer = phase_objective_name(c.phase_optimizer);
+  r.read("phase_optimizer", optimizer);
+  c.phase_optimizer = parse_phase_objective(optimizer, "physics.phase_optimizer");
+  if (r.has("calibration")) c.calibration = airs::experiments::parse_calibration(r.raw("calibration"), "physics.calibration");
   {
     YamlReader f = r.child("fig4");
     f.read("power_w", c.fig4_power_w);
@@ -246,31 +259,49 @@ double mean_sinr_with_phases(const Scenario& sc, const State& st, const Eigen::V
   return sinr.mean();
 }
 
+// Phases by `objective` for transmit power p per UE (the ZF-rate optimiser
+// depends on p / sigma^2; the channel-power one does not).
+Eigen::VectorXd phases_at(const Scenario& sc, const State& st, PhaseObjective objective, double p) {
+  if (objective == PhaseObjective::kChannelPower) return optimize_airs_phases(st);
+  return optimize_airs_phases_zf(st, Eigen::VectorXd::Constant(sc.num_ues(), p / sc.config().noise_w));
+}
+
+std::string optimizer_label(PhaseObjective o) {
+  return o == PhaseObjective::kZfSumRate ? "ZF-rate phases" : "channel-power (MM) phases";
+}
+
 void fig5(const Context& ctx) {
   const PhysicsConfig& ph = ctx.phys;
-  // (a) SINR vs power: no AIRS, AIRS sizes with MM phases, largest with random phases.
+  const PhaseObjective main_opt = ph.phase_optimizer;
+  const PhaseObjective other_opt =
+      main_opt == PhaseObjective::kZfSumRate ? PhaseObjective::kChannelPower : PhaseObjective::kZfSumRate;
+  // (a) SINR vs power: no AIRS; each AIRS size with both optimisers; the
+  // largest with random phases.
   struct Curve {
     std::string name, label;
     Scenario sc;
     bool random_phase;
+    PhaseObjective objective;
   };
   std::vector<Curve> curves;
   {
     ScenarioConfig c = ctx.base;
     c.airs_elements = 0;
-    curves.push_back({"no_airs", "W/O AIRS", Scenario(c), false});
+    curves.push_back({"no_airs", "W/O AIRS", Scenario(c), false, main_opt});
   }
-  for (double na : ph.fig5_airs_elements) {
-    ScenarioConfig c = ctx.base;
-    c.airs_elements = static_cast<int>(na);
-    curves.push_back({"airs_" + std::to_string(c.airs_elements), "AIRS N_A = " + std::to_string(c.airs_elements) + ", MM phases",
-                      Scenario(c), false});
+  for (PhaseObjective o : {main_opt, other_opt}) {
+    for (double na : ph.fig5_airs_elements) {
+      ScenarioConfig c = ctx.base;
+      c.airs_elements = static_cast<int>(na);
+      curves.push_back({"airs_" + std::to_string(c.airs_elements) + "_" + phase_objective_name(o),
+                        "AIRS N_A = " + std::to_string(c.airs_elements) + ", " + optimizer_label(o), Scenario(c), false, o});
+    }
   }
   {
     ScenarioConfig c = ctx.base;
     c.airs_elements = static_cast<int>(ph.fig5_airs_elements.back());
     curves.push_back({"airs_" + std::to_string(c.airs_elements) + "_random",
-                      "AIRS N_A = " + std::to_string(c.airs_elements) + ", random phases", Scenario(c), true});
+                      "AIRS N_A = " + std::to_string(c.airs_elements) + ", random phases", Scenario(c), true, main_opt});
   }
   const int nc = static_cast<int>(curves.size());
   const int np = static_cast<int>(ph.fig5_power_dbw.size());
@@ -284,17 +315,18 @@ void fig5(const Context& ctx) {
         st.clock.episode = r;
         begin_interval(cv.sc, st);
         Eigen::VectorXd phase;
-        if (cv.sc.airs_elements() > 0) {
-          if (cv.random_phase) {
-            Rng rng = make_stream(cv.sc.config().seed, Stream::kExperiment, static_cast<std::uint64_t>(r));
-            phase.resize(cv.sc.airs_elements());
-            for (Eigen::Index n = 0; n < phase.size(); ++n) phase[n] = rng.uniform(0.0, 2.0 * M_PI);
-          } else {
-            phase = optimize_airs_phases(st);
-          }
+        const bool has_airs = cv.sc.airs_elements() > 0;
+        if (has_airs && cv.random_phase) {
+          Rng rng = make_stream(cv.sc.config().seed, Stream::kExperiment, static_cast<std::uint64_t>(r));
+          phase.resize(cv.sc.airs_elements());
+          for (Eigen::Index n = 0; n < phase.size(); ++n) phase[n] = rng.uniform(0.0, 2.0 * M_PI);
+        } else if (has_airs && cv.objective == PhaseObjective::kChannelPower) {
+          phase = optimize_airs_phases(st);
         }
         for (int i = 0; i < np; ++i) {
-          row[c * np + i] = mean_sinr_with_phases(cv.sc, st, phase, dbw_to_w(ph.fig5_power_dbw[static_cast<std::size_t>(i)]));
+          const double p = dbw_to_w(ph.fig5_power_dbw[static_cast<std::size_t>(i)]);
+          if (has_airs && !cv.random_phase && cv.objective == PhaseObjective::kZfSumRate) phase = phases_at(cv.sc, st, cv.objective, p);
+          row[c * np + i] = mean_sinr_with_phases(cv.sc, st, phase, p);
         }
       }
     });
@@ -351,7 +383,7 @@ void fig5(const Context& ctx) {
           State st = sc.initial_state();
           st.clock.episode = r;
           begin_interval(sc, st);
-          row[ib * (nn + 1) + 1 + in] = mean_sinr_with_phases(sc, st, optimize_airs_phases(st), p0);
+          row[ib * (nn + 1) + 1 + in] = mean_sinr_with_phases(sc, st, phases_at(sc, st, main_opt, p0), p0);
         }
       }
     });
@@ -395,17 +427,25 @@ void fig5(const Context& ctx) {
   md << "## Fig. 5: the AIRS against DISCO jamming\n\n"
      << "Mean SINR over UEs and " << ph.realisations << " realisations with the DIRS (N_D = " << ctx.base.dirs_elements
      << ") attacking, AIRS at (" << ctx.base.airs_initial_position.x() << ", " << ctx.base.airs_initial_position.y() << ", "
-     << ctx.base.airs_initial_position.z() << ") m with phases from the MM optimiser (maximum total legitimate channel power) "
-     << "or random. CSVs: `fig5_sinr_vs_power.csv`, `fig5_airs_gain.csv`.\n\n![Fig. 5](fig5.png)\n\n"
+     << ctx.base.airs_initial_position.z() << ") m. Phases: ZF-rate (gradient ascent on the zero-forcing sum rate from "
+        "the pilot-phase CSI, optimised at each power), channel-power (MM on the total legitimate channel power, the "
+        "first round's optimiser), or random. CSVs: `fig5_sinr_vs_power.csv`, `fig5_airs_gain.csv`.\n\n![Fig. 5](fig5.png)\n\n"
      << "| curve | SINR at " << p_paper << " dBW | change vs W/O AIRS |\n|---|---|---|\n";
+  double change_small = 0.0, gain_larger = 0.0;  // main optimiser, smallest and largest AIRS
   for (int c = 0; c < nc; ++c) {
     const Eigen::VectorXd x = a.col(c * np + i_paper);
     Estimate rel = ratio_of_means(x, a.col(i_paper));
     md << "| " << curves[static_cast<std::size_t>(c)].label << " | " << fmt_ci(estimate(x), 3) << " | "
        << (c == 0 ? std::string("-") : (fmt(100.0 * (rel.mean - 1.0), 3) + "% ± " + fmt(100.0 * rel.ci95, 3) + "%")) << " |\n";
   }
-  md << "\nSINR gain of the AIRS (MM phases) over no AIRS at p = " << fmt(10.0 * std::log10(p0), 1)
-     << " dBW, when the UE-AP and UE-DIRS links suffer an extra blockage loss B (the AIRS links do not):\n\n| N_A |";
+  if (ph.fig5_airs_elements.size() >= 2) {
+    const int c_small = 1, c_large = static_cast<int>(ph.fig5_airs_elements.size());
+    change_small = ratio_of_means(a.col(c_small * np + i_paper), a.col(i_paper)).mean - 1.0;
+    gain_larger = ratio_of_means(a.col(c_large * np + i_paper), a.col(c_small * np + i_paper)).mean - 1.0;
+  }
+  md << "\nSINR gain of the AIRS (" << optimizer_label(main_opt) << ") over no AIRS at p = " << fmt(10.0 * std::log10(p0), 1)
+     << " dBW, when the UE-AP and UE-DIRS links suffer an extra blockage loss B on top of the scenario's (the AIRS "
+        "links do not):\n\n| N_A |";
   for (double bd : ph.fig5_gain_blockage_db) md << " B = " << bd << " dB |";
   md << "\n|---|";
   for (int ib = 0; ib < nb; ++ib) md << "---|";
@@ -423,20 +463,31 @@ void fig5(const Context& ctx) {
   const AirsGeometry ag = sc0.airs_geometry(ctx.base.airs_initial_position);
   const double k_ua = ctx.base.rician_k_ua, k_as = ctx.base.rician_k_as;
   const double na0 = ctx.base.airs_elements;
-  const double cascaded = na0 * na0 * db_to_gain(ag.path_loss_as_db) * db_to_gain(ag.path_loss_ua_db.mean()) *
-                          (k_as / (k_as + 1.0)) * (k_ua / (k_ua + 1.0));
-  const double direct = db_to_gain(sc0.path_loss_us_db().mean());
-  md << "\nWhy the gain is small with the paper's parameters: with perfectly aligned phases the cascaded path adds at "
-        "most about N_A² g_AS g_UA (ι/(ι+1))² = "
+  const double cascaded = na0 * na0 * db_to_gain(ag.path_loss_as_db + ctx.base.extra_loss_as_db) *
+                          db_to_gain(ag.path_loss_ua_db.mean() + ctx.base.extra_loss_ua_db) * (k_as / (k_as + 1.0)) *
+                          (k_ua / (k_ua + 1.0));
+  const double direct = db_to_gain(sc0.path_loss_us_db().mean() + ctx.base.extra_loss_us_db);
+  const double ratio_db = 10.0 * std::log10(cascaded / direct);
+  md << "\nLink budget: with perfectly aligned phases the cascaded path adds at most about N_A² g_AS g_UA (ι/(ι+1))² = "
      << cascaded << " of power per AP antenna (N_A = " << na0 << ", LoS parts only), against g_US = " << direct
-     << " for the direct Rayleigh link: a ratio of " << fmt(10.0 * std::log10(cascaded / direct), 1)
-     << " dB. The paper's path-loss laws (35.6 + 20 log10 d and 32.6 + 30 log10 d) and altitudes of 100-400 m leave the "
-        "AIRS path some 30 dB below the direct one, so no phase design can move the SINR by more than a few per cent "
-        "unless the direct links are blocked or the AIRS is far larger.\n\n"
-     << "**Paper:** with 72 AIRS elements at P = -2 dB the SINR is 4.3933, 258.90% above the DIRS-jammed system without "
-        "AIRS; 200 elements add a further 39.61%. **Here:** this does not hold with the paper's stated parameters (see "
-        "the table: the change is within a fraction of a per cent). The AIRS matters only in the blocked variants of the "
-        "gain table, which the paper does not describe.\n\n";
+     << " for the direct Rayleigh link (extra losses included): a ratio of " << fmt(ratio_db, 1) << " dB. ";
+  if (ratio_db < -20.0) {
+    md << "So far below the direct link, no phase design can move the SINR by more than a few per cent unless the "
+          "direct links are blocked or the AIRS is far larger.";
+  } else {
+    md << "The two paths are comparable, so the AIRS and its phases move the SINR.";
+  }
+  md << "\n\n**Paper:** with 72 AIRS elements at P = -2 dB the SINR is 4.3933, 258.90% above the DIRS-jammed system "
+        "without AIRS; 200 elements add a further 39.61%. **Here:** with "
+     << optimizer_label(main_opt) << " at " << p_paper << " dBW, N_A = " << ph.fig5_airs_elements.front() << " changes "
+     << "the SINR by " << fmt(100.0 * change_small, 2) << "%, and N_A = " << ph.fig5_airs_elements.back() << " adds "
+     << fmt(100.0 * gain_larger, 2) << "% more. ";
+  if (std::abs(change_small) < 0.2) {
+    md << "The paper's effect does not appear at this scenario's link budget.";
+  } else {
+    md << "The AIRS effect is of the paper's order; how close each number comes is in the calibration section.";
+  }
+  md << "\n\n";
 }
 
 // ---------------------------------------------------------------- Fig. 6
@@ -472,6 +523,8 @@ void fig6(const Context& ctx) {
   const PhysicsConfig& ph = ctx.phys;
   const std::vector<Plane> planes = heat_planes(ctx.base, ph.fig6_xy_altitude_m, ph.fig6_yz_x_m);
   std::ofstream md(ctx.out / "fig6.md");
+  double first_spread = 0.0;  // the first blockage row's largest spread (the scenario itself at B = 0)
+  bool first_row = true;
   md << "## Fig. 6: utility over AIRS positions\n\n"
      << "Mean sum utility Σ_k U_k (bit/J) over " << ph.realisations
      << " realisations per position with the model-based optimiser at every position (MM phases; per-UE optimal "
@@ -499,7 +552,7 @@ void fig6(const Context& ctx) {
           set_airs_position(sc, st, plane.positions[static_cast<std::size_t>(i)]);
           draw_airs_channels(sc, st);
           Outcome out;
-          model_based_action(sc, st, &out);
+          model_based_action(sc, st, &out, ph.phase_optimizer);
           row[i] = out.utility.sum();
         }
       });
@@ -520,10 +573,12 @@ void fig6(const Context& ctx) {
       }
       const Vec3& bp = plane.positions[static_cast<std::size_t>(best)];
       const Estimate spread = ratio_of_means(u.col(best), u.col(worst));
+      if (first_row) first_spread = std::max(first_spread, spread.mean - 1.0);
       md << "| " << blockage << " dB | " << plane.name << " | (" << bp.x() << ", " << bp.y() << ", " << bp.z() << ") | "
          << fmt(est[static_cast<std::size_t>(best)].mean, 0) << " | " << fmt(est[static_cast<std::size_t>(worst)].mean, 0)
          << " | " << fmt(100.0 * (spread.mean - 1.0), 3) << "% ± " << fmt(100.0 * spread.ci95, 3) << "% |\n";
     }
+    first_row = false;
   }
   {
     std::ofstream list(ctx.out / "fig6_blockages.txt");
@@ -531,9 +586,16 @@ void fig6(const Context& ctx) {
   }
   run_gnuplot(ctx, "fig6.gp");
   md << "\n**Paper:** the utility shows clear, centralised high-utility regions in both planes, sensitive to altitude "
-        "and lateral position. **Here:** with the paper's parameters the map is nearly flat (the spread column: the "
-        "AIRS path is ~30 dB below the direct one, Fig. 5), so the paper's claim does not hold in this model; structure "
-        "over position appears only when the direct links are blocked.\n\n";
+        "and lateral position. **Here:** at B = "
+     << fmt(ph.fig6_blockage_db.empty() ? 0.0 : ph.fig6_blockage_db.front(), 0) << " dB the best position beats the worst by "
+     << fmt(100.0 * first_spread, 1) << "%. ";
+  if (first_spread < 0.05) {
+    md << "The map is nearly flat, so the paper's claim does not hold at this scenario's link budget (Fig. 5: the AIRS "
+          "path is far below the direct one); structure over position appears only when the direct links are blocked.";
+  } else {
+    md << "Position matters: the claim holds qualitatively in this scenario (the maps show where the peak lies).";
+  }
+  md << "\n\n";
 }
 
 }  // namespace
@@ -545,8 +607,18 @@ int main(int argc, char** argv) {
   std::string plots;
   int realisations = 0;
   int threads = 2;
+  std::string write = "launch/paper_calibrated.yaml";
   std::vector<std::string> figures;
-  app.add_option("figures", figures, "fig4, fig5, fig6 or all")->required()->check(CLI::IsMember({"fig4", "fig5", "fig6", "all"}));
+  app.footer(
+      "calibrate fits extra_loss_db.US, extra_loss_db.UD and noise_dbm of the --config scenario to the paper's "
+      "reported SINR points (physics.calibration), writes --write (scenario_from the --config file plus the fitted "
+      "keys) and <out>/calibration.md. Example:\n"
+      "  airs_physics calibrate --config launch/paper.yaml --write launch/paper_calibrated.yaml --out results\n"
+      "  airs_physics all --config launch/paper_calibrated.yaml --out results/calibrated");
+  app.add_option("figures", figures, "fig4, fig5, fig6, all (the three) or calibrate")
+      ->required()
+      ->check(CLI::IsMember({"fig4", "fig5", "fig6", "all", "calibrate"}));
+  app.add_option("--write", write, "calibrate: the calibrated launch file to write")->capture_default_str();
   app.add_option("--config", config, "Launch YAML with scenario: and physics: sections")->check(CLI::ExistingFile);
   app.add_option("--out", out, "Output directory for CSVs, PNGs and report fragments");
   app.add_option("--plots", plots, "Directory of the gnuplot scripts (default: next to the sources)");
@@ -574,6 +646,21 @@ int main(int argc, char** argv) {
     if (want("fig4")) fig4(ctx);
     if (want("fig5")) fig5(ctx);
     if (want("fig6")) fig6(ctx);
+    if (std::find(figures.begin(), figures.end(), "calibrate") != figures.end()) {
+      airs::experiments::CalibrationRun run;
+      run.base = ctx.base;
+      run.targets = ctx.phys.calibration;
+      if (realisations > 0) run.targets.realisations = realisations;
+      run.base_physics = &ctx.phys.section;
+      const fs::path target = fs::absolute(write).lexically_normal();
+      run.base_file = fs::absolute(config).lexically_normal().lexically_relative(target.parent_path()).string();
+      run.write_path = write;
+      run.report_dir = ctx.out.string();
+      const char* prov = std::getenv("AIRS_PROVENANCE");
+      run.provenance = prov ? prov : "from " + config;
+      run.threads = threads;
+      airs::experiments::run_calibration(run);
+    }
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "airs_physics: %s\n", e.what());
     return 2;

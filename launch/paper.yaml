@@ -68,6 +68,7 @@ scenario:
 # The physics figures (airs_physics): Monte-Carlo settings and sweep points.
 physics:
   realisations: 1000               # per point, as asked of Figs. 4-6
+  phase_optimizer: zf_sum_rate     # [assumed] AIRS phases of Figs. 5-6: zf_sum_rate (zero-forcing sum rate) | channel_power (MM, the first round's)
   fig4:
     power_w: [4, 6, 8, 10, 12, 14, 16, 18, 20]              # [paper] 4-20 W
     active_jammer_positions_m: [[200, 200, 0], [20, 100, 0]] # [paper] (200, 200, 0); [assumed] a second, closer one
@@ -81,3 +82,17 @@ physics:
     xy_altitude_m: 100             # [assumed] the lowest allowed altitude
     yz_x_m: 0                      # [assumed] the plane through the AP and the UE area
     blockage_db: [0, 20]           # [paper] model, and [assumed] a blocked variant where the AIRS matters
+  calibration:                     # airs_physics calibrate: the knobs fitted to the paper's reported points (experiments/calibrate.hpp)
+    power_dbw: -2                  # [paper, Fig. 5] "P = -2 dB", read as dBW like p
+    sinr_without_airs: 1.22410     # [paper, Fig. 5] 4.3933 / (1 + 2.5890)
+    airs_elements: 72              # [paper, Fig. 5]
+    sinr_with_airs: 4.3933         # [paper, Fig. 5]
+    larger_airs_elements: 200      # [paper, Fig. 5]
+    larger_airs_gain: 1.3961       # [paper, Fig. 5] +39.61 %; checked, not fitted
+    dirs_growth_power_w: [4, 20]   # [paper, Fig. 4]
+    dirs_elements: 1024            # [paper, Fig. 4]
+    dirs_growth: 2.79              # [paper, Fig. 4]
+    aj_growth: 4.56                # [paper, Fig. 4] active jammer at (200, 200, 0) m; checked, not fitted
+    realisations: 400              # [assumed] per evaluation, common random numbers; halves are fitted too (stability)
+    family_dirs_growth: [1.5, 2.0, 3.5, 4.5]   # [assumed] other Fig. 4 growths, to show the family of fits
+    phase_optimizer: zf_sum_rate   # [assumed] the optimiser the paper's "optimised phases" are read as

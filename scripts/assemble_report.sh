@@ -21,11 +21,38 @@ table: `bash scripts/run_experiments.sh quick` (or `paper`); their intervals
 are Student-t 95% intervals over seeds.
 
 HEAD
-  for f in fig4 fig5 fig6 fig7 fig8 fig9 fig10 overhead claims training_speed bench_env service_speed; do
+  for f in fig4 fig5 fig6; do
+    if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
+  done
+  if [ -f results/calibration.md ] || [ -d results/calibrated ]; then
+    cat <<'CAL'
+# The calibrated scenario
+
+`launch/paper_calibrated.yaml` is `launch/paper.yaml` with three knobs fitted by
+`airs_physics calibrate` to the paper's own reported SINR points (below); the
+path-loss laws and the geometry are the paper's. Regenerate:
+`bash scripts/run_physics.sh --calibrate`.
+
+CAL
+    if [ -f results/calibration.md ]; then cat results/calibration.md; echo; fi
+    for f in fig4 fig5 fig6; do
+      if [ -f "results/calibrated/$f.md" ]; then
+        # The fragment's links are relative to results/calibrated/.
+        sed -e 's|^## \(Fig\. [0-9]*\):|## \1 (calibrated scenario):|' -e 's|](\(fig[0-9][^)]*\))|](calibrated/\1)|g' \
+          -e 's|`\(fig[0-9][a-z0-9_]*\.csv\)`|`calibrated/\1`|g' "results/calibrated/$f.md"
+        echo
+      fi
+    done
+    echo "# Learning results (literal scenario)"; echo
+  fi
+  for f in fig7 fig8 fig9 fig10 overhead claims training_speed bench_env service_speed; do
     if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
   done
   if [ -f results/provenance.txt ]; then
     echo "## Provenance"; echo; echo '```'; cat results/provenance.txt; echo '```'
+  fi
+  if [ -f results/calibrated/provenance.txt ]; then
+    echo; echo "Calibrated scenario:"; echo; echo '```'; cat results/calibrated/provenance.txt; echo '```'
   fi
 } > "$out"
 echo "assemble_report: wrote $out"

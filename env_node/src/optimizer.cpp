@@ -1,7 +1,11 @@
 #include "airs/env/optimizer.hpp"
 
 #include <cmath>
+#include <limits>
 
+#include <Eigen/Cholesky>
+
+#include "airs/env/config.hpp"
 #include "airs/env/link.hpp"
 
 namespace airs::env {
@@ -69,9 +73,154 @@ Eigen::VectorXd optimize_airs_phases(const State& st, int iterations) {
   return legitimate_channel_power(st, p1) >= legitimate_channel_power(st, p2) ? p1 : p2;
 }
 
-ShortAction model_based_action(const Scenario& sc, const State& st, Outcome* out) {
+PhaseObjective parse_phase_objective(const std::string& name, const std::string& key) {
+  if (name == "channel_power") return PhaseObjective::kChannelPower;
+  if (name == "zf_sum_rate") return PhaseObjective::kZfSumRate;
+  throw ConfigError(key + ": expected channel_power or zf_sum_rate (got '" + name + "')");
+}
+
+const char* phase_objective_name(PhaseObjective objective) {
+  return objective == PhaseObjective::kChannelPower ? "channel_power" : "zf_sum_rate";
+}
+
+namespace {
+
+// Everything the ZF rate and its gradient need at one point.
+struct ZfPoint {
+  VectorXc v;        // e^{j theta}
+  MatrixXc g;        // M x K
+  Eigen::MatrixXcd b;  // (G^H G)^{-1}, K x K
+  bool ok = false;
+};
+
+void zf_point(const PilotCsi& csi, const Eigen::VectorXd& theta, ZfPoint& p) {
+  p.v.resize(theta.size());
+  for (Eigen::Index n = 0; n < theta.size(); ++n) p.v[n] = std::polar(1.0, theta[n]);
+  p.g = csi.h_us;
+  p.g.noalias() += csi.h_as.adjoint() * (p.v.asDiagonal() * csi.h_ua);
+  const Eigen::MatrixXcd a = p.g.adjoint() * p.g;
+  Eigen::LLT<Eigen::MatrixXcd> llt(a);
+  p.ok = llt.info() == Eigen::Success;
+  if (p.ok) {
+    p.b = llt.solve(Eigen::MatrixXcd::Identity(a.rows(), a.cols()));
+    for (Eigen::Index k = 0; k < p.b.rows(); ++k) p.ok = p.ok && std::isfinite(p.b(k, k).real()) && p.b(k, k).real() > 0.0;
+  }
+}
+
+double zf_value(const ZfPoint& p, const Eigen::VectorXd& snr) {
+  if (!p.ok) return -std::numeric_limits<double>::infinity();
+  double f = 0.0;
+  for (Eigen::Index k = 0; k < p.b.rows(); ++k) f += std::log2(1.0 + snr[k] / p.b(k, k).real());
+  return f;
+}
+
+}  // namespace
+
+double zf_sum_rate(const PilotCsi& csi, const Eigen::VectorXd& airs_phase, const Eigen::VectorXd& snr) {
+  ZfPoint p;
+  zf_point(csi, airs_phase, p);
+  return zf_value(p, snr);
+}
+
+double zf_sum_rate_gradient(const PilotCsi& csi, const Eigen::VectorXd& airs_phase, const Eigen::VectorXd& snr,
+                            Eigen::VectorXd& grad) {
+  ZfPoint p;
+  zf_point(csi, airs_phase, p);
+  grad = Eigen::VectorXd::Zero(airs_phase.size());
+  if (!p.ok) return -std::numeric_limits<double>::infinity();
+  // d[B]_kk = -2 Re(w_k^H dG b_k) with w_k = G b_k and dG = H_AS^H diag(dv) H_UA,
+  // dv_n = j v_n dtheta_n; d log2(1 + s/B)/dB = -s / (B (B + s) ln 2).
+  const MatrixXc w = p.g * p.b;         // ZF combiner, M x K
+  const MatrixXc a = csi.h_as * w;      // N_A x K
+  const MatrixXc c = csi.h_ua * p.b;    // N_A x K
+  const Eigen::Index k_ues = p.b.rows();
+  VectorXc z = VectorXc::Zero(airs_phase.size());
+  for (Eigen::Index k = 0; k < k_ues; ++k) {
+    const double bkk = p.b(k, k).real();
+    const double beta = snr[k] / (bkk * (bkk + snr[k]) * std::log(2.0));
+    z.array() += beta * (a.col(k).conjugate().array() * c.col(k).array());
+  }
+  for (Eigen::Index n = 0; n < z.size(); ++n) grad[n] = -2.0 * std::imag(z[n] * p.v[n]);
+  return zf_value(p, snr);
+}
+
+Eigen::VectorXd optimize_zf_rate_from(const PilotCsi& csi, const Eigen::VectorXd& snr,
+                                      const std::vector<Eigen::VectorXd>& starts, const ZfRateOptions& options) {
+  Eigen::VectorXd best;
+  double f_best = -std::numeric_limits<double>::infinity();
+  for (const Eigen::VectorXd& start : starts) {
+    Eigen::VectorXd theta = start, grad, theta_prev, grad_prev;
+    double f = zf_sum_rate_gradient(csi, theta, snr, grad);
+    if (!std::isfinite(f)) continue;
+    double step = 0.0;
+    for (int it = 0; it < options.max_iterations; ++it) {
+      const double gg = grad.squaredNorm();
+      if (!(gg > 0.0)) break;
+      if (it == 0) {
+        step = 0.1 / grad.cwiseAbs().maxCoeff();  // the first step moves no phase by more than 0.1 rad
+      } else {
+        const Eigen::VectorXd s = theta - theta_prev, y = grad - grad_prev;
+        const double sy = s.dot(y);
+        if (sy != 0.0) step = std::abs(s.squaredNorm() / sy);  // Barzilai-Borwein
+      }
+      // Armijo backtracking: accept only a step that raises f.
+      bool accepted = false;
+      Eigen::VectorXd trial;
+      double f_trial = f;
+      for (int bt = 0; bt < 30; ++bt) {
+        trial = theta + step * grad;
+        f_trial = zf_sum_rate(csi, trial, snr);
+        if (f_trial >= f + 1e-4 * step * gg) {
+          accepted = true;
+          break;
+        }
+        step *= 0.25;
+      }
+      if (!accepted) break;
+      theta_prev = theta;
+      grad_prev = grad;
+      theta = trial;
+      const double f_old = f;
+      f = zf_sum_rate_gradient(csi, theta, snr, grad);
+      if (f - f_old <= options.tolerance * std::abs(f)) break;
+    }
+    if (f > f_best) {
+      f_best = f;
+      best = theta;
+    }
+  }
+  if (best.size() == 0 && !starts.empty()) best = starts.front();
+  for (Eigen::Index n = 0; n < best.size(); ++n) {
+    best[n] = std::fmod(best[n], 2.0 * M_PI);
+    if (best[n] < 0.0) best[n] += 2.0 * M_PI;
+  }
+  return best;
+}
+
+Eigen::VectorXd optimize_airs_phases_zf(const State& st, const Eigen::VectorXd& snr, const ZfRateOptions& options) {
+  const Eigen::Index na = st.ch.h_ua.rows();
+  if (na == 0) return Eigen::VectorXd();
+  std::vector<Eigen::VectorXd> starts;
+  starts.push_back(optimize_airs_phases(st));
+  for (Eigen::Index k = 0; k < st.ch.h_ua.cols(); ++k) {
+    // Cascaded path of UE k in phase with its direct path at AP antenna 0.
+    Eigen::VectorXd s(na);
+    for (Eigen::Index n = 0; n < na; ++n) {
+      s[n] = std::arg(st.ch.h_us(0, k)) + std::arg(st.ch.h_as(n, 0)) - std::arg(st.ch.h_ua(n, k));
+    }
+    starts.push_back(s);
+  }
+  return optimize_zf_rate_from(PilotCsi{st.ch.h_us, st.ch.h_ua, st.ch.h_as}, snr, starts, options);
+}
+
+Eigen::VectorXd optimize_airs_phases(const Scenario& sc, const State& st, PhaseObjective objective) {
+  if (objective == PhaseObjective::kChannelPower) return optimize_airs_phases(st);
+  return optimize_airs_phases_zf(st, sc.tx_power_w() / sc.config().noise_w);
+}
+
+ShortAction model_based_action(const Scenario& sc, const State& st, Outcome* out, PhaseObjective objective) {
   ShortAction a;
-  a.airs_phase = optimize_airs_phases(st);
+  a.airs_phase = optimize_airs_phases(sc, st, objective);
   a.offload_ratio = Eigen::VectorXd::Zero(sc.num_ues());
   Outcome tmp;
   Outcome& o = out ? *out : tmp;

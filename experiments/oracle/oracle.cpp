@@ -14,19 +14,19 @@ using airs::env::Scenario;
 using airs::env::State;
 using airs::env::Vec3;
 
-double oracle_utility(const Scenario& sc, int r, const Vec3& position) {
+double oracle_utility(const Scenario& sc, int r, const Vec3& position, airs::env::PhaseObjective objective) {
   State st = sc.initial_state();
   st.clock.episode = r;
   airs::env::begin_interval(sc, st);
   airs::env::set_airs_position(sc, st, position);
   airs::env::draw_airs_channels(sc, st);
   Outcome out;
-  airs::env::model_based_action(sc, st, &out);
+  airs::env::model_based_action(sc, st, &out, objective);
   return out.utility.sum();
 }
 
 OracleResult oracle_search(const std::vector<Scenario>& scenarios, int realisations, std::vector<Vec3> positions,
-                           int threads) {
+                           int threads, airs::env::PhaseObjective objective) {
   if (scenarios.empty()) throw std::invalid_argument("oracle_search: no scenario");
   if (realisations < 1) throw std::invalid_argument("oracle_search: realisations must be >= 1");
   const airs::env::AirsGrid& grid = scenarios.front().config().grid;
@@ -39,10 +39,11 @@ OracleResult oracle_search(const std::vector<Scenario>& scenarios, int realisati
   Progress bar("oracle " + std::to_string(n) + " positions x " + std::to_string(s) + " seeds", static_cast<long>(s) * realisations);
   const Eigen::MatrixXd u = run_realisations(s * realisations, n, threads, bar, [&](int row, Eigen::VectorXd& out) {
     const Scenario& sc = scenarios[static_cast<std::size_t>(row / realisations)];
-    for (int i = 0; i < n; ++i) out[i] = oracle_utility(sc, row % realisations, positions[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < n; ++i) out[i] = oracle_utility(sc, row % realisations, positions[static_cast<std::size_t>(i)], objective);
   });
   OracleResult res;
   res.realisations = realisations;
+  res.objective = objective;
   for (const Scenario& sc : scenarios) res.seeds.push_back(sc.config().seed);
   for (int i = 0; i < n; ++i) {
     const Vec3& p = positions[static_cast<std::size_t>(i)];
@@ -78,9 +79,10 @@ void write_oracle_yaml(const OracleResult& res, const std::string& scenario_file
   std::ofstream f(yaml_path);
   if (!f) throw std::runtime_error("cannot write " + yaml_path);
   const PositionValue& b = res.positions[static_cast<std::size_t>(res.best)];
-  f << "# airs_oracle: every AIRS position evaluated with the model-based action (MM phases, per-UE optimal\n"
-       "# ratios given the realised rates: genie-aided), the same draws at every position, pooled over seeds.\n"
+  f << "# airs_oracle: every AIRS position evaluated with the model-based action (optimised phases, per-UE\n"
+       "# optimal ratios given the realised rates: genie-aided), the same draws at every position, pooled over seeds.\n"
     << "scenario_file: " << scenario_file << "\n"
+    << "phase_objective: " << airs::env::phase_objective_name(res.objective) << "\n"
     << "seeds: [";
   for (std::size_t i = 0; i < res.seeds.size(); ++i) f << (i ? ", " : "") << res.seeds[i];
   f << "]\n"

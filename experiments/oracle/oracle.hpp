@@ -1,5 +1,5 @@
 // The Oracle's placement search: every AIRS grid position evaluated with the
-// model-based short action (MM phases, per-UE optimal ratios given the
+// model-based short action (optimised phases, per-UE optimal ratios given the
 // realised rates) over the same realisations at every position (common random
 // numbers), pooled over one Scenario per seed (the seed places the UEs).
 //
@@ -14,14 +14,17 @@
 
 #include <Eigen/Core>
 
+#include "airs/env/optimizer.hpp"
 #include "airs/env/scenario.hpp"
 
 namespace airs::experiments {
 
 // Sum utility sum_k U_k (bit/J) of realisation r at `position`: the state of
 // episode r's first short interval (fading, DIRS slot, workloads), the AIRS
-// moved to `position` and its channels drawn, then the model-based action.
-double oracle_utility(const airs::env::Scenario& sc, int r, const airs::env::Vec3& position);
+// moved to `position` and its channels drawn, then the model-based action with
+// phases by `objective`.
+double oracle_utility(const airs::env::Scenario& sc, int r, const airs::env::Vec3& position,
+                      airs::env::PhaseObjective objective = airs::env::PhaseObjective::kZfSumRate);
 
 struct PositionValue {
   int grid_index = 0;           // index into the scenario's AirsGrid
@@ -38,13 +41,15 @@ struct OracleResult {
   double spread_ci95 = 0.0;
   int realisations = 0;                  // per seed
   std::vector<std::uint64_t> seeds;
+  airs::env::PhaseObjective objective = airs::env::PhaseObjective::kZfSumRate;
 };
 
 // Evaluates `positions` (every grid point when empty) for each scenario (one
 // per seed) over realisations 0..realisations-1 on `threads` threads,
 // printing progress to stderr.
 OracleResult oracle_search(const std::vector<airs::env::Scenario>& scenarios, int realisations,
-                           std::vector<airs::env::Vec3> positions = {}, int threads = 1);
+                           std::vector<airs::env::Vec3> positions = {}, int threads = 1,
+                           airs::env::PhaseObjective objective = airs::env::PhaseObjective::kZfSumRate);
 
 // The result as YAML (best, worst, genie value, settings), and every
 // position's mean and interval as CSV.

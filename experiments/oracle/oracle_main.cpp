@@ -26,10 +26,14 @@ int main(int argc, char** argv) {
   std::vector<std::uint64_t> seeds;
   int realisations = 200;
   int threads = 2;
+  std::string phases = "zf_sum_rate";
   app.add_option("--config", config, "Launch or scenario YAML (its scenario: or scenario_from:)")->check(CLI::ExistingFile);
   app.add_option("--seeds", seeds, "Scenario seeds to pool (UE placement); default: the file's scenario.seed")->delimiter(',');
   app.add_option("--realisations", realisations, "Realisations per seed and position")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--threads", threads, "Worker threads")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--phases", phases, "AIRS phase optimiser: zf_sum_rate (zero-forcing sum rate) or channel_power (total channel power, MM)")
+      ->check(CLI::IsMember({"zf_sum_rate", "channel_power"}))
+      ->capture_default_str();
   app.add_option("--out", out, "Output YAML")->capture_default_str();
   app.add_option("--csv", csv, "Per-position CSV (default: the YAML's name with _positions.csv)");
   try {
@@ -48,7 +52,8 @@ int main(int argc, char** argv) {
       c.seed = s;
       scenarios.emplace_back(c);
     }
-    const airs::experiments::OracleResult res = airs::experiments::oracle_search(scenarios, realisations, {}, threads);
+    const airs::experiments::OracleResult res = airs::experiments::oracle_search(
+        scenarios, realisations, {}, threads, airs::env::parse_phase_objective(phases, "--phases"));
     const fs::path yaml(out);
     if (yaml.has_parent_path()) fs::create_directories(yaml.parent_path());
     if (csv.empty()) csv = (yaml.parent_path() / (yaml.stem().string() + "_positions.csv")).string();

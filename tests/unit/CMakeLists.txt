@@ -31,3 +31,9 @@ if(TARGET airs_oracle_core)
   airs_add_gtest(unit_oracle unit SOURCES test_oracle.cpp LIBS airs::oracle_core airs::env_core yaml-cpp)
   target_compile_definitions(unit_oracle PRIVATE ${AIRS_UNIT_DEFS})
 endif()
+
+# The calibration of the scenario to the paper's reported points
+# (experiments/calibrate.hpp): no process is started.
+if(TARGET airs_calibration)
+  airs_add_gtest(unit_calibrate unit SOURCES test_calibrate.cpp LIBS airs::calibration airs::env_core yaml-cpp)
+endif()

@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "airs/env/link.hpp"
 #include "airs/env/optimizer.hpp"
 #include "airs/env/random.hpp"
 
@@ -173,7 +174,7 @@ TEST(ModelBasedAction, RatiosAreGridOptimalGivenRates) {
       Outcome out;
       const ShortAction a = model_based_action(sc, st, &out);
       EXPECT_EQ(validate_short_action(sc, a), "");
-      EXPECT_EQ(a.airs_phase, optimize_airs_phases(st));
+      EXPECT_EQ(a.airs_phase, optimize_airs_phases(sc, st, PhaseObjective::kZfSumRate));
       // The returned outcome is the evaluation of the returned action.
       Outcome check;
       evaluate(sc, st, a, check);
@@ -202,6 +203,122 @@ TEST(ModelBasedAction, WorksWithoutOutcome) {
   const ShortAction b = model_based_action(sc, st);
   EXPECT_EQ(a.offload_ratio, b.offload_ratio);
   EXPECT_EQ(a.airs_phase, b.airs_phase);
+}
+
+// ---------------------------------------------------------------- ZF sum rate
+
+// The physics scale: p / sigma^2 of the paper (2 dBW over -80 dBm).
+Eigen::VectorXd paper_snr(int k) { return Eigen::VectorXd::Constant(k, dbw_to_w(2.0) / dbm_to_w(-80.0)); }
+
+// sum_k log2(1 + SNR_k) from the project's own ZF combiner and SINR with no
+// jamming: independent of zf_sum_rate's Cholesky inverse.
+double zf_rate_by_combiner(const State& st, const Eigen::VectorXd& theta, const Eigen::VectorXd& snr) {
+  MatrixXc g, w;
+  effective_channel(st, theta, g);
+  if (!zf_combiner(g, w)) return -std::numeric_limits<double>::infinity();
+  Eigen::VectorXd sinr;
+  sinr_dirs(w, g, MatrixXc(g.rows(), 0), snr, 1.0, sinr);
+  double f = 0.0;
+  for (Eigen::Index k = 0; k < sinr.size(); ++k) f += std::log2(1.0 + sinr[k]);
+  return f;
+}
+
+PilotCsi csi_of(const State& st) { return PilotCsi{st.ch.h_us, st.ch.h_ua, st.ch.h_as}; }
+
+TEST(ZfSumRate, ObjectiveMatchesCombinerSinr) {
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    const Scenario sc(small_config(seed));
+    const State st = drawn_state(sc, 0);
+    const Eigen::VectorXd snr = paper_snr(3);
+    for (std::uint64_t s = 0; s < 3; ++s) {
+      const Eigen::VectorXd th = random_phases(32, 10 * seed + s);
+      const double want = zf_rate_by_combiner(st, th, snr);
+      EXPECT_NEAR(zf_sum_rate(csi_of(st), th, snr), want, 1e-10 * std::abs(want));
+    }
+  }
+}
+
+TEST(ZfSumRate, GradientMatchesFiniteDifferences) {
+  const Scenario sc(small_config(3, 16));
+  const State st = drawn_state(sc, 2);
+  // A blocked direct link, so the AIRS moves the objective visibly.
+  const MatrixXc h_us = st.ch.h_us * 1e-2;
+  const PilotCsi csi{h_us, st.ch.h_ua, st.ch.h_as};
+  const Eigen::VectorXd snr = paper_snr(3) * 1e4;
+  const Eigen::VectorXd th = random_phases(16, 5);
+  Eigen::VectorXd grad;
+  const double f = zf_sum_rate_gradient(csi, th, snr, grad);
+  EXPECT_DOUBLE_EQ(f, zf_sum_rate(csi, th, snr));
+  ASSERT_EQ(grad.size(), 16);
+  const double h = 1e-6;
+  for (int n = 0; n < 16; ++n) {
+    Eigen::VectorXd a = th, b = th;
+    a[n] += h;
+    b[n] -= h;
+    const double fd = (zf_sum_rate(csi, a, snr) - zf_sum_rate(csi, b, snr)) / (2.0 * h);
+    EXPECT_NEAR(grad[n], fd, 1e-6 * grad.cwiseAbs().maxCoeff()) << "element " << n;
+  }
+  EXPECT_GT(grad.cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(ZfSumRate, NeverBelowChannelPowerOptimiser) {
+  // Seeded instances at the paper's scale and with a blocked direct link,
+  // where the two objectives disagree most.
+  int strictly_better = 0, instances = 0;
+  for (double block : {1.0, 1e-2}) {
+    for (int r = 0; r < 12; ++r) {
+      const Scenario sc(small_config(200 + r));
+      State st = drawn_state(sc, r);
+      st.ch.h_us *= block;
+      const Eigen::VectorXd snr = paper_snr(3) / (block * block) * 1e-2;
+      const double f_mm = zf_sum_rate(csi_of(st), optimize_airs_phases(st), snr);
+      const double f_zf = zf_sum_rate(csi_of(st), optimize_airs_phases_zf(st, snr), snr);
+      EXPECT_GE(f_zf, f_mm * (1.0 - 1e-12)) << "block " << block << " r " << r;
+      strictly_better += f_zf > f_mm * (1.0 + 1e-6);
+      ++instances;
+    }
+  }
+  EXPECT_GE(strictly_better, instances / 2);  // the optimiser does something beyond its start
+}
+
+TEST(ZfSumRate, EqualsExhaustiveSearchOnTinyInstances) {
+  // N_A = 2 and 3 phases, K = 2 UEs, M = 2 antennas; the grid's best point is
+  // within curvature * step^2 of the true optimum.
+  for (int na : {2, 3}) {
+    const int steps = na == 2 ? 720 : 100;
+    for (int r = 0; r < 3; ++r) {
+      ScenarioConfig cfg = small_config(300 + r, na);
+      cfg.num_ues = 2;
+      cfg.ap_antennas = 2;
+      const Scenario sc(cfg);
+      State st = drawn_state(sc, r);
+      st.ch.h_us *= 1e-2;  // direct and cascaded paths of similar strength: a non-trivial landscape
+      const Eigen::VectorXd snr = Eigen::VectorXd::Constant(2, 1e2) / st.ch.h_us.squaredNorm();
+      const PilotCsi csi = csi_of(st);
+      double grid_best = -std::numeric_limits<double>::infinity();
+      Eigen::VectorXd th(na);
+      const long total = static_cast<long>(std::pow(steps, na));
+      for (long i = 0; i < total; ++i) {
+        long rest = i;
+        for (int n = 0; n < na; ++n) {
+          th[n] = 2.0 * M_PI * static_cast<double>(rest % steps) / steps;
+          rest /= steps;
+        }
+        grid_best = std::max(grid_best, zf_sum_rate(csi, th, snr));
+      }
+      const double ours = zf_sum_rate(csi, optimize_airs_phases_zf(st, snr, ZfRateOptions{200, 1e-12}), snr);
+      const double tol = na == 2 ? 1e-4 : 2e-3;  // relative: grid spacing 0.5 and 3.6 degrees
+      EXPECT_GE(ours, grid_best * (1.0 - 1e-9)) << "N_A " << na << " r " << r;
+      EXPECT_LE(ours, grid_best * (1.0 + tol)) << "N_A " << na << " r " << r;
+    }
+  }
+}
+
+TEST(PhaseObjective, ParsesBothNamesAndRejectsOthers) {
+  EXPECT_EQ(parse_phase_objective("channel_power", "k"), PhaseObjective::kChannelPower);
+  EXPECT_EQ(parse_phase_objective("zf_sum_rate", "k"), PhaseObjective::kZfSumRate);
+  EXPECT_STREQ(phase_objective_name(PhaseObjective::kZfSumRate), "zf_sum_rate");
+  EXPECT_THROW(parse_phase_objective("mm", "physics.phase_optimizer"), ConfigError);
 }
 
 }  // namespace

@@ -63,7 +63,7 @@ double brute_force_mean(const std::vector<Scenario>& scs, const Vec3& p) {
       airs::env::set_airs_position(sc, st, p);
       airs::env::draw_airs_channels(sc, st);
       airs::env::ShortAction a;
-      a.airs_phase = airs::env::optimize_airs_phases(st);
+      a.airs_phase = airs::env::optimize_airs_phases(sc, st, airs::env::PhaseObjective::kZfSumRate);
       a.offload_ratio = Eigen::VectorXd::Zero(sc.num_ues());
       airs::env::Outcome out;
       airs::env::evaluate(sc, st, a, out);
