@@ -12,9 +12,9 @@
 //  - PhaseObjective::kZfSumRate: gradient ascent on the unit-modulus torus of
 //    the zero-forcing sum rate sum_k log2(1 + snr_k / [(G^H G)^{-1}]_kk), the
 //    rate each UE gets under ZF with noise only (snr_k = p_k / sigma^2). Started
-//    from the channel-power solution and from each UE's coherent alignment, every
-//    step accepted only if it raises the objective, so it is never below the
-//    channel-power optimiser on the same objective.
+//    from the channel-power solution and from the best per-UE coherent
+//    alignment, every step accepted only if it raises the objective, so it is
+//    never below the channel-power optimiser on the same objective.
 #pragma once
 
 #include <string>
@@ -72,9 +72,9 @@ double zf_sum_rate_gradient(const PilotCsi& csi, const Eigen::VectorXd& airs_pha
 Eigen::VectorXd optimize_zf_rate_from(const PilotCsi& csi, const Eigen::VectorXd& snr,
                                       const std::vector<Eigen::VectorXd>& starts, const ZfRateOptions& options = {});
 
-// The starts optimize_airs_phases_zf uses: the channel-power solution and, per
-// UE k, the phases that align the cascaded path of UE k with the direct path of
-// UE k at the AP's first antenna.
+// optimize_zf_rate_from two starts: the channel-power solution and the best,
+// by the ZF objective, of the K phase sets that align the cascaded path of UE
+// k with its direct path at the AP's first antenna.
 Eigen::VectorXd optimize_airs_phases_zf(const State& st, const Eigen::VectorXd& snr, const ZfRateOptions& options = {});
 
 // Phases by the chosen objective with snr_k = p_k / sigma^2 of the scenario.
