@@ -54,8 +54,11 @@ t0=$(date +%s)
 if [ -s "$runs/oracle.yaml" ] && [ -s "$runs/oracle_positions.csv" ]; then
   echo "run_experiments: Oracle from $runs/oracle.yaml (searched by an earlier call)"
 else
+  # The search keeps the channel-power phases: 847 positions x seeds x draws
+  # with the ZF-rate optimiser (7.6 ms an action at N_A = 128, against about
+  # 0.4 ms) would take 4.4 h on the paper profile.
   "$oracle" --config launch/local.yaml --seeds "$seeds" --realisations "$realisations" --threads 2 \
-    --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
+    --phases channel_power --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
   mv "$runs/oracle_positions.part.csv" "$runs/oracle_positions.csv"
   mv "$runs/oracle.part.yaml" "$runs/oracle.yaml"
   echo "$(( $(date +%s) - t0 ))" > "$runs/oracle_wall_s.txt"  # kept for the report of a later, resumed call
