@@ -8,18 +8,18 @@ add_library(airs_env_core
   src/offload.cpp
   src/optimizer.cpp
   src/random.cpp
+  src/node_config.cpp
   src/scenario.cpp
-  src/yaml_reader.cpp
 )
 add_library(airs::env_core ALIAS airs_env_core)
 target_include_directories(airs_env_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_env_core
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC airs::config Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp)
 airs_set_warnings(airs_env_core)
 # errno-free sqrt lets the Gaussian kernel vectorise; nothing here reads errno.
 target_compile_options(airs_env_core PRIVATE -fno-math-errno -fopenmp-simd)
 
 add_executable(env_node src/main.cpp src/serve.cpp)
-target_link_libraries(env_node PRIVATE airs::env_core airs::dds airs::learn_schedule yaml-cpp spdlog::spdlog CLI11::CLI11)
+target_link_libraries(env_node PRIVATE airs::env_core airs::dds airs::learning yaml-cpp spdlog::spdlog CLI11::CLI11)
 airs_set_warnings(env_node)

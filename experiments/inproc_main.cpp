@@ -13,11 +13,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include "airs/agent/long_policy.hpp"
+#include "airs/config/launch_file.hpp"
 #include "airs/agent/short_policy.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/metrics.hpp"
+#include "airs/env/node_config.hpp"
 #include "airs/env/scenario.hpp"
-#include "airs/env/yaml_reader.hpp"
 
 namespace {
 
@@ -44,11 +45,13 @@ int main(int argc, char** argv) {
     env::ScenarioConfig sc_cfg = env::load_scenario_file(config, env::kLaunchFileSections);
     sc_cfg.seed += 1000003ULL * actor;
     const env::Scenario sc(sc_cfg);
-    YAML::Node root = YAML::LoadFile(config);
-    if (episodes < 0) episodes = (root["env_node"] && root["env_node"]["episodes"]) ? root["env_node"]["episodes"].as<int>() : 2;
+    const YAML::Node root = airs::config::resolve_launch_file(config);
+    if (episodes < 0) episodes = env::parse_env_node_config(airs::config::child_or_null(root, "env_node")).episodes;
     // The same readers as the agent nodes, so both loops run the same policies.
-    auto short_policy = agent::make_short_policy(agent::parse_short_policy_config(root["short_agent_node"], sc_cfg.seed), sc);
-    auto long_policy = agent::make_long_policy(agent::parse_long_policy_config(root["long_agent_node"], sc_cfg.seed), sc);
+    auto short_policy =
+        agent::make_short_policy(agent::parse_short_policy_config(airs::config::child_or_null(root, "short_agent_node"), sc_cfg.seed), sc);
+    auto long_policy =
+        agent::make_long_policy(agent::parse_long_policy_config(airs::config::child_or_null(root, "long_agent_node"), sc_cfg.seed), sc);
 
     env::RunMetrics metrics;
     if (!run_dir.empty()) metrics.open((fs::path(run_dir) / "metrics").string(), actor);

@@ -2,14 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
 
-#include "airs/env/yaml_reader.hpp"
+#include "airs/config/launch_file.hpp"
+#include "airs/config/limits.hpp"
+#include "airs/config/yaml_reader.hpp"
 
 namespace airs::env {
+
+using config::YamlReader;
+namespace limits = config::limits;
 
 double dbm_to_w(double dbm) { return std::pow(10.0, (dbm - 30.0) / 10.0); }
 double dbw_to_w(double dbw) { return std::pow(10.0, dbw / 10.0); }
@@ -78,10 +83,23 @@ int AirsGrid::nearest_index(const Vec3& p) const {
 
 void ScenarioConfig::finalize(const std::string& path) {
   g_root = path;
-  if (num_ues < 1) bad("sizes.ues", "must be >= 1", num_ues);
+  if (num_ues < 1 || num_ues > limits::kMaxUes) bad("sizes.ues", "must be in [1, " + str(limits::kMaxUes) + "]", num_ues);
   if (ap_antennas < num_ues) bad("sizes.ap_antennas", "zero-forcing needs at least as many AP antennas as UEs", ap_antennas);
-  if (airs_elements < 0) bad("sizes.airs_elements", "must be >= 0 (0 = no AIRS)", airs_elements);
-  if (dirs_elements <= 0) bad("sizes.dirs_elements", "must be > 0", dirs_elements);
+  if (ap_antennas > limits::kMaxApAntennas) bad("sizes.ap_antennas", "must be <= " + str(limits::kMaxApAntennas), ap_antennas);
+  if (airs_elements < 0 || airs_elements > limits::kMaxAirsElements) {
+    bad("sizes.airs_elements", "must be in [0, " + str(limits::kMaxAirsElements) + "] (0 = no AIRS)", airs_elements);
+  }
+  if (dirs_elements <= 0 || dirs_elements > limits::kMaxDirsElements) {
+    bad("sizes.dirs_elements", "must be in [1, " + str(limits::kMaxDirsElements) + "]", dirs_elements);
+  }
+  // The largest channel matrices: H_DS (N_D x M), H_UD (N_D x K), H_AS, H_UA.
+  const std::int64_t widest = std::max(ap_antennas, num_ues);
+  for (auto [n, key] : {std::pair{dirs_elements, "sizes.dirs_elements"}, std::pair{airs_elements, "sizes.airs_elements"}}) {
+    if (n * widest > limits::kMaxChannelEntries) {
+      bad(key, "a channel matrix of this many elements x max(ap_antennas, ues) = " + str(widest) + " exceeds " +
+                   str(limits::kMaxChannelEntries) + " entries", n);
+    }
+  }
   if (!(wavelength_m > 0.0)) bad("arrays.wavelength_m", "must be > 0", wavelength_m);
   if (!(spacing_m > 0.0)) bad("arrays.spacing_m", "must be > 0", spacing_m);
   if (!(ue_area_side_m >= 0.0)) bad("geometry.ue_area_side_m", "must be >= 0", ue_area_side_m);
@@ -94,7 +112,10 @@ void ScenarioConfig::finalize(const std::string& path) {
     if ((u - ap_position).norm() <= 0.0) bad("geometry.ue_positions_m", "a UE sits on the AP", str(u));
   }
   if (!(bandwidth_hz > 0.0)) bad("radio.bandwidth_hz", "must be > 0", bandwidth_hz);
-  if (!(noise_w > 0.0)) bad("radio.noise_dbm", "noise power must be > 0 W", noise_w);
+  if (!(bandwidth_hz <= limits::kMaxBandwidthHz)) {
+    bad("radio.bandwidth_hz", "must be <= " + str(limits::kMaxBandwidthHz) + " (every rate stays below the samples' limit)", bandwidth_hz);
+  }
+  if (!(noise_w > 0.0) || !std::isfinite(noise_w)) bad("radio.noise_dbm", "noise power must be a finite W > 0", noise_w);
   broadcast(tx_power_w, num_ues, dbw_to_w(2.0), "radio.tx_power_dbw");
   for (double p : tx_power_w) {
     if (!(p > 0.0) || !std::isfinite(p)) bad("radio.tx_power_dbw", "transmit power must be > 0 W", p);
@@ -122,12 +143,23 @@ void ScenarioConfig::finalize(const std::string& path) {
   if (!(grid.y_min_m <= grid.y_max_m)) bad("airs.grid.y_m", "min must not exceed max", grid.y_min_m);
   if (!(grid.z_min_m <= grid.z_max_m)) bad("airs.grid.z_m", "min must not exceed max", grid.z_min_m);
   if (!(grid.z_min_m > 0.0)) bad("airs.grid.z_m", "an aerial IRS flies above the ground: altitude must be > 0", grid.z_min_m);
+  {
+    const auto count = [this](double lo, double hi) { return std::floor((hi - lo) / grid.step_m + 1e-9) + 1.0; };
+    const double points = count(grid.x_min_m, grid.x_max_m) * count(grid.y_min_m, grid.y_max_m) * count(grid.z_min_m, grid.z_max_m);
+    if (!(points <= static_cast<double>(limits::kMaxGridPoints))) {
+      bad("airs.grid.step_m", "the grid would hold " + str(points) + " positions (at most " + str(limits::kMaxGridPoints) + ")",
+          grid.step_m);
+    }
+  }
   if (!grid.contains(airs_initial_position)) {
     bad("airs.initial_position_m", "must lie inside the AIRS grid", str(airs_initial_position));
   }
 
   if (!(workload_min_bits > 0.0)) bad("task.workload_bits", "must be > 0", workload_min_bits);
   if (!(workload_min_bits <= workload_max_bits)) bad("task.workload_bits", "min must not exceed max", workload_max_bits);
+  if (!(workload_max_bits <= limits::kMaxWorkloadBits)) {
+    bad("task.workload_bits", "must be <= " + str(limits::kMaxWorkloadBits) + " bits (what every receiver accepts)", workload_max_bits);
+  }
   if (!(cycles_per_bit > 0.0)) bad("task.cycles_per_bit", "must be > 0", cycles_per_bit);
   broadcast(f_local_hz, num_ues, 4e9, "task.f_local_hz");
   for (double f : f_local_hz) {
@@ -135,12 +167,39 @@ void ScenarioConfig::finalize(const std::string& path) {
   }
   if (!(f_server_hz > 0.0)) bad("task.f_server_hz", "must be > 0", f_server_hz);
   if (!(kappa > 0.0)) bad("task.kappa", "must be > 0 (local computing costs energy)", kappa);
-  if (!(t_max_s > 0.0)) bad("task.t_max_s", "must be > 0", t_max_s);
+  {
+    // Every cost and utility of a step is a finite double: the local time and
+    // energy of the largest task at the slowest and fastest UE, and the
+    // utility L / E of the smallest.
+    const auto [f_lo, f_hi] = std::minmax_element(f_local_hz.begin(), f_local_hz.end());
+    const double t_hi = workload_max_bits * cycles_per_bit / *f_lo;
+    const double e_hi = kappa * workload_max_bits * cycles_per_bit * *f_hi * *f_hi;
+    const double e_lo = kappa * workload_min_bits * cycles_per_bit * *f_lo * *f_lo;
+    if (!std::isfinite(t_hi)) bad("task.cycles_per_bit", "the local time of a task, L eps / f_l, overflows", cycles_per_bit);
+    if (!std::isfinite(workload_max_bits * cycles_per_bit / f_server_hz)) {
+      bad("task.f_server_hz", "the server time of a task, L eps / f_o, overflows", f_server_hz);
+    }
+    if (!std::isfinite(e_hi) || !(e_lo >= std::numeric_limits<double>::min())) {
+      bad("task.kappa", "the local energy of a task, kappa L eps f_l^2 J, must be a finite double > 0", kappa);
+    }
+    if (!std::isfinite(lambda1 * workload_max_bits / e_lo)) {
+      bad("reward.lambda1", "lambda1 times the utility L / E of a task computed locally overflows", lambda1);
+    }
+  }
+  if (!(t_max_s > 0.0) || !std::isfinite(t_max_s)) bad("task.t_max_s", "must be finite and > 0", t_max_s);
   if (!(r_min_bps >= 0.0)) bad("task.r_min_bps", "must be >= 0", r_min_bps);
   if (!std::isfinite(lambda1)) bad("reward.lambda1", "must be finite", lambda1);
   if (!std::isfinite(lambda2)) bad("reward.lambda2", "must be finite", lambda2);
-  if (short_per_long < 1) bad("clock.short_per_long", "must be >= 1", short_per_long);
-  if (long_per_episode < 1) bad("clock.long_per_episode", "must be >= 1", long_per_episode);
+  if (short_per_long < 1 || short_per_long > limits::kMaxShortPerLong) {
+    bad("clock.short_per_long", "must be in [1, " + str(limits::kMaxShortPerLong) + "]", short_per_long);
+  }
+  if (long_per_episode < 1 || long_per_episode > limits::kMaxLongPerEpisode) {
+    bad("clock.long_per_episode", "must be in [1, " + str(limits::kMaxLongPerEpisode) + "]", long_per_episode);
+  }
+  if (static_cast<std::int64_t>(short_per_long) * long_per_episode > limits::kMaxStepsPerEpisode) {
+    bad("clock.long_per_episode", "short_per_long x long_per_episode must be <= " + str(limits::kMaxStepsPerEpisode) + " steps",
+        long_per_episode);
+  }
 }
 
 namespace {
@@ -292,34 +351,16 @@ const std::vector<std::string> kLaunchFileSections = {"physics",         "learni
                                                       "long_agent_node", "learner",  "launcher"};
 
 ScenarioConfig load_scenario_file(const std::string& file, const std::vector<std::string>& allowed_sections) {
-  std::ifstream in(file);
-  if (!in) throw ConfigError(file + ": cannot open");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": " + e.what());
-  }
-  if (!root.IsMap()) throw ConfigError(file + ": expected a mapping of sections at the top level");
+  const YAML::Node root = config::resolve_launch_file(file);
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    if (key != "scenario" && key != "scenario_from" &&
-        std::find(allowed_sections.begin(), allowed_sections.end(), key) == allowed_sections.end()) {
+    const std::string key = kv.first.Scalar();
+    if (key != "scenario" && std::find(allowed_sections.begin(), allowed_sections.end(), key) == allowed_sections.end()) {
       throw ConfigError(file + ": " + key + ": unknown section");
     }
   }
-  if (root["scenario_from"]) {
-    // The scenario lives in another launch file (path relative to this one).
-    if (root["scenario"]) throw ConfigError(file + ": scenario_from: give either scenario or scenario_from, not both");
-    std::string other = root["scenario_from"].as<std::string>();
-    if (!other.empty() && other[0] != '/') {
-      const std::size_t slash = file.find_last_of('/');
-      if (slash != std::string::npos) other = file.substr(0, slash + 1) + other;
-    }
-    return load_scenario_file(other, allowed_sections);
-  }
-  if (!root["scenario"]) throw ConfigError(file + ": scenario: missing section");
-  return parse_scenario(root["scenario"]);
+  const YAML::Node scenario = config::child_or_null(root, "scenario");
+  if (!scenario.IsMap()) throw ConfigError(file + ": scenario: missing section (give scenario: or scenario_from: FILE)");
+  return parse_scenario(scenario);
 }
 
 }  // namespace airs::env

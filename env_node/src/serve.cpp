@@ -7,12 +7,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/launch_file.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/metrics.hpp"
+#include "airs/env/node_config.hpp"
 #include "airs/env/scenario.hpp"
-#include "airs/env/yaml_reader.hpp"
-#include "airs/learn/schedule.hpp"
+#include "airs/learn/learning.hpp"
 
 namespace airs::env_node {
 
@@ -21,39 +22,6 @@ using namespace airs::env;
 using dds::Channel;
 
 namespace {
-
-struct EnvNodeConfig {
-  std::string mode = "lockstep";
-  int episodes = 2;
-  double action_timeout_s = 30.0;
-  double start_timeout_s = 60.0;
-  bool require_learner = true;
-  double spin_us = 0.0;  // polls for an action this long before sleeping on it
-  // A state unanswered this long is written again, then after twice as long,
-  // up to once a second: the agents read states best-effort (docs/topics.md).
-  double resend_ms = 20.0;
-};
-
-EnvNodeConfig parse_env_node(const std::string& file) {
-  EnvNodeConfig c;
-  YAML::Node root = YAML::LoadFile(file);
-  YamlReader r(root["env_node"], "env_node");
-  r.read("mode", c.mode);
-  r.read("episodes", c.episodes);
-  r.read("action_timeout_s", c.action_timeout_s);
-  r.read("start_timeout_s", c.start_timeout_s);
-  r.read("resend_ms", c.resend_ms);
-  r.read("require_learner", c.require_learner);
-  r.read("spin_us", c.spin_us);
-  r.finish();
-  if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
-  if (c.episodes < 1) r.fail("episodes", "must be >= 1");
-  if (!(c.start_timeout_s > 0.0)) r.fail("start_timeout_s", "must be > 0");
-  if (!(c.action_timeout_s > 0.0)) r.fail("action_timeout_s", "must be > 0");
-  if (!(c.spin_us >= 0.0 && c.spin_us <= 1e6)) r.fail("spin_us", "must be in [0, 1e6]");
-  if (!(c.resend_ms > 0.0 && c.resend_ms <= 1000.0)) r.fail("resend_ms", "must be in (0, 1000]");
-  return c;
-}
 
 // Interleaved (re, im) floats of a column-major complex matrix.
 template <typename Seq>
@@ -98,7 +66,8 @@ int run_serve(const ServeOptions& o) {
   if (o.seed_set) sc_cfg.seed = o.seed;
   // Each actor sees its own realisations; actor 0 uses the configured seed.
   sc_cfg.seed += 1000003ULL * cli.actor;
-  EnvNodeConfig cfg = parse_env_node(cli.config);
+  const YAML::Node root = config::resolve_launch_file(cli.config);
+  EnvNodeConfig cfg = parse_env_node_config(config::child_or_null(root, "env_node"));
   if (o.episodes >= 0) cfg.episodes = o.episodes;
   const Scenario sc(sc_cfg);
   if (o.start_episode >= cfg.episodes) {
@@ -107,14 +76,11 @@ int run_serve(const ServeOptions& o) {
   }
   // Lockstep with learned policies: each state asks for the weights that
   // include every transition before it (learning.hpp's version schedule).
-  const YAML::Node root = YAML::LoadFile(cli.config);
   const bool sync = cfg.mode == "lockstep";
   const bool sync_short = sync && learn::short_learned(root);
   const bool sync_long = sync && learn::long_learned(root);
-  std::uint64_t exploration_states = learn::kDefaultExplorationStates;
-  if (root["learning"] && root["learning"]["exploration_states"]) {
-    exploration_states = root["learning"]["exploration_states"].as<std::uint64_t>();
-  }
+  const auto exploration_states = static_cast<std::uint64_t>(
+      learn::parse_learning_config(config::child_or_null(root, "learning"), sc).exploration_states);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
   const AirsGrid& grid = sc.config().grid;
 

@@ -39,8 +39,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   try {
-    const airs::env::ScenarioConfig base = airs::env::load_scenario_file(
-        config, {"physics", "launcher", "env_node", "short_agent_node", "long_agent_node", "learning", "learner"});
+    const airs::env::ScenarioConfig base = airs::env::load_scenario_file(config, airs::env::kLaunchFileSections);
     if (seeds.empty()) seeds.push_back(base.seed);
     std::vector<airs::env::Scenario> scenarios;
     for (std::uint64_t s : seeds) {

@@ -15,7 +15,7 @@ add_library(airs_sweep_core STATIC
 )
 add_library(airs::sweep_core ALIAS airs_sweep_core)
 target_include_directories(airs_sweep_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(airs_sweep_core PUBLIC airs::env_core yaml-cpp)
+target_link_libraries(airs_sweep_core PUBLIC airs::config yaml-cpp)
 airs_set_warnings(airs_sweep_core)
 
 add_executable(airs_sweep src/main.cpp)

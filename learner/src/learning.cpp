@@ -4,13 +4,14 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "airs/env/yaml_reader.hpp"
+#include "airs/config/limits.hpp"
+#include "airs/config/yaml_reader.hpp"
 
 namespace airs::learn {
 
 namespace {
 
-void read_widths(env::YamlReader& r, const std::string& key, std::vector<int>& out) {
+void read_widths(config::YamlReader& r, const std::string& key, std::vector<int>& out) {
   if (!r.has(key)) return;
   std::vector<double> v;
   r.read(key, v);
@@ -22,17 +23,20 @@ void read_widths(env::YamlReader& r, const std::string& key, std::vector<int>& o
   }
 }
 
-void positive(env::YamlReader& r, const std::string& key, double v) {
+void positive(config::YamlReader& r, const std::string& key, double v) {
   if (!(v > 0.0) || !std::isfinite(v)) r.fail(key, "must be > 0 (got " + std::to_string(v) + ")");
 }
-void at_least(env::YamlReader& r, const std::string& key, int v, int lo) {
+void at_least(config::YamlReader& r, const std::string& key, int v, int lo) {
   if (v < lo) r.fail(key, "must be >= " + std::to_string(lo) + " (got " + std::to_string(v) + ")");
 }
-void unit_interval(env::YamlReader& r, const std::string& key, double v) {
+void at_most(config::YamlReader& r, const std::string& key, int v, int hi) {
+  if (v > hi) r.fail(key, "must be <= " + std::to_string(hi) + " (got " + std::to_string(v) + ")");
+}
+void unit_interval(config::YamlReader& r, const std::string& key, double v) {
   if (!(v >= 0.0 && v <= 1.0)) r.fail(key, "must be in [0, 1] (got " + std::to_string(v) + ")");
 }
 
-void parse_vae(env::YamlReader r, VaeConfig& c) {
+void parse_vae(config::YamlReader r, VaeConfig& c) {
   read_widths(r, "hidden", c.hidden);
   r.read("latent_dim", c.latent_dim);
   r.read("leaky_slope", c.leaky_slope);
@@ -48,7 +52,7 @@ void parse_vae(env::YamlReader r, VaeConfig& c) {
   if (!(c.beta >= 0.0)) r.fail("beta", "must be >= 0");
 }
 
-void parse_td3(env::YamlReader r, Td3Config& c) {
+void parse_td3(config::YamlReader r, Td3Config& c) {
   read_widths(r, "actor_hidden", c.actor_hidden);
   read_widths(r, "critic_hidden", c.critic_hidden);
   r.read("actor_lr", c.actor_lr);
@@ -69,12 +73,13 @@ void parse_td3(env::YamlReader r, Td3Config& c) {
   positive(r, "critic_lr", c.critic_lr);
   at_least(r, "batch_size", c.batch_size, 1);
   at_least(r, "replay_capacity", c.replay_capacity, 1);
+  at_most(r, "replay_capacity", c.replay_capacity, config::limits::kMaxReplayCapacity);
   unit_interval(r, "gamma", c.gamma);
   unit_interval(r, "tau", c.tau);
   at_least(r, "policy_delay", c.policy_delay, 1);
 }
 
-void parse_dqn(env::YamlReader r, DqnConfig& c) {
+void parse_dqn(config::YamlReader r, DqnConfig& c) {
   read_widths(r, "hidden", c.hidden);
   r.read("lr", c.lr);
   r.read("gamma", c.gamma);
@@ -94,7 +99,7 @@ void parse_dqn(env::YamlReader r, DqnConfig& c) {
   r.read("target_period", c.target_period);
   r.read("max_grad_norm", c.max_grad_norm);
   if (r.has("epsilon")) {
-    env::YamlReader e = r.child("epsilon");
+    config::YamlReader e = r.child("epsilon");
     std::string kind = c.epsilon.kind == EpsilonSchedule::Kind::kLinear ? "linear" : "exponential";
     e.read("kind", kind);
     e.read("start", c.epsilon.start);
@@ -117,6 +122,7 @@ void parse_dqn(env::YamlReader r, DqnConfig& c) {
   unit_interval(r, "gamma", c.gamma);
   at_least(r, "batch_size", c.batch_size, 1);
   at_least(r, "replay_capacity", c.replay_capacity, 1);
+  at_most(r, "replay_capacity", c.replay_capacity, config::limits::kMaxReplayCapacity);
   at_least(r, "target_period", c.target_period, 1);
 }
 
@@ -132,7 +138,7 @@ void push_grid_position(const env::AirsGrid& b, double x, double y, double z, st
 
 LearningConfig parse_learning_config(const YAML::Node& section, const env::Scenario& sc) {
   LearningConfig c;
-  env::YamlReader r(section, "learning");
+  config::YamlReader r(section, "learning");
   r.read("short_algorithm", c.short_algorithm);
   r.read("learn_phases", c.learn_phases);
   r.read("exploration_states", c.exploration_states);
@@ -156,6 +162,12 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   positive(r, "rate_scale_bps", c.rate_scale_bps);
   if (c.exploration_states < c.td3.batch_size) {
     r.fail("exploration_states", "must be >= td3.batch_size (" + std::to_string(c.td3.batch_size) + ")");
+  }
+  // The VAE pre-trains on every exploration state, stored as floats.
+  if (static_cast<double>(c.exploration_states) * static_cast<double>(short_state_dim(sc)) * 4.0 >
+      config::limits::kMaxReplayBytes) {
+    r.fail("exploration_states", "the stored exploration states would take more than 4 GiB (" +
+                                     std::to_string(short_state_dim(sc)) + " floats each)");
   }
   if (c.short_algorithm == "ddpg") c.td3 = ddpg(c.td3);
 

@@ -21,11 +21,12 @@
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/launch_file.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/scenario.hpp"
-#include "airs/env/yaml_reader.hpp"
+#include "airs/learn/learner_config.hpp"
 #include "airs/learn/learning.hpp"
 #include "airs/learn/replay.hpp"
 #include "airs/learn/trainer.hpp"
@@ -35,34 +36,7 @@ namespace {
 namespace fs = std::filesystem;
 using airs::dds::Channel;
 
-struct LearnerConfig {
-  int replay_capacity = 10000;        // steps per actor (paper: 10 000)
-  int checkpoint_every_episodes = 1;  // 0: only at the end
-  // An episode's checkpoint is skipped while the last one is younger than
-  // this: a fast run (the model-based policy finishes an episode in tens of
-  // milliseconds) would otherwise spend a core copying the raw replay.
-  double checkpoint_min_interval_s = 2.0;
-  // With no learned policy the learner only stores transitions, off every
-  // step's critical path: it lowers its priority by this much (0: not), so
-  // that on shared cores the env and the agents run first when they wake.
-  int nice_when_storing = 10;
-};
-
-LearnerConfig parse_config(const std::string& file) {
-  LearnerConfig c;
-  YAML::Node root = YAML::LoadFile(file);
-  airs::env::YamlReader r(root["learner"], "learner");
-  r.read("replay_capacity", c.replay_capacity);
-  r.read("checkpoint_every_episodes", c.checkpoint_every_episodes);
-  r.read("checkpoint_min_interval_s", c.checkpoint_min_interval_s);
-  r.read("nice_when_storing", c.nice_when_storing);
-  r.finish();
-  if (c.replay_capacity < 1) r.fail("replay_capacity", "must be >= 1");
-  if (c.checkpoint_every_episodes < 0) r.fail("checkpoint_every_episodes", "must be >= 0");
-  if (!(c.checkpoint_min_interval_s >= 0.0)) r.fail("checkpoint_min_interval_s", "must be >= 0");
-  if (c.nice_when_storing < 0 || c.nice_when_storing > 19) r.fail("nice_when_storing", "must be 0 to 19");
-  return c;
-}
+using airs::learn::LearnerConfig;
 
 struct LongRecord {
   std::uint64_t seq;
@@ -233,8 +207,9 @@ int run(const Options& o) {
   auto part = airs::dds::make_participant(cli, "learner", airs::dds::kAllActorsPartition);
   airs::dds::HeartbeatPublisher heartbeat(*part, "learner", cli.run_id, 0, counters);
   const airs::env::Scenario sc(airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections));
-  const LearnerConfig cfg = parse_config(cli.config);
-  const YAML::Node root = YAML::LoadFile(cli.config);
+  const YAML::Node root = airs::config::resolve_launch_file(cli.config);
+  const LearnerConfig cfg =
+      airs::learn::parse_learner_config(airs::config::child_or_null(root, "learner"), airs::learn::short_state_dim(sc));
   const bool train_short = airs::learn::short_learned(root), train_long = airs::learn::long_learned(root);
   const bool training = train_short || train_long;
   if (!training && cfg.nice_when_storing > 0) {
@@ -248,7 +223,7 @@ int run(const Options& o) {
   airs::learn::LearningConfig lcfg;
   if (training) {
     airs::learn::set_torch_threads(1);
-    lcfg = airs::learn::parse_learning_config(root["learning"], sc);
+    lcfg = airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc);
     const fs::path store = cli.run_dir.empty() ? fs::temp_directory_path() / ("airs_learner_" + std::to_string(::getpid()))
                                                : fs::path(cli.run_dir) / "learner";
     trainer = std::make_unique<airs::learn::Trainer>(lcfg, sc, train_short, train_long, store.string(), o.resume);

@@ -1,7 +1,7 @@
 #include "airs/agent/long_policy.hpp"
 
 #include "airs/env/random.hpp"
-#include "airs/env/yaml_reader.hpp"
+#include "airs/config/yaml_reader.hpp"
 
 namespace airs::agent {
 
@@ -36,10 +36,13 @@ class RandomPlacement : public LongPolicy {
 LongPolicyConfig parse_long_policy_config(const YAML::Node& section, std::uint64_t default_seed) {
   LongPolicyConfig c;
   c.seed = default_seed;
-  env::YamlReader r(section, "long_agent_node");
+  config::YamlReader r(section, "long_agent_node");
   r.read("policy", c.kind);
   r.read("seed", c.seed);
   r.finish();
+  if (c.kind != "fixed" && c.kind != "random" && c.kind != "model_based" && c.kind != "learned") {
+    r.fail("policy", "expected fixed, random, model_based or learned");
+  }
   return c;
 }
 

@@ -10,13 +10,13 @@
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/launch_file.hpp"
 #include "airs/agent/learned_long_policy.hpp"
 #include "airs/agent/long_policy.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/dds/repeated_states.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
-#include "airs/env/yaml_reader.hpp"
 
 namespace {
 
@@ -27,12 +27,12 @@ int run(const airs::dds::NodeCli& cli) {
   airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;
   const airs::env::Scenario sc(sc_cfg);
-  const YAML::Node root = YAML::LoadFile(cli.config);
-  const airs::agent::LongPolicyConfig pcfg = airs::agent::parse_long_policy_config(root["long_agent_node"], sc_cfg.seed);
+  const YAML::Node root = airs::config::resolve_launch_file(cli.config);
+  const airs::agent::LongPolicyConfig pcfg = airs::agent::parse_long_policy_config(airs::config::child_or_null(root, "long_agent_node"), sc_cfg.seed);
   std::unique_ptr<airs::agent::LongPolicy> policy;
   airs::agent::LearnedLongPolicy* learned = nullptr;
   if (pcfg.kind == "learned") {
-    auto p = std::make_unique<airs::agent::LearnedLongPolicy>(airs::learn::parse_learning_config(root["learning"], sc), sc, pcfg.seed);
+    auto p = std::make_unique<airs::agent::LearnedLongPolicy>(airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc), sc, pcfg.seed);
     learned = p.get();
     policy = std::move(p);
   } else {

@@ -14,13 +14,13 @@
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/launch_file.hpp"
 #include "airs/agent/learned_short_policy.hpp"
 #include "airs/agent/short_policy.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/dds/repeated_states.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
-#include "airs/env/yaml_reader.hpp"
 
 namespace {
 
@@ -46,12 +46,12 @@ int run(const airs::dds::NodeCli& cli) {
   airs::env::ScenarioConfig sc_cfg = airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections);
   sc_cfg.seed += 1000003ULL * cli.actor;  // the same per-actor seed as env_node
   const airs::env::Scenario sc(sc_cfg);
-  const YAML::Node root = YAML::LoadFile(cli.config);
-  const airs::agent::ShortPolicyConfig pcfg = airs::agent::parse_short_policy_config(root["short_agent_node"], sc_cfg.seed);
+  const YAML::Node root = airs::config::resolve_launch_file(cli.config);
+  const airs::agent::ShortPolicyConfig pcfg = airs::agent::parse_short_policy_config(airs::config::child_or_null(root, "short_agent_node"), sc_cfg.seed);
   std::unique_ptr<airs::agent::ShortPolicy> policy;
   airs::agent::LearnedShortPolicy* learned = nullptr;
   if (pcfg.kind == "learned") {
-    auto p = std::make_unique<airs::agent::LearnedShortPolicy>(airs::learn::parse_learning_config(root["learning"], sc), sc,
+    auto p = std::make_unique<airs::agent::LearnedShortPolicy>(airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc), sc,
                                                                pcfg.phases, pcfg.seed);
     learned = p.get();
     policy = std::move(p);

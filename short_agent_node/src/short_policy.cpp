@@ -4,7 +4,7 @@
 
 #include "airs/env/offload.hpp"
 #include "airs/env/random.hpp"
-#include "airs/env/yaml_reader.hpp"
+#include "airs/config/yaml_reader.hpp"
 
 namespace airs::agent {
 
@@ -86,20 +86,22 @@ Eigen::VectorXd coherent_phases(const Eigen::MatrixXcd& h_as, const Eigen::Matri
 ShortPolicyConfig parse_short_policy_config(const YAML::Node& section, std::uint64_t default_seed) {
   ShortPolicyConfig c;
   c.seed = default_seed;
-  env::YamlReader r(section, "short_agent_node");
+  config::YamlReader r(section, "short_agent_node");
   r.read("policy", c.kind);
   r.read("fixed_ratio", c.fixed_ratio);
   r.read("phases", c.phases);
   r.read("seed", c.seed);
   r.finish();
+  if (c.kind != "fixed" && c.kind != "random" && c.kind != "model_based" && c.kind != "learned") {
+    r.fail("policy", "expected fixed, random, model_based or learned");
+  }
+  if (!(c.fixed_ratio >= 0.0 && c.fixed_ratio <= 1.0)) r.fail("fixed_ratio", "must lie in [0, 1]");
+  if (c.phases != "random" && c.phases != "zero" && c.phases != "coherent") r.fail("phases", "expected random, zero or coherent");
   return c;
 }
 
 std::unique_ptr<ShortPolicy> make_short_policy(const ShortPolicyConfig& cfg, const env::Scenario& sc) {
   if (cfg.kind == "fixed") {
-    if (!(cfg.fixed_ratio >= 0.0 && cfg.fixed_ratio <= 1.0)) {
-      throw env::ConfigError("short_agent_node.fixed_ratio: must lie in [0, 1] (got " + std::to_string(cfg.fixed_ratio) + ")");
-    }
     return std::make_unique<FixedPolicy>(sc.num_ues(), sc.airs_elements(), cfg.fixed_ratio);
   }
   if (cfg.kind == "random") return std::make_unique<RandomPolicy>(sc.num_ues(), sc.airs_elements(), cfg.seed);

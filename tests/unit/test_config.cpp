@@ -210,7 +210,30 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownExtraLossLink", "radio: {extra_loss_db: {AJ: 3}}", "scenario.radio.extra_loss_db.AJ",
                 "unknown key"},
         BadCase{"ZeroShortPerLong", "clock: {short_per_long: 0}", "scenario.clock.short_per_long"},
-        BadCase{"DirsOnTheAp", "geometry: {dirs_m: [0, 0, 0]}", "scenario.geometry.dirs_m"}),
+        BadCase{"DirsOnTheAp", "geometry: {dirs_m: [0, 0, 0]}", "scenario.geometry.dirs_m"},
+        // Nulls and keys given twice (yaml-cpp would keep one silently).
+        BadCase{"NullValue", "sizes: {ues: ~}", "scenario.sizes.ues", "null"},
+        BadCase{"NullRange", "task: {workload_bits: ~}", "scenario.task.workload_bits", "null"},
+        BadCase{"DuplicateKey", "sizes: {ues: 3, ues: 4}", "scenario.sizes.ues", "given twice"},
+        BadCase{"DuplicateSection", "clock: {short_per_long: 2}\nclock: {short_per_long: 3}", "scenario.clock", "given twice"},
+        // Upper bounds (airs/config/limits.hpp), the validators' among them.
+        BadCase{"TooManyUes", "sizes: {ues: 1000, ap_antennas: 1000}", "scenario.sizes.ues", "got 1000"},
+        BadCase{"AirsElementsOverflowInt", "sizes: {airs_elements: 1e8}", "scenario.sizes.airs_elements", "integer"},
+        BadCase{"HugeAirs", "sizes: {airs_elements: 100000000}", "scenario.sizes.airs_elements", "got 100000000"},
+        BadCase{"HugeDirs", "sizes: {dirs_elements: 100000000}", "scenario.sizes.dirs_elements", "got 100000000"},
+        BadCase{"HugeChannelMatrix", "sizes: {dirs_elements: 500000}", "scenario.sizes.dirs_elements", "entries"},
+        BadCase{"HugeWorkload", "task: {workload_bits: [1e300, 1e300]}", "scenario.task.workload_bits", "1e+12"},
+        BadCase{"HugeBandwidth", "radio: {bandwidth_hz: 1e13}", "scenario.radio.bandwidth_hz", "rate"},
+        BadCase{"InfiniteEnergy", "task: {kappa: 1e300}", "scenario.task.kappa", "finite"},
+        BadCase{"EnergyUnderflow", "task: {kappa: 1e-320, f_local_hz: 1}", "scenario.task.kappa", "finite"},
+        BadCase{"UtilityOverflow", "reward: {lambda1: 1e305}", "scenario.reward.lambda1", "overflows"},
+        BadCase{"LocalTimeOverflow", "task: {cycles_per_bit: 1e300, workload_bits: [1e12, 1e12], f_local_hz: 1e-3}",
+                "scenario.task.cycles_per_bit", "overflows"},
+        BadCase{"ServerTimeOverflow", "task: {f_server_hz: 1e-305}", "scenario.task.f_server_hz", "overflows"},
+        BadCase{"HugeLongPerEpisode", "clock: {long_per_episode: 100000000}", "scenario.clock.long_per_episode", "got 100000000"},
+        BadCase{"HugeEpisode", "clock: {short_per_long: 5000, long_per_episode: 5000}", "scenario.clock.long_per_episode", "steps"},
+        BadCase{"HugeGrid", "airs: {grid: {step_m: 0.01}}", "scenario.airs.grid.step_m", "positions"},
+        BadCase{"InfiniteNoise", "radio: {noise_dbm: 1e300}", "scenario.radio.noise_dbm", "finite"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
 
 TEST(Config, ErrorPathFollowsTheGivenRoot) {

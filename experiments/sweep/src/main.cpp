@@ -17,7 +17,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -52,34 +51,7 @@ constexpr int kExitOk = 0, kExitFailed = 1, kExitUsage = 2, kExitInterrupted = 1
 constexpr auto kPoll = std::chrono::milliseconds(200);
 constexpr double kKillAfterS = 90.0;  // after the first Ctrl-C, launchers still running get SIGKILL
 
-std::atomic<int> g_signals{0};
-extern "C" void airs_sweep_on_signal(int) { g_signals.fetch_add(1); }
-
-void install_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = airs_sweep_on_signal;
-  sigemptyset(&sa.sa_mask);
-  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
-}
-
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-// <build>/experiments/sweep/airs_sweep -> <build>.
-fs::path build_root() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return fs::current_path();
-  return self.parent_path().parent_path().parent_path();
-}
-
-std::string shell_quote(const std::string& s) {
-  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") == std::string::npos) {
-    return s;
-  }
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 // ---- run --------------------------------------------------------------------
 
@@ -110,7 +82,7 @@ class Sweep {
     try {
       plan_ = expand(load_plan(cli_.plan), cli_.profile);
       out_ = fs::absolute(cli_.out).lexically_normal();
-      launcher_ = cli_.launcher.empty() ? build_root() / "tools" / "launch" / "airs_launch" : fs::absolute(cli_.launcher);
+      launcher_ = cli_.launcher.empty() ? airs::launch::build_root_of_self() / "tools" / "launch" / "airs_launch" : fs::absolute(cli_.launcher);
       if (cli_.domain + cli_.jobs - 1 > 232) {
         throw airs::env::ConfigError("--domain: " + std::to_string(cli_.domain) + " + --jobs " + std::to_string(cli_.jobs) +
                                      " - 1 exceeds the last DDS domain id 232");
@@ -139,7 +111,7 @@ class Sweep {
       log_->error("{}", e.what());
       return kExitFailed;
     }
-    install_signals();
+    airs::launch::count_stop_signals();
     const int rc = schedule();
     write_status(rc == kExitInterrupted ? "interrupted" : rc == kExitOk ? "done" : "failed");
     return rc;
@@ -217,7 +189,7 @@ class Sweep {
         continue;
       }
       std::string line;
-      for (const auto& a : command(i, cli_.domain + todo % cli_.jobs)) line += (line.empty() ? "" : " ") + shell_quote(a);
+      for (const auto& a : command(i, cli_.domain + todo % cli_.jobs)) line += (line.empty() ? "" : " ") + airs::launch::shell_quote(a);
       std::printf("%s %s\n       %s\n", r.note.empty() ? "run   " : "rerun ", plan_.runs[i].rel_dir.string().c_str(), line.c_str());
       if (!r.note.empty()) std::printf("       (%s)\n", r.note.c_str());
       ++todo;
@@ -304,7 +276,7 @@ class Sweep {
     Clock::time_point stop_at{};
     auto last_progress = Clock::now();
     while (true) {
-      const int signals = g_signals.load();
+      const int signals = airs::launch::stop_signals();
       if (signals > handled_signals) {
         if (!stopping_) {
           stopping_ = true;

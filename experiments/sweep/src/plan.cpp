@@ -3,60 +3,24 @@
 #include <algorithm>
 #include <set>
 
-#include "airs/env/config.hpp"
-#include "airs/env/yaml_reader.hpp"
+#include "airs/config/launch_file.hpp"
+#include "airs/config/limits.hpp"
+#include "airs/config/yaml_reader.hpp"
 
 namespace airs::sweep {
 
 namespace fs = std::filesystem;
-using airs::env::ConfigError;
-using airs::env::YamlReader;
-using airs::env::describe;
+using airs::config::ConfigError;
+using airs::config::YamlReader;
+using airs::config::absolute_from;
+using airs::config::describe;
+using airs::config::valid_name;
 
 namespace {
 
-YAML::Node load_yaml(const fs::path& file) {
-  try {
-    return YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file.string() + ": cannot open");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file.string() + ": " + e.what());
-  }
-}
-
 bool defined(const YAML::Node& n) { return n.IsDefined() && !n.IsNull(); }
 
-// A child of a mapping, or a null node when absent (yaml-cpp throws on the
-// invalid node a missing key yields).
-YAML::Node child(const YAML::Node& map, const std::string& key) {
-  const YAML::Node& m = map;
-  return m.IsMap() && m[key].IsDefined() ? m[key] : YAML::Node();
-}
-
-bool valid_name(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  });
-}
-
-fs::path absolute_from(const fs::path& dir, const std::string& p) {
-  const fs::path path(p);
-  return (path.is_absolute() ? path : dir / path).lexically_normal();
-}
-
-// `over` on top of `base`: mappings merge key by key, anything else replaces
-// (the launcher's rule for scenario_from).
-YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
-  if (!defined(base) || !base.IsMap() || !over.IsMap()) return YAML::Clone(over);
-  YAML::Node out = YAML::Clone(base);
-  for (const auto& kv : over) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node old = child(out, key);
-    out[key] = defined(old) ? merge(old, kv.second) : YAML::Clone(kv.second);
-  }
-  return out;
-}
+YAML::Node child(const YAML::Node& map, const std::string& key) { return config::child_or_null(map, key); }
 
 std::vector<std::string> split_path(const std::string& key_path, const std::string& where) {
   std::vector<std::string> parts;
@@ -73,7 +37,7 @@ std::vector<std::string> split_path(const std::string& key_path, const std::stri
 
 YAML::Node set_path(const YAML::Node& node, const std::vector<std::string>& keys, std::size_t i,
                     const YAML::Node& value, const std::string& key_path) {
-  if (i == keys.size()) return merge(node, value);
+  if (i == keys.size()) return config::merge_yaml(node, value);
   YAML::Node out = defined(node) ? YAML::Clone(node) : YAML::Node(YAML::NodeType::Map);
   if (!out.IsMap()) {
     std::string prefix;
@@ -147,7 +111,10 @@ int read_episodes(const YAML::Node& n, const std::string& where) {
   } catch (const YAML::Exception&) {
     throw ConfigError(where + ": expected an integer >= 1 (got " + describe(n) + ")");
   }
-  if (v < 1 || v > 1000000) throw ConfigError(where + ": expected an integer >= 1 (got " + describe(n) + ")");
+  if (v < 1 || v > config::limits::kMaxEpisodes) {
+    throw ConfigError(where + ": expected an integer in [1, " + std::to_string(config::limits::kMaxEpisodes) + "] (got " +
+                      describe(n) + ")");
+  }
   return static_cast<int>(v);
 }
 
@@ -302,7 +269,7 @@ Plan parse_plan(const YAML::Node& root, const fs::path& file) {
 Plan load_plan(const fs::path& file) {
   const fs::path abs = fs::absolute(file).lexically_normal();
   try {
-    return parse_plan(load_yaml(abs), abs);
+    return parse_plan(config::load_yaml_file(abs), abs);
   } catch (const YAML::Exception& e) {
     throw ConfigError(abs.string() + ": " + e.what());
   }
@@ -336,43 +303,23 @@ Plan apply_profile(const Plan& plan, const std::string& name) {
 YAML::Node resolve_base(const fs::path& launch_file) {
   const fs::path file = fs::absolute(launch_file).lexically_normal();
   const fs::path dir = file.parent_path();
-  const YAML::Node root = load_yaml(file);
-  if (!root.IsMap()) throw ConfigError(file.string() + ": expected a mapping of sections");
-  const YAML::Node own = child(root, "scenario");
-  YAML::Node scenario = defined(own) ? YAML::Clone(own) : YAML::Node();
-  const YAML::Node from = child(root, "scenario_from");
-  if (defined(from)) {
-    if (!from.IsScalar()) throw ConfigError(file.string() + ": scenario_from: expected a file name");
-    const fs::path other_file = absolute_from(dir, from.Scalar());
-    const YAML::Node other = child(load_yaml(other_file), "scenario");
-    if (!other.IsMap()) throw ConfigError(file.string() + ": scenario_from: " + other_file.string() + " has no scenario: section");
-    scenario = defined(own) ? merge(other, own) : YAML::Clone(other);
-  }
-  YAML::Node out(YAML::NodeType::Map);
-  bool scenario_written = false;
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    if (key == "scenario" || key == "scenario_from") {
-      if (!scenario_written && defined(scenario)) out["scenario"] = scenario;
-      scenario_written = true;
-    } else if (key == "launcher") {
-      YAML::Node l = defined(kv.second) ? YAML::Clone(kv.second) : YAML::Node(YAML::NodeType::Map);
-      if (!l.IsMap()) throw ConfigError(file.string() + ": launcher: expected a mapping");
-      const YAML::Node profiles = child(l, "profiles");
-      l["profiles"] = absolute_from(dir, profiles.IsScalar() ? profiles.Scalar() : "dds_profiles.xml").string();
-      const YAML::Node nodes = child(l, "nodes");
-      if (nodes.IsSequence()) {
-        for (std::size_t i = 0; i < nodes.size(); ++i) {
-          YAML::Node entry = nodes[i];
-          const YAML::Node exe = entry.IsMap() ? child(entry, "exe") : YAML::Node();
-          if (exe.IsScalar() && !exe.Scalar().empty()) entry["exe"] = absolute_from(dir, exe.Scalar()).string();
-        }
-      }
-      out["launcher"] = l;
-    } else {
-      out[key] = YAML::Clone(kv.second);
+  YAML::Node out = config::resolve_launch_file(file);
+  const YAML::Node& resolved = out;
+  if (!resolved["launcher"].IsDefined()) return out;  // launcher paths made absolute: the run's file lives elsewhere
+  const YAML::Node given = child(out, "launcher");
+  YAML::Node l = defined(given) ? YAML::Clone(given) : YAML::Node(YAML::NodeType::Map);
+  if (!l.IsMap()) throw ConfigError(file.string() + ": launcher: expected a mapping");
+  const YAML::Node profiles = child(l, "profiles");
+  l["profiles"] = absolute_from(dir, profiles.IsScalar() ? profiles.Scalar() : "dds_profiles.xml").string();
+  const YAML::Node nodes = child(l, "nodes");
+  if (nodes.IsSequence()) {
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      YAML::Node entry = nodes[i];
+      const YAML::Node exe = entry.IsMap() ? child(entry, "exe") : YAML::Node();
+      if (exe.IsScalar() && !exe.Scalar().empty()) entry["exe"] = absolute_from(dir, exe.Scalar()).string();
     }
   }
+  out["launcher"] = l;
   return out;
 }
 

@@ -9,7 +9,7 @@
 // file paths made absolute, then the plan's overrides, the profile's, the
 // sweep value, the scheme's and the seed, in that order.
 //
-// Pure: no processes, no writes. Errors throw airs::env::ConfigError naming
+// Pure: no processes, no writes. Errors throw airs::config::ConfigError naming
 // the plan key (`schemes[1].name: ...`). Not thread-safe (yaml-cpp nodes).
 #pragma once
 

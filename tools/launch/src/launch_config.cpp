@@ -5,52 +5,45 @@
 #include <set>
 #include <sstream>
 
+#include "airs/agent/long_policy.hpp"
+#include "airs/agent/short_policy.hpp"
+#include "airs/config/launch_file.hpp"
+#include "airs/config/limits.hpp"
+#include "airs/config/yaml_reader.hpp"
 #include "airs/env/config.hpp"
-#include "airs/env/yaml_reader.hpp"
+#include "airs/env/node_config.hpp"
+#include "airs/env/scenario.hpp"
+#include "airs/learn/learner_config.hpp"
+#include "airs/learn/learning.hpp"
 
 namespace airs::launch {
 
 namespace fs = std::filesystem;
-using airs::env::ConfigError;
-using airs::env::YamlReader;
+using airs::config::ConfigError;
+using airs::config::YamlReader;
+using airs::config::absolute_from;
+using airs::config::valid_name;
+namespace limits = airs::config::limits;
 
 namespace {
 
-// Sections the launcher knows belong to nodes; a section named like an entry
-// of launcher.nodes is accepted too.
-const std::vector<std::string> kNodeSections = {"scenario", "physics", "env_node", "learning", "short_agent_node",
-                                                "long_agent_node", "learner"};
-
-YAML::Node load_yaml(const fs::path& file) {
-  try {
-    return YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file.string() + ": cannot open");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file.string() + ": " + e.what());
+// Every section the nodes read, parsed by the parser the node uses, on the
+// resolved copy they will read: a bad value fails here, before anything
+// starts, naming its key.
+void check_sections(const YAML::Node& resolved) {
+  const YAML::Node scenario = config::child_or_null(resolved, "scenario");
+  env::ScenarioConfig sc_cfg;
+  if (scenario.IsMap()) {
+    sc_cfg = env::parse_scenario(scenario);
+  } else {
+    sc_cfg.finalize();
   }
-}
-
-bool valid_name(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  });
-}
-
-fs::path absolute_from(const fs::path& base_dir, const std::string& p) {
-  const fs::path path(p);
-  return (path.is_absolute() ? path : base_dir / path).lexically_normal();
-}
-
-// `over` on top of `base`: mappings merge key by key, anything else replaces.
-YAML::Node merge(const YAML::Node& base, const YAML::Node& over) {
-  if (!base.IsMap() || !over.IsMap()) return YAML::Clone(over);
-  YAML::Node out = YAML::Clone(base);
-  for (const auto& kv : over) {
-    const std::string key = kv.first.as<std::string>();
-    out[key] = out[key].IsDefined() ? merge(out[key], kv.second) : YAML::Clone(kv.second);
-  }
-  return out;
+  const env::Scenario sc(sc_cfg);
+  env::parse_env_node_config(config::child_or_null(resolved, "env_node"));
+  agent::parse_short_policy_config(config::child_or_null(resolved, "short_agent_node"), sc_cfg.seed);
+  agent::parse_long_policy_config(config::child_or_null(resolved, "long_agent_node"), sc_cfg.seed);
+  learn::parse_learning_config(config::child_or_null(resolved, "learning"), sc);
+  learn::parse_learner_config(config::child_or_null(resolved, "learner"), learn::short_state_dim(sc));
 }
 
 NodeSpec parse_node(const YAML::Node& entry, const std::string& path, const fs::path& launch_dir) {
@@ -110,13 +103,9 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   LaunchConfig c;
   c.launch_file = fs::weakly_canonical(fs::absolute(file));
   const fs::path dir = c.launch_file.parent_path();
-  const std::string where = c.launch_file.string();
-  const YAML::Node root = load_yaml(c.launch_file);
-  if (!root.IsMap()) throw ConfigError(where + ": expected a mapping of sections at the top level");
-
-  // launcher: the only section read here, strictly.
-  // (A missing key yields an invalid node, which yaml-cpp throws on: use a null one.)
-  const auto section = [&root](const char* key) { return root[key].IsDefined() ? root[key] : YAML::Node(); };
+  // The file with its scenario_from chain resolved (scenario inlined).
+  const YAML::Node root = config::resolve_launch_file(c.launch_file);
+  const auto section = [&root](const char* key) { return config::child_or_null(root, key); };
   YamlReader r(section("launcher"), "launcher");
   r.read("domain", c.domain);
   r.read("actors", c.actors);
@@ -148,29 +137,28 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   }
   r.finish();
 
-  // Values a node section may carry when the launcher section does not.
+  // Values the env_node section may carry when the launcher section does not.
   const YAML::Node env = section("env_node");
-  if (env.IsDefined() && !env.IsNull() && !env.IsMap()) throw ConfigError("env_node: expected a mapping");
-  const auto env_scalar = [&env](const char* key) { return env.IsMap() && env[key].IsDefined() && env[key].IsScalar(); };
-  if (!mode_given && env_scalar("mode")) c.mode = env["mode"].Scalar();
-  if (!episodes_given && env_scalar("episodes")) {
-    YamlReader er(env, "env_node");
-    er.read("episodes", c.episodes);
-  }
+  const env::EnvNodeConfig env_cfg = env::parse_env_node_config(env);
+  if (!mode_given && !config::child_or_null(env, "mode").IsNull()) c.mode = env_cfg.mode;
+  if (!episodes_given && !config::child_or_null(env, "episodes").IsNull()) c.episodes = env_cfg.episodes;
   if (o.domain) c.domain = *o.domain;
   if (o.actors) c.actors = *o.actors;
   if (o.mode) c.mode = *o.mode;
   if (o.episodes) c.episodes = *o.episodes;
   if (c.domain < 0 || c.domain > 232) r.fail("domain", "expected a DDS domain id in [0, 232]");
-  if (c.actors < 1 || c.actors > 256) r.fail("actors", "expected 1 to 256");
+  if (c.actors < 1 || c.actors > limits::kMaxActors) r.fail("actors", "expected 1 to " + std::to_string(limits::kMaxActors));
   if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
-  if (c.episodes < 1) r.fail("episodes", "must be >= 1");
-  if (!(c.start_timeout_s > 0.0)) r.fail("start_timeout_s", "must be > 0");
-  if (!(c.stop_timeout_s > 0.0)) r.fail("stop_timeout_s", "must be > 0");
-  if (!(c.kill_timeout_s > 0.0)) r.fail("kill_timeout_s", "must be > 0");
+  if (c.episodes < 1 || c.episodes > limits::kMaxEpisodes) {
+    r.fail("episodes", "must be in [1, " + std::to_string(limits::kMaxEpisodes) + "]");
+  }
+  for (auto [key, s] : {std::pair{"start_timeout_s", c.start_timeout_s}, std::pair{"stop_timeout_s", c.stop_timeout_s},
+                        std::pair{"kill_timeout_s", c.kill_timeout_s},
+                        std::pair{"restart_heartbeat_timeout_s", c.restart_heartbeat_timeout_s}}) {
+    if (!(s > 0.0 && s <= 1e6)) r.fail(key, "must be in (0, 1e6] seconds");
+  }
   if (c.restart != "never" && c.restart != "on-failure") r.fail("restart", "expected never or on-failure");
   if (c.max_restarts < 0 || c.max_restarts > 1000) r.fail("max_restarts", "expected 0 to 1000");
-  if (!(c.restart_heartbeat_timeout_s > 0.0)) r.fail("restart_heartbeat_timeout_s", "must be > 0");
   c.profiles = absolute_from(dir, profiles);
   if (!fs::is_regular_file(c.profiles)) {
     throw ConfigError("launcher.profiles: " + c.profiles.string() + " does not exist (Fast DDS XML profiles)");
@@ -193,28 +181,19 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
     }
   }
 
-  // The other sections: known node sections or sections named like a node.
+  // The other sections: the sections every program accepts, or sections
+  // named like a node.
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    if (key == "launcher" || key == "scenario_from" || names.count(key) != 0 ||
-        std::find(kNodeSections.begin(), kNodeSections.end(), key) != kNodeSections.end()) {
+    const std::string key = kv.first.Scalar();
+    if (key == "scenario" || names.count(key) != 0 ||
+        std::find(env::kLaunchFileSections.begin(), env::kLaunchFileSections.end(), key) != env::kLaunchFileSections.end()) {
       continue;
     }
     throw ConfigError(key + ": unknown section (expected launcher, scenario, scenario_from, physics, learning or a node name)");
   }
 
-  // scenario_from: inline the other file's scenario, then merge ours on top.
-  const YAML::Node own_scenario = section("scenario");
-  const bool has_own = own_scenario.IsDefined() && !own_scenario.IsNull();
-  const YAML::Node scenario = [&] {
-    if (!root["scenario_from"].IsDefined()) return has_own ? YAML::Clone(own_scenario) : YAML::Node();
-    if (!root["scenario_from"].IsScalar()) throw ConfigError("scenario_from: expected a file name");
-    const fs::path from = absolute_from(dir, root["scenario_from"].Scalar());
-    const YAML::Node other = load_yaml(from);
-    if (!other.IsMap() || !other["scenario"].IsDefined() || !other["scenario"].IsMap()) throw ConfigError("scenario_from: " + from.string() + " has no scenario: section");
-    return has_own ? merge(other["scenario"], own_scenario) : YAML::Clone(other["scenario"]);
-  }();
-  if (scenario.IsDefined() && !scenario.IsNull()) {
+  const YAML::Node scenario = section("scenario");
+  if (scenario.IsMap()) {
     const airs::env::ScenarioConfig sc = airs::env::parse_scenario(scenario);  // fails early, naming the key
     c.short_per_long = sc.short_per_long;
     c.long_per_episode = sc.long_per_episode;
@@ -241,18 +220,11 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   for (const auto& n : c.nodes) launcher["nodes"].push_back(node_entry_yaml(n));
 
   YAML::Node out(YAML::NodeType::Map);
-  bool scenario_written = false;
-  auto put_scenario = [&] {
-    if (!scenario_written && scenario.IsDefined() && !scenario.IsNull()) out["scenario"] = scenario;
-    scenario_written = true;
-  };
   bool env_written = false;
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     if (key == "launcher") {
       out["launcher"] = launcher;
-    } else if (key == "scenario" || key == "scenario_from") {
-      put_scenario();
     } else if (key == "env_node") {
       YAML::Node e = env.IsMap() ? YAML::Clone(env) : YAML::Node(YAML::NodeType::Map);
       e["mode"] = c.mode;
@@ -268,6 +240,7 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
     out["env_node"]["mode"] = c.mode;
     out["env_node"]["episodes"] = c.episodes;
   }
+  check_sections(out);
   c.resolved = out;
   return c;
 }

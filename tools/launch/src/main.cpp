@@ -12,7 +12,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
@@ -51,20 +50,6 @@ constexpr auto kPoll = std::chrono::milliseconds(50);
 constexpr double kResendS = 2.0;          // RUN_START / RUN_STOP re-sent this often while unanswered
 constexpr std::size_t kTailLines = 10;
 
-std::atomic<int> g_signals{0};
-std::atomic<int> g_last_signal{0};
-extern "C" void airs_launch_on_signal(int s) {
-  g_last_signal.store(s);
-  g_signals.fetch_add(1);
-}
-
-void install_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = airs_launch_on_signal;
-  sigemptyset(&sa.sa_mask);
-  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
-}
-
 struct Cli {
   std::string launch_file;
   std::string run_dir;
@@ -77,28 +62,11 @@ struct Cli {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::string shell_quote(const std::string& s) {
-  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") == std::string::npos) {
-    return s;
-  }
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
 std::uint64_t random_run_id() {
   std::random_device rd;
   std::uint64_t id = 0;
   while (id == 0) id = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
   return id;
-}
-
-// Where the node executables live: airs_launch is <build>/tools/launch/airs_launch.
-fs::path default_build_root() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return fs::current_path();
-  return self.parent_path().parent_path().parent_path();
 }
 
 // The progress line and the log share stderr: a log line first clears an
@@ -189,7 +157,7 @@ class Launcher {
     t_start_ = Clock::now();
     try {
       config_ = load_launch(cli_.launch_file, cli_.overrides);
-      resolve_executables(config_, cli_.build_dir.empty() ? default_build_root() : fs::path(cli_.build_dir));
+      resolve_executables(config_, cli_.build_dir.empty() ? build_root_of_self() : fs::path(cli_.build_dir));
       check_executables();
       make_run_dir();
     } catch (const airs::env::ConfigError& e) {
@@ -218,7 +186,7 @@ class Launcher {
       log_->info("dry run: {} wrote config.yaml; nothing started", run_dir_.string());
       return kExitOk;
     }
-    install_signals();
+    count_stop_signals();
     const int rc = run_nodes();
     finish_report(rc);
     return rc;
@@ -393,7 +361,7 @@ class Launcher {
   int wait_ready(Clock::time_point since) {
     const auto deadline = since + std::chrono::milliseconds(static_cast<long>(config_.start_timeout_s * 1000));
     while (true) {
-      if (g_signals.load() > 0) return interrupt();
+      if (stop_signals() > 0) return interrupt();
       for (Child& c : children_) {
         if (reap(c)) return fail(c, "it exited before it was ready");
       }
@@ -452,11 +420,14 @@ class Launcher {
     auto last_start = Clock::now();
     std::set<std::string> reported_failed;
     while (true) {
-      if (g_signals.load() > 0) return interrupt();
+      if (stop_signals() > 0) return interrupt();
       bool restarted = false;
       for (Child& c : children_) {
         if (!reap(c)) continue;
         if (!c.status.ok()) {
+          // Exit code 2 is a node rejecting its configuration: a restart would too.
+          const bool config_error = c.status.exited && c.status.code == kExitUsage;
+          if (config_error) return fail(c, "exit code 2 is a configuration error: not restarted");
           if (config_.restart != "on-failure" || restarts_ >= config_.max_restarts) return fail(c, "");
           const int rc = restart(c);
           if (rc != kExitOk) return rc;
@@ -501,7 +472,7 @@ class Launcher {
     // Orderly stop: the others finish on RUN_STOP (the learner checkpoints).
     log_->info("environment finished after {:.1f} s; RUN_STOP sent", run_s_);
     shutdown(config_.stop_timeout_s);
-    if (g_signals.load() > 0) return interrupt();
+    if (stop_signals() > 0) return interrupt();
     for (Child& c : children_) {
       if (c.status.ok()) {
         if (c.signalled_term) log_->warn("{} needed SIGTERM to exit after RUN_STOP", c.label());
@@ -533,7 +504,7 @@ class Launcher {
     log_->warn("{} died ({}); restart {} of {}: every node restarts from the learner's last checkpoint", dead.label(), how,
                restarts_, config_.max_restarts);
     shutdown(config_.stop_timeout_s);
-    if (g_signals.load() > 0) return interrupt();
+    if (stop_signals() > 0) return interrupt();
     const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
     resume_learner_ = fs::is_regular_file(meta);
     resume_episode_ = 0;
@@ -589,7 +560,7 @@ class Launcher {
   int interrupt() {
     console_.clear();
     interrupted_ = true;
-    const int s = g_last_signal.load();
+    const int s = last_stop_signal();
     failure_ = std::string("interrupted by ") + (s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : s == SIGHUP ? "SIGHUP" : "a signal");
     log_->warn("{}: stopping every node", failure_);
     shutdown(0.0);
@@ -619,9 +590,9 @@ class Launcher {
   // SIGTERM at once. A further signal skips straight to SIGKILL.
   void shutdown(double grace_s) {
     // A signal during the grace period skips to SIGTERM; a second one in all skips to SIGKILL.
-    const int signals_at_entry = g_signals.load();
+    const int signals_at_entry = stop_signals();
     const auto hurry = [&](bool terminating) {
-      return terminating ? g_signals.load() >= 2 : g_signals.load() > signals_at_entry;
+      return terminating ? stop_signals() >= 2 : stop_signals() > signals_at_entry;
     };
     auto running = [&] {
       bool any = false;

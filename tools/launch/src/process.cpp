@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <deque>
@@ -133,6 +134,41 @@ std::vector<std::string> tail_lines(const std::filesystem::path& file, std::size
     if (last.size() > lines) last.pop_front();
   }
   return {last.begin(), last.end()};
+}
+
+std::string shell_quote(const std::string& s) {
+  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") == std::string::npos) {
+    return s;
+  }
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+namespace {
+std::atomic<int> g_stop_signals{0};
+std::atomic<int> g_last_stop_signal{0};
+extern "C" void airs_on_stop_signal(int s) {
+  g_last_stop_signal.store(s);
+  g_stop_signals.fetch_add(1);
+}
+}  // namespace
+
+void count_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = airs_on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
+}
+
+int stop_signals() { return g_stop_signals.load(); }
+int last_stop_signal() { return g_last_stop_signal.load(); }
+
+std::filesystem::path build_root_of_self() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return std::filesystem::current_path();
+  return self.parent_path().parent_path().parent_path();
 }
 
 }  // namespace airs::launch

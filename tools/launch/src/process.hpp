@@ -64,4 +64,20 @@ void signal_child(Child& c, int sig);
 // The last `lines` lines of a text file (empty if unreadable).
 std::vector<std::string> tail_lines(const std::filesystem::path& file, std::size_t lines);
 
+// One word of a shell command line, single-quoted when it needs to be (for
+// printing the commands a supervisor would run).
+std::string shell_quote(const std::string& s);
+
+// SIGINT, SIGTERM and SIGHUP are counted, not acted on: a supervisor (the
+// launcher, the sweep) polls the count in its loop and stops its children in
+// order; a second signal hurries it. Async-signal-safe (two atomics).
+void count_stop_signals();
+int stop_signals();      // received since count_stop_signals()
+int last_stop_signal();  // the newest one, 0 before any
+
+// The build tree of the running executable, which lives at
+// <build>/<dir>/<subdir>/<exe> (tools/launch/airs_launch,
+// experiments/sweep/airs_sweep); the current directory if unknown.
+std::filesystem::path build_root_of_self();
+
 }  // namespace airs::launch

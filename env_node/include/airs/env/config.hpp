@@ -8,11 +8,12 @@
 #pragma once
 
 #include <cstdint>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "airs/config/error.hpp"
 
 namespace YAML {
 class Node;
@@ -22,11 +23,8 @@ namespace airs::env {
 
 using Vec3 = Eigen::Vector3d;
 
-// A configuration value that cannot be used; what() names the key and value.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+// A configuration value that cannot be used (airs/config/error.hpp).
+using config::ConfigError;
 
 // Path loss in dB: intercept_db + slope_db * log10(d / 1 m).
 struct PathLossLaw {
@@ -139,9 +137,10 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path = 
 // per node or tool. Every program that reads a launch file accepts these.
 extern const std::vector<std::string> kLaunchFileSections;
 
-// Loads a launch YAML file and parses its `scenario:` section. The file's
-// other top-level sections must be among `allowed_sections` (plus
-// `scenario`); anything else is rejected.
+// Loads a launch YAML file and parses its `scenario:` section, after the
+// `scenario_from:` chain (airs/config/launch_file.hpp). The file's other
+// top-level sections must be among `allowed_sections` (plus `scenario` and
+// `scenario_from`); anything else is rejected.
 ScenarioConfig load_scenario_file(const std::string& file,
                                   const std::vector<std::string>& allowed_sections);
 

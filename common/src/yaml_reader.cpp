@@ -1,10 +1,13 @@
-#include "airs/env/yaml_reader.hpp"
+#include "airs/config/yaml_reader.hpp"
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <sstream>
 
-namespace airs::env {
+namespace airs::config {
+
+using Vec3 = Eigen::Vector3d;
 
 std::string describe(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "null";
@@ -14,10 +17,54 @@ std::string describe(const YAML::Node& node) {
   return e.c_str();
 }
 
-YamlReader::YamlReader(const YAML::Node& node, std::string path) : node_(node), path_(std::move(path)) {
+namespace {
+
+std::string join_key(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+
+std::string line_of(const YAML::Node& n) {
+  const YAML::Mark m = n.Mark();
+  return m.line >= 0 ? std::to_string(m.line + 1) : std::string("?");
+}
+
+}  // namespace
+
+void check_unique_keys(const YAML::Node& node, const std::string& path) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) check_unique_keys(node[i], path + "[" + std::to_string(i) + "]");
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::map<std::string, YAML::Node> seen;
+  for (const auto& kv : node) {
+    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : describe(kv.first);
+    const auto [it, inserted] = seen.emplace(key, kv.first);
+    if (!inserted) {
+      throw ConfigError(join_key(path, key) + ": given twice (lines " + line_of(it->second) + " and " + line_of(kv.first) +
+                        "); yaml-cpp would silently keep one");
+    }
+    check_unique_keys(kv.second, join_key(path, key));
+  }
+}
+
+YamlReader::YamlReader(const YAML::Node& node, std::string path)
+    : node_(node.IsDefined() ? node : YAML::Node()), path_(std::move(path)) {
   if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap()) {
     throw ConfigError(path_ + ": expected a mapping (got " + describe(node_) + ")");
   }
+  if (node_.IsMap()) {
+    std::set<std::string> keys;
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : describe(kv.first);
+      if (!keys.insert(key).second) throw ConfigError(key_path(key) + ": given twice");
+    }
+  }
+}
+
+bool YamlReader::given(const std::string& key) {
+  known_.insert(key);
+  if (!node_.IsMap() || !node_[key].IsDefined()) return false;
+  if (node_[key].IsNull()) fail(key, "must not be null (leave the key out for its default)");
+  return true;
 }
 
 bool YamlReader::has(const std::string& key) const {
@@ -45,16 +92,14 @@ bool convert_scalar(const YAML::Node& n, T& out) {
 }  // namespace
 
 void YamlReader::read(const std::string& key, double& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   double v = 0.0;
   if (!convert_scalar(node_[key], v) || !std::isfinite(v)) fail(key, "expected a finite number");
   value = v;
 }
 
 void YamlReader::read(const std::string& key, int& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   long long v = 0;
   if (!convert_scalar(node_[key], v) || v < std::numeric_limits<int>::min() ||
       v > std::numeric_limits<int>::max()) {
@@ -64,8 +109,7 @@ void YamlReader::read(const std::string& key, int& value) {
 }
 
 void YamlReader::read(const std::string& key, std::uint64_t& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   const YAML::Node n = node_[key];
   if (n.IsScalar() && !n.Scalar().empty() && n.Scalar()[0] == '-') fail(key, "expected a non-negative integer");
   std::uint64_t v = 0;
@@ -74,23 +118,20 @@ void YamlReader::read(const std::string& key, std::uint64_t& value) {
 }
 
 void YamlReader::read(const std::string& key, bool& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   bool v = false;
   if (!convert_scalar(node_[key], v)) fail(key, "expected true or false");
   value = v;
 }
 
 void YamlReader::read(const std::string& key, std::string& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   if (!node_[key].IsScalar()) fail(key, "expected a string");
   value = node_[key].Scalar();
 }
 
 void YamlReader::read(const std::string& key, Vec3& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   const YAML::Node n = node_[key];
   if (!n.IsSequence() || n.size() != 3) fail(key, "expected [x, y, z] in metres");
   Vec3 v;
@@ -103,8 +144,7 @@ void YamlReader::read(const std::string& key, Vec3& value) {
 }
 
 void YamlReader::read(const std::string& key, std::vector<double>& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   const YAML::Node n = node_[key];
   std::vector<double> out;
   if (n.IsScalar()) {
@@ -125,8 +165,7 @@ void YamlReader::read(const std::string& key, std::vector<double>& value) {
 }
 
 void YamlReader::read(const std::string& key, std::vector<Vec3>& value) {
-  known_.insert(key);
-  if (!has(key)) return;
+  if (!given(key)) return;
   const YAML::Node n = node_[key];
   if (!n.IsSequence()) fail(key, "expected a list of [x, y, z]");
   std::vector<Vec3> out;
@@ -159,4 +198,4 @@ void YamlReader::finish() const {
   }
 }
 
-}  // namespace airs::env
+}  // namespace airs::config
