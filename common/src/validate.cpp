@@ -6,6 +6,8 @@
 #include <spdlog/spdlog.h>
 #include <zlib.h>
 
+#include "airs/config/limits.hpp"
+
 namespace airs::dds {
 
 const char* reject_name(Reject r) {
@@ -117,8 +119,9 @@ Verdict check(const msg::ShortState& s, const Expected& e) {
   AIRS_CHECK(finite(s.h_as(), "h_as"));
   AIRS_CHECK(finite(s.h_ua(), "h_ua"));
   AIRS_CHECK(finite(s.prev_rate_bps(), "prev_rate_bps"));
-  AIRS_CHECK(within(s.workload_bits(), 0.0, 1e12, "workload_bits"));
-  AIRS_CHECK(within(s.prev_rate_bps(), 0.0, 1e15, "prev_rate_bps"));
+  // The bounds the config parsers hold every scenario to (airs/config/limits.hpp).
+  AIRS_CHECK(within(s.workload_bits(), 0.0, config::limits::kMaxWorkloadBits, "workload_bits"));
+  AIRS_CHECK(within(s.prev_rate_bps(), 0.0, config::limits::kMaxRateBps, "prev_rate_bps"));
   AIRS_CHECK(position(s.airs_position_m()));
   AIRS_CHECK(grid_index(s.airs_grid_index(), e));
   return {};

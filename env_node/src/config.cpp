@@ -186,7 +186,7 @@ void ScenarioConfig::finalize(const std::string& path) {
       bad("reward.lambda1", "lambda1 times the utility L / E of a task computed locally overflows", lambda1);
     }
   }
-  if (!(t_max_s > 0.0) || !std::isfinite(t_max_s)) bad("task.t_max_s", "must be finite and > 0", t_max_s);
+  if (!(t_max_s > 0.0)) bad("task.t_max_s", "must be > 0", t_max_s);
   if (!(r_min_bps >= 0.0)) bad("task.r_min_bps", "must be >= 0", r_min_bps);
   if (!std::isfinite(lambda1)) bad("reward.lambda1", "must be finite", lambda1);
   if (!std::isfinite(lambda2)) bad("reward.lambda2", "must be finite", lambda2);

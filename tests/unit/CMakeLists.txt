@@ -27,6 +27,12 @@ if(TARGET airs_sweep_core)
   target_compile_definitions(unit_sweep PRIVATE ${AIRS_UNIT_DEFS})
 endif()
 
+# The launcher's checks of every section before anything starts: no process is started.
+if(TARGET airs_launch_core)
+  airs_add_gtest(unit_launch_config unit SOURCES test_launch_config.cpp LIBS airs::launch_core yaml-cpp)
+  target_compile_definitions(unit_launch_config PRIVATE ${AIRS_UNIT_DEFS})
+endif()
+
 # The Oracle's placement search (experiments/oracle): no process is started.
 if(TARGET airs_oracle_core)
   airs_add_gtest(unit_oracle unit SOURCES test_oracle.cpp LIBS airs::oracle_core airs::env_core yaml-cpp)

@@ -287,6 +287,41 @@ TEST(ConfigFile, UnknownTopLevelSectionIsRejected) {
   EXPECT_EQ(c.ap_antennas, 4);
 }
 
+// The calibrated scenarios chain: paper.yaml <- paper_calibrated.yaml (a few
+// radio overrides and its own physics section) <- local_calibrated.yaml (the
+// service's sections). Before the configuration library, env_core refused
+// scenario: beside scenario_from:.
+TEST(ConfigFile, ScenarioFromChainsWithOverrides) {
+  TempDir dir;
+  dir.write("paper_calibrated.yaml", "scenario_from: " + paper_yaml() +
+                                         "\nscenario:\n  radio:\n    noise_dbm: -95.5\n"
+                                         "    extra_loss_db: {US: 11, UD: 6.5}\nphysics:\n  realisations: 10\n");
+  const std::string local = dir.write("local_calibrated.yaml",
+                                      "scenario_from: paper_calibrated.yaml\nscenario:\n  seed: 7\n"
+                                      "learner: {replay_capacity: 10}\n");
+  const ScenarioConfig paper = load_scenario_file(paper_yaml(), kLaunchFileSections);
+  const ScenarioConfig c = load_scenario_file(local, kLaunchFileSections);
+  EXPECT_EQ(c.seed, 7U);
+  EXPECT_DOUBLE_EQ(c.noise_w, dbm_to_w(-95.5));
+  EXPECT_DOUBLE_EQ(c.extra_loss_us_db, 11.0);
+  EXPECT_DOUBLE_EQ(c.extra_loss_ud_db, 6.5);
+  EXPECT_DOUBLE_EQ(c.extra_loss_ds_db, paper.extra_loss_ds_db);  // untouched keys come from paper.yaml
+  EXPECT_EQ(c.dirs_elements, paper.dirs_elements);
+  EXPECT_DOUBLE_EQ(c.bandwidth_hz, paper.bandwidth_hz);
+  EXPECT_EQ(c.tx_power_w, paper.tx_power_w);
+  const ScenarioConfig mid = load_scenario_file(dir.path() + "/paper_calibrated.yaml", kLaunchFileSections);
+  EXPECT_EQ(mid.seed, paper.seed);
+  EXPECT_DOUBLE_EQ(mid.extra_loss_us_db, 11.0);
+  // An override is checked like any value, naming the key.
+  const std::string bad = dir.write("bad_override.yaml", "scenario_from: paper_calibrated.yaml\nscenario: {radio: {extra_loss_db: {US: -3}}}\n");
+  try {
+    load_scenario_file(bad, kLaunchFileSections);
+    FAIL() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("scenario.radio.extra_loss_db.US"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ConfigFile, MissingMalformedOrSectionlessFiles) {
   TempDir dir;
   const std::string missing = dir.path() + "/does_not_exist.yaml";

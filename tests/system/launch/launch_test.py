@@ -157,6 +157,31 @@ def case_bad_key(c):
     launch = c.launch_file([c.fake("env_node", "env")], clock=(0, 5))
     p, _ = c.run(launch, "--run-dir", os.path.join(c.tmp, "run4"))
     check(p.returncode == 2 and "scenario.clock.short_per_long" in p.stderr, "bad scenario value not named")
+    # Every node section is parsed by its node's parser before anything starts:
+    # exit 2 naming the key, at once, and nothing left behind (no run directory).
+    table = [  # (sections appended to the launch file, key path in the message)
+        ("learning: {exploration_states: -1}\n", "learning.exploration_states"),
+        ("short_agent_node: {policy: clever}\n", "short_agent_node.policy"),
+        ("long_agent_node: {policy: learned, sed: 3}\n", "long_agent_node.sed"),
+        ("learner: {replay_capacity: 0}\n", "learner.replay_capacity"),
+        ("learning: {td3: {gamma: 2}}\n", "learning.td3.gamma"),
+        ("learner: {nice_when_storing: 3, nice_when_storing: 4}\n", "learner.nice_when_storing"),
+    ]
+    for i, (sections, key) in enumerate(table):
+        run = os.path.join(c.tmp, f"bad_section_{i}")
+        p, dt = c.run(c.launch_file([c.fake("env_node", "env")], sections=sections), "--run-dir", run)
+        check(p.returncode == 2 and key in p.stderr, f"{key}: expected exit 2 naming it, got {p.returncode}")
+        check("bad conversion" not in p.stderr, "a yaml-cpp message reached the user")
+        check(not os.path.exists(run), f"{key}: a refused launch file must leave no run directory")
+        check(dt < 10, "a refused launch file must fail at once")
+    # A null in the launcher section is no default, and a key given twice is no choice.
+    p, _ = c.run(c.launch_file([c.fake("env_node", "env")], launcher_extra="  episodes: ~\n"), "--run-dir",
+                 os.path.join(c.tmp, "run5"))
+    check(p.returncode == 2 and "launcher.episodes" in p.stderr and "given twice" in p.stderr, "duplicate launcher key")
+    text = open(c.launch_file([c.fake("env_node", "env")])).read().replace("  episodes: 1\n", "  episodes: ~\n")
+    p, _ = c.run(c.write("null.yaml", text), "--run-dir", os.path.join(c.tmp, "run6"))
+    check(p.returncode == 2 and "launcher.episodes: must not be null" in p.stderr, "null launcher value")
+    check(not os.path.exists(os.path.join(c.tmp, "run6")), "no run directory for a null value")
 
 
 def case_dry_run_local(c):
@@ -213,6 +238,17 @@ def case_node_fails(c):
     top, nodes = read_run_yaml(os.path.join(run, "run.yaml"))
     env = [n for n in nodes if n["name"] == "env_node"][0]
     check(env["exit"] != "still running", "env_node must have been stopped")
+    # Exit code 2 is a node rejecting its configuration: restart: on-failure does not retry it.
+    launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "50"]),
+                            c.fake("short_agent_node", extra=["--fail-after-start", "2"])],
+                           launcher_extra="  restart: on-failure\n")
+    run = os.path.join(c.tmp, "run3")
+    p, dt = c.run(launch, "--run-dir", run)
+    check(p.returncode == 1 and "exit code 2 is a configuration error: not restarted" in p.stderr,
+          "a node exiting 2 must fail the run without a restart")
+    top, _ = read_run_yaml(os.path.join(run, "run.yaml"))
+    check(top.get("total.restarts") == "0", f"no restart expected, run.yaml says {top.get('total.restarts')}")
+    assert_no_leftovers(run)
 
 
 def case_fake_run(c):

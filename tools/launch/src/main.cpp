@@ -738,10 +738,12 @@ LAUNCH FILE
                     step's critical path (a recorder, a monitor) yields shared cores to the env and
                     the agents. A learner with nothing to train lowers its own priority already
                     (learner.nice_when_storing); both add up, to at most 19
-  scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file); a scenario:
-                             beside it is merged on top, key by key
+  scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file; it may itself have
+                             scenario_from:, a chain); a scenario: beside it is merged on top, key by key
   scenario:, physics:, env_node:, short_agent_node:, long_agent_node:, learner:, <node name>:
-                             node sections, copied through to config.yaml
+                             node sections, copied through to config.yaml; scenario, env_node, the agents',
+                             learning and learner are parsed by their nodes' parsers before anything starts
+                             (a wrong type, range, null or key given twice: exit 2, no run directory)
 
 WHAT HAPPENS
   1. The run directory (--run-dir, default <runs_dir>/<UTC time>_<launch file stem>) gets config.yaml
@@ -779,7 +781,7 @@ RESTARTS (restart: on-failure)
 
 EXIT STATUS
   0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or
-  missing executable; 130 interrupted.
+  missing executable; 130 interrupted. A node exiting 2 rejected its configuration: never restarted.
 Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
 )";
 
