@@ -14,8 +14,9 @@ airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
+airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::config)
 
-foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
+foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer unit_launch_file)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
 endforeach()
 
@@ -24,6 +25,12 @@ endforeach()
 if(TARGET airs_sweep_core)
   airs_add_gtest(unit_sweep unit SOURCES test_sweep.cpp LIBS airs::sweep_core airs::launch_core yaml-cpp)
   target_compile_definitions(unit_sweep PRIVATE ${AIRS_UNIT_DEFS})
+endif()
+
+# The launcher's checks of every section before anything starts: no process is started.
+if(TARGET airs_launch_core)
+  airs_add_gtest(unit_launch_config unit SOURCES test_launch_config.cpp LIBS airs::launch_core yaml-cpp)
+  target_compile_definitions(unit_launch_config PRIVATE ${AIRS_UNIT_DEFS})
 endif()
 
 # The Oracle's placement search (experiments/oracle): no process is started.
