@@ -1,5 +1,5 @@
 # The paper's scenario calibrated to the paper's own reported operating points.
-# Written by `airs_physics calibrate` (commit 22f752e, 2026-12-17); do not edit by hand:
+# Written by `airs_physics calibrate` (commit 57eb940, 2026-12-17); do not edit by hand:
 # run it again. Everything not below is paper.yaml's scenario (scenario_from).
 # The three knobs are fitted to three reported points with common random numbers over
 # 400 realisations, phases by the zf_sum_rate optimiser; results/calibration.md gives
@@ -8,10 +8,10 @@ scenario_from: paper.yaml
 
 scenario:
   radio:
-    noise_dbm: -110.46                 # [calibrated] Fig. 4: DIRS SINR growth 2.79x from 4 to 20 W (model 2.790x)
+    noise_dbm: -110.62                 # [calibrated] Fig. 4: DIRS SINR growth 2.79x from 4 to 20 W (model 2.790x)
     extra_loss_db:
-      US: 47.82                      # [calibrated] Fig. 5: SINR 4.3933 with 72 AIRS elements at -2 dBW (model 4.3957)
-      UD: 41.12                      # [calibrated] Fig. 5: SINR 1.2241 without AIRS at -2 dBW (model 1.2241)
+      US: 47.98                      # [calibrated] Fig. 5: SINR 4.3933 with 72 AIRS elements at -2 dBW (model 4.3947)
+      UD: 41.28                      # [calibrated] Fig. 5: SINR 1.2241 without AIRS at -2 dBW (model 1.2241)
 
 # The physics figures on this scenario (paper.yaml's settings).
 physics:
