@@ -1,5 +1,6 @@
 add_executable(env_step_bench env_step_bench.cpp)
 target_link_libraries(env_step_bench PRIVATE airs::env_core benchmark::benchmark)
+target_compile_definitions(env_step_bench PRIVATE AIRS_LAUNCH_DIR="${PROJECT_SOURCE_DIR}/launch")
 airs_set_warnings(env_step_bench)
 
 add_executable(dds_ping dds_ping.cpp)

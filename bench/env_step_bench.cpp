@@ -8,6 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "airs/env/config.hpp"
 #include "airs/env/optimizer.hpp"
 #include "airs/env/random.hpp"
 #include "airs/env/scenario.hpp"
@@ -118,6 +119,34 @@ void BM_ModelBasedAction(benchmark::State& state) {
   }
 }
 
+// The two AIRS phase optimisers on 16 drawn intervals of the calibrated
+// scenario (launch/paper_calibrated.yaml, N_A = 128): time per call and the
+// zero-forcing sum rate they reach (bit/s/Hz, mean over the intervals).
+void BM_Phases(benchmark::State& state) {
+  const auto objective = static_cast<PhaseObjective>(state.range(0));
+  const Scenario sc(load_scenario_file(AIRS_LAUNCH_DIR "/paper_calibrated.yaml", kLaunchFileSections));
+  std::vector<State> states;
+  for (int r = 0; r < 16; ++r) {
+    State st = sc.initial_state();
+    st.clock.episode = r;
+    begin_interval(sc, st);
+    states.push_back(st);
+  }
+  const Eigen::VectorXd snr = sc.tx_power_w() / sc.config().noise_w;
+  double rate = 0.0;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const State& st = states[i++ % states.size()];
+    const Eigen::VectorXd phase = optimize_airs_phases(sc, st, objective);
+    benchmark::DoNotOptimize(phase.data());
+  }
+  for (const State& st : states) {
+    rate += zf_sum_rate(PilotCsi{st.ch.h_us, st.ch.h_ua, st.ch.h_as}, optimize_airs_phases(sc, st, objective), snr);
+  }
+  state.counters["bit/s/Hz"] = rate / static_cast<double>(states.size());
+  state.SetLabel(phase_objective_name(objective));
+}
+
 void Sizes(benchmark::internal::Benchmark* b) {
   b->ArgNames({"K", "N_D"});  // M = 12 (16 for K = 15), N_A = 128
   b->Args({3, 1024});
@@ -130,6 +159,10 @@ BENCHMARK(BM_BeginInterval)->Apply(Sizes);
 BENCHMARK(BM_Evaluate)->Apply(Sizes);
 BENCHMARK(BM_GaussiansStdLib)->Apply(Sizes);
 BENCHMARK(BM_ModelBasedAction)->Apply(Sizes);
+BENCHMARK(BM_Phases)
+    ->Arg(static_cast<int>(PhaseObjective::kChannelPower))
+    ->Arg(static_cast<int>(PhaseObjective::kZfSumRate))
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

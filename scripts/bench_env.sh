@@ -24,7 +24,7 @@ for r in range(1, runs + 1):
     t = {b["name"]: b["real_time"] * {"ns": 1e-3, "us": 1.0, "ms": 1e3}[b["time_unit"]] for b in d["benchmarks"]}
     for name, v in t.items():
         per.setdefault(name, []).append(v)
-    for s in {n.split("/", 1)[1] for n in t}:
+    for s in {n.split("/", 1)[1] for n in t if n.startswith("BM_ShortStep/")}:
         per.setdefault(f"ratio/{s}", []).append(t[f"BM_ShortStep/{s}"] / t[f"BM_GaussiansOnly/{s}"])
 med = {k: statistics.median(v) for k, v in per.items()}
 sizes = sorted({k.split("/", 1)[1] for k in per if k.startswith("BM_ShortStep/")}, key=lambda s: int(s.split("/")[0].split(":")[1]))
