@@ -1,7 +1,15 @@
-# airs_dds: DDS plumbing and sample validation shared by every node.
+# airs_state: run state on disk (CRC-32, whole-or-nothing writes, the run
+# directory lock, the checkpoint manifest and the run's identity). No DDS.
 find_package(ZLIB REQUIRED)
+add_library(airs_state src/state_files.cpp src/state_manifest.cpp)
+add_library(airs::state ALIAS airs_state)
+target_include_directories(airs_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(airs_state PUBLIC yaml-cpp PRIVATE ZLIB::ZLIB)
+airs_set_warnings(airs_state)
+
+# airs_dds: DDS plumbing and sample validation shared by every node.
 add_library(airs_dds src/node.cpp src/runtime.cpp src/validate.cpp)
 add_library(airs::dds ALIAS airs_dds)
 target_include_directories(airs_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_dds PUBLIC airs::msgs airs::env_core fastrtps spdlog::spdlog CLI11::CLI11 Threads::Threads PRIVATE ZLIB::ZLIB)
+target_link_libraries(airs_dds PUBLIC airs::msgs airs::env_core fastrtps spdlog::spdlog CLI11::CLI11 Threads::Threads PRIVATE airs::state)
 airs_set_warnings(airs_dds)

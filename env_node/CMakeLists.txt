@@ -15,7 +15,7 @@ add_library(airs::env_core ALIAS airs_env_core)
 target_include_directories(airs_env_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_env_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp)
+  PRIVATE yaml-cpp airs::state)
 airs_set_warnings(airs_env_core)
 # errno-free sqrt lets the Gaussian kernel vectorise; nothing here reads errno.
 target_compile_options(airs_env_core PRIVATE -fno-math-errno -fopenmp-simd)

@@ -4,7 +4,7 @@ find_package(ZLIB REQUIRED)
 add_library(airs_learner_core src/replay.cpp)
 add_library(airs::learner_core ALIAS airs_learner_core)
 target_include_directories(airs_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_learner_core PRIVATE ZLIB::ZLIB)
+target_link_libraries(airs_learner_core PUBLIC airs::state)
 airs_set_warnings(airs_learner_core)
 
 add_executable(learner src/main.cpp)
@@ -41,7 +41,7 @@ airs_set_warnings(airs_learning)
 # updates, weights to publish) on airs_rl.
 add_library(airs_trainer src/trainer.cpp)
 add_library(airs::trainer ALIAS airs_trainer)
-target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning)
+target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning PRIVATE airs::state)
 airs_set_warnings(airs_trainer)
 
 # The header-only lockstep schedule (schedule.hpp), for env_node.

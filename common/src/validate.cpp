@@ -4,7 +4,8 @@
 #include <sstream>
 
 #include <spdlog/spdlog.h>
-#include <zlib.h>
+
+#include "airs/state/files.hpp"
 
 namespace airs::dds {
 
@@ -191,11 +192,7 @@ Verdict check(const msg::LongOutcome& o, const Expected& e) {
   return {};
 }
 
-std::uint32_t crc32_of(const std::vector<std::uint8_t>& bytes) {
-  uLong c = crc32(0L, Z_NULL, 0);
-  if (!bytes.empty()) c = crc32(c, bytes.data(), static_cast<uInt>(bytes.size()));
-  return static_cast<std::uint32_t>(c);
-}
+std::uint32_t crc32_of(const std::vector<std::uint8_t>& bytes) { return state::crc32(bytes); }
 
 Verdict check(const msg::PolicyWeights& w, const Expected& e) {
   AIRS_CHECK(check_header(w.header(), e));

@@ -175,7 +175,10 @@ int run_serve(const ServeOptions& o) {
   counters.state.store(dds::kRunning);
 
   RunMetrics metrics;
-  if (!cli.run_dir.empty()) metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor, o.start_episode);
+  if (!cli.run_dir.empty()) {
+    metrics.open((fs::path(cli.run_dir) / "metrics").string(), cli.actor, o.start_episode,
+                 {sc.config().short_per_long, sc.config().long_per_episode});
+  }
 
   const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
   State st = sc.initial_state();
@@ -405,6 +408,16 @@ int run_serve(const ServeOptions& o) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         counters.steps_per_s.store(secs > 0 ? static_cast<double>(steps) / secs : 0.0);
       }
+      if (i == sc.config().long_per_episode - 1) {
+        // The episode's metrics rows reach the file before its last outcomes
+        // are published: a checkpoint that counts the episode (taken when the
+        // learner has both) never finds them missing after a kill.
+        log->info("actor {} episode {}/{}: reward {:.4f}, mean sum utility {:.4g} bit/J, {:.0f} steps/s", cli.actor, e + 1,
+                  cfg.episodes, metrics.episode_reward(), metrics.episode_mean_utility(), counters.steps_per_s.load());
+        counters.last_episode_reward.store(metrics.episode_reward());
+        counters.episodes_done.store(e + 1);
+        metrics.end_episode(e);
+      }
       write_outcome();
       msg::LongOutcome lo;
       lo.header(dds::make_header(cli.run_id, cli.actor, e, i, 0, ++seq_long_out));
@@ -417,11 +430,6 @@ int run_serve(const ServeOptions& o) {
       counters.published.fetch_add(1);
       last_long_reward = long_reward;
     }
-    log->info("actor {} episode {}/{}: reward {:.4f}, mean sum utility {:.4g} bit/J, {:.0f} steps/s", cli.actor, e + 1,
-              cfg.episodes, metrics.episode_reward(), metrics.episode_mean_utility(), counters.steps_per_s.load());
-    counters.last_episode_reward.store(metrics.episode_reward());
-    counters.episodes_done.store(e + 1);
-    metrics.end_episode(e);
   }
   // Let reliable writers deliver the last samples before leaving.
   for (auto* w : {w_outcome.get(), w_long_out.get()}) w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));

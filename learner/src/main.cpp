@@ -13,8 +13,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
+#include <numeric>
 #include <sstream>
 #include <variant>
 
@@ -29,6 +29,7 @@
 #include "airs/learn/learning.hpp"
 #include "airs/learn/replay.hpp"
 #include "airs/learn/trainer.hpp"
+#include "airs/state/manifest.hpp"
 
 namespace {
 
@@ -117,13 +118,18 @@ class Learner {
     return true;
   }
 
-  // Episodes whose every short and long outcome has arrived, over all actors.
-  std::uint64_t episodes_done() const {
-    std::uint64_t n = 0;
+  // Episodes whose every short and long outcome has arrived, per actor (index
+  // = actor id) and over all actors.
+  std::vector<std::uint64_t> episodes_per_actor() const {
+    std::vector<std::uint64_t> n;
     for (const auto& kv : replay_) {
-      n += std::min(ledger_.counts(kv.first).unique / per_episode_, long_ledger_.counts(kv.first).unique / long_per_episode_);
+      n.push_back(std::min(ledger_.counts(kv.first).unique / per_episode_, long_ledger_.counts(kv.first).unique / long_per_episode_));
     }
     return n;
+  }
+  std::uint64_t episodes_done() const {
+    const auto per = episodes_per_actor();
+    return std::accumulate(per.begin(), per.end(), std::uint64_t{0});
   }
   // Whether every actor's outcomes so far make whole episodes.
   bool at_episode_boundary() const {
@@ -253,11 +259,25 @@ int run(const Options& o) {
                                                : fs::path(cli.run_dir) / "learner";
     trainer = std::make_unique<airs::learn::Trainer>(lcfg, sc, train_short, train_long, store.string(), o.resume);
   }
+  // The run this learner's checkpoints belong to (airs_launch --resume and a
+  // resumed learner compare it).
+  const airs::state::RunIdentity identity{
+      airs::state::config_fingerprint_of_text(airs::state::read_file(cli.config), cli.config), o.actors,
+      airs::state::mode_of(root)};
   std::uint64_t episodes_done = 0;
   if (o.resume) {
-    if (ckpt.empty() || !fs::exists(ckpt)) {
-      log->error("--resume: no checkpoint at {}", ckpt.empty() ? "(no --run-dir)" : ckpt);
+    if (ckpt.empty()) {
+      log->error("--resume: no checkpoint (no --run-dir)");
       return 1;
+    }
+    // Nothing is trusted unverified: the manifest, learner.ckpt and the VAE
+    // store it lists (airs_launch checked them too; this learner may have been
+    // started by hand).
+    const airs::state::CheckpointManifest manifest = *airs::state::read_verified_manifest(cli.run_dir);
+    const std::string other = airs::state::identity_mismatch(manifest.run, identity, root, std::nullopt);
+    if (!other.empty()) {
+      log->error("--resume: {}", other);
+      return 2;
     }
     const std::vector<std::uint8_t> bytes = airs::learn::read_checkpoint(ckpt);
     std::uint64_t n = 0;
@@ -272,6 +292,11 @@ int run(const Options& o) {
       throw std::runtime_error("checkpoint holds a trainer but no policy of this launch file is learned");
     }
     episodes_done = learner.episodes_done();
+    if (episodes_done != manifest.episodes_done || learner.total_steps() != manifest.steps) {
+      throw airs::state::StateError(ckpt + ": holds " + std::to_string(episodes_done) + " episodes and " +
+                                    std::to_string(learner.total_steps()) + " steps, its manifest " +
+                                    std::to_string(manifest.episodes_done) + " and " + std::to_string(manifest.steps));
+    }
     log->info("resumed from {} ({} steps, {} episodes)", ckpt, learner.total_steps(), episodes_done);
   }
 
@@ -297,16 +322,33 @@ int run(const Options& o) {
   std::chrono::steady_clock::time_point last_ckpt_at{};  // long ago: the first episode is checkpointed
   airs::msg::PolicyWeights wmsg;
 
+  // learner.ckpt and its manifest learner.yaml (with the CRC-32 of each file
+  // the checkpoint needs) are both written and synced before either is
+  // renamed into place: a full disk leaves the previous pair, and a kill
+  // between the renames leaves a learner.yaml.tmp that readers take.
   auto checkpoint = [&] {
     if (ckpt.empty()) return;
     const auto t0 = std::chrono::steady_clock::now();
     fs::create_directories(ckpt_dir);
-    airs::learn::write_checkpoint(ckpt, pack(learner.serialise(), trainer ? trainer->save() : std::string()));
-    std::ofstream meta(ckpt_dir / "learner.yaml.tmp");
-    meta << "# The state learner.ckpt holds (written with it).\nepisodes_done: " << learner.episodes_done()
-         << "\nsteps: " << learner.total_steps() << "\n";
-    meta.close();
-    fs::rename(ckpt_dir / "learner.yaml.tmp", ckpt_dir / "learner.yaml");
+    airs::state::CheckpointManifest manifest;
+    if (airs::learn::StateStore* store = trainer ? trainer->store() : nullptr) {
+      store->sync();
+      manifest.files.push_back({fs::path(store->path()).lexically_relative(cli.run_dir).string(), store->bytes(),
+                                store->crc(), /*prefix=*/true});
+    }
+    airs::state::AtomicFile file(ckpt);
+    airs::learn::write_checkpoint(file, pack(learner.serialise(), trainer ? trainer->save() : std::string()));
+    manifest.files.insert(manifest.files.begin(), {"checkpoints/learner.ckpt", file.bytes(), file.crc(), false});
+    manifest.episodes_done = learner.episodes_done();
+    manifest.episodes_per_actor = learner.episodes_per_actor();
+    manifest.steps = learner.total_steps();
+    manifest.run = identity;
+    airs::state::AtomicFile meta(ckpt_dir / "learner.yaml");
+    meta.write(manifest.to_text());
+    file.sync();
+    meta.sync();
+    file.commit();
+    meta.commit();
     last_ckpt_at = std::chrono::steady_clock::now();
     ckpt_ms_total += std::chrono::duration<double, std::milli>(last_ckpt_at - t0).count();
     ++ckpts_written;

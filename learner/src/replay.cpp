@@ -5,8 +5,6 @@
 #include <fstream>
 #include <stdexcept>
 
-#include <unistd.h>
-#include <zlib.h>
 
 namespace airs::learn {
 
@@ -176,17 +174,19 @@ void SeqLedger::load(const std::uint8_t*& p, const std::uint8_t* end) {
   }
 }
 
-void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload) {
+void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload) {
   const std::uint64_t n = payload.size();
-  const auto crc = static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), payload.data(), static_cast<uInt>(payload.size())));
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) throw std::runtime_error("cannot write " + tmp);
-  const bool ok = std::fwrite(kMagic, 1, sizeof kMagic, f) == sizeof kMagic && std::fwrite(&n, sizeof n, 1, f) == 1 &&
-                  std::fwrite(payload.data(), 1, payload.size(), f) == payload.size() &&
-                  std::fwrite(&crc, sizeof crc, 1, f) == 1 && std::fflush(f) == 0 && fsync(fileno(f)) == 0;
-  std::fclose(f);
-  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write checkpoint " + path);
+  const std::uint32_t crc = state::crc32(payload);
+  out.write(state::ByteSpan(kMagic, sizeof kMagic));
+  out.write(state::ByteSpan(&n, sizeof n));
+  out.write(payload);
+  out.write(state::ByteSpan(&crc, sizeof crc));
+}
+
+void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload) {
+  state::AtomicFile out(path);
+  write_checkpoint(out, payload);
+  out.commit();
 }
 
 std::vector<std::uint8_t> read_checkpoint(const std::string& path) {
@@ -203,7 +203,7 @@ std::vector<std::uint8_t> read_checkpoint(const std::string& path) {
   std::vector<std::uint8_t> payload(p, p + n);
   p += n;
   const auto crc = get<std::uint32_t>(p, end);
-  if (crc != static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), payload.data(), static_cast<uInt>(payload.size())))) {
+  if (crc != state::crc32(payload)) {
     throw std::runtime_error(path + ": checksum mismatch");
   }
   return payload;

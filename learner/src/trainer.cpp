@@ -2,12 +2,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+
+#include <unistd.h>
+
+#include "airs/state/files.hpp"
 
 namespace airs::learn {
 
@@ -105,6 +110,7 @@ StateStore::StateStore(std::string path, std::size_t dim) : path_(std::move(path
     f_ = std::fopen(path_.c_str(), "w+b");
   }
   if (f_ == nullptr) throw std::runtime_error("cannot write " + path_);
+  if (rows_ > 0) crc_ = state::crc32_of_file(path_, bytes());
 }
 
 StateStore::~StateStore() {
@@ -115,8 +121,10 @@ void StateStore::append(const std::vector<float>& row) {
   if (row.size() != dim_) throw std::invalid_argument("state store: row of " + std::to_string(row.size()) + " floats");
   if (std::fseek(f_, static_cast<long>(rows_ * dim_ * sizeof(float)), SEEK_SET) != 0 ||
       std::fwrite(row.data(), sizeof(float), dim_, f_) != dim_) {
+    state::flush_or_throw(f_, path_);  // names the errno
     throw std::runtime_error("cannot append to " + path_);
   }
+  crc_ = state::crc32(state::ByteSpan(row.data(), dim_ * sizeof(float)), crc_);
   ++rows_;
 }
 
@@ -129,9 +137,17 @@ void StateStore::read(std::size_t i, float* out) const {
 }
 
 void StateStore::truncate(std::size_t n) {
-  std::fflush(f_);
+  state::flush_or_throw(f_, path_);
   fs::resize_file(path_, n * dim_ * sizeof(float));
-  rows_ = n;
+  if (n != rows_) {
+    rows_ = n;
+    crc_ = n > 0 ? state::crc32_of_file(path_, bytes()) : 0;
+  }
+}
+
+void StateStore::sync() {
+  state::flush_or_throw(f_, path_);
+  if (::fsync(::fileno(f_)) != 0) throw state::StateError("cannot write " + path_ + ": " + std::strerror(errno));
 }
 
 // ------------------------------------------------------------------------ Ring

@@ -133,10 +133,11 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
 endif()
 
 # Learning through the DDS nodes: lockstep determinism and the version
-# schedule, resume from a checkpoint, and learning on a reduced scenario.
+# schedule, resume from a checkpoint, learning on a reduced scenario, and the
+# resumes that must be refused.
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
   set(_domain 140)
-  foreach(_case determinism resume learns)
+  foreach(_case determinism resume learns refuse)
     math(EXPR _domain "${_domain} + 1")
     add_test(NAME system.learning.${_case}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py ${_case}

@@ -9,6 +9,11 @@ CASE is one of
                taken with the weights of exactly the transitions before it
   resume       a run stopped after some episodes and resumed (airs_launch --resume) gives
                byte-identical metrics to an uninterrupted run of the same length
+  refuse       airs_launch --resume refuses what is not the same run or not intact (another seed,
+               bandwidth, exploration_states, --mode, --actors; an edited checkpoint manifest,
+               a flipped byte in learner.ckpt or the VAE state store, a truncated metrics file):
+               exit 2, one line naming the key or file, the run directory byte-identical; a
+               second launcher cannot enter a run directory in use; the intact run resumes
   learns       on a reduced scenario (K=2, N_A=16, N_D=64), DDADSO and the Random AIRS scheme
                (random AIRS position and phases, TD3 on the ratios) trained through the nodes
                each more than double the utility of their exploration phase (uniform random
@@ -21,6 +26,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 
 SCENARIO = """scenario:
   seed: {seed}
@@ -151,6 +157,132 @@ def case_resume(args):
           f"uninterrupted run; no transition lost or counted twice)")
 
 
+def snapshot(run_dir):
+    """Every file of the run directory with its bytes, and every directory."""
+    out = {}
+    for root, dirs, files in os.walk(run_dir):
+        for d in dirs:
+            out[os.path.relpath(os.path.join(root, d), run_dir) + "/"] = None
+        for f in files:
+            path = os.path.join(root, f)
+            with open(path, "rb") as fh:
+                out[os.path.relpath(path, run_dir)] = fh.read()
+    return out
+
+
+def lock_held(run_dir):
+    import fcntl
+    fd = os.open(run_dir, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return False
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+
+
+def case_refuse(args):
+    total, first = 4, 2
+    lf = os.path.join(args.workdir, "refuse.yaml")
+    write_launch(lf, 9, args.domain, total, exploration=30)
+    rd = os.path.join(args.workdir, "refuse")
+    run_launch(args, lf, rd, extra=("--episodes", str(first)))
+
+    def variant(name, text_from, text_to):
+        path = os.path.join(args.workdir, f"refuse_{name}.yaml")
+        text = open(lf).read()
+        if text_from not in text:
+            fail(f"the launch file has no '{text_from}'")
+        with open(path, "w") as f:
+            f.write(text.replace(text_from, text_to))
+        return path
+
+    def edit(rel, change):
+        def apply():
+            path = os.path.join(rd, rel)
+            with open(path, "rb") as f:
+                data = f.read()
+            with open(path, "wb") as f:
+                f.write(change(data))
+        return apply
+
+    def flip(data, at):
+        at = at % len(data)
+        return data[:at] + bytes([data[at] ^ 0x10]) + data[at + 1:]
+
+    # (what, launch file, extra arguments, change to the run directory, expected line)
+    cases = [
+        ("another seed", variant("seed", "seed: 9", "seed: 10"), (), None,
+         "differs from the run's at scenario.seed (9 in the run, 10 now)"),
+        ("another bandwidth", variant("bw", "  radio:\n", "  radio:\n    bandwidth_hz: 1.0e6\n"), (), None,
+         "differs from the run's at scenario.radio.bandwidth_hz (absent in the run, 1.0e6 now)"),
+        ("another exploration_states", variant("expl", "exploration_states: 30", "exploration_states: 500"), (), None,
+         "differs from the run's at learning.exploration_states (30 in the run, 500 now)"),
+        ("--mode async", lf, ("--mode", "async"), None, "the run is lockstep, not async"),
+        ("--actors 2", lf, ("--actors", "2"), None, "the run has 1 actor, not 2"),
+        ("episodes_done edited", lf, (), edit("checkpoints/learner.yaml",
+                                              lambda d: d.replace(b"episodes_done: 2", b"episodes_done: 1")),
+         "learner.yaml: checksum mismatch"),
+        ("a byte of learner.ckpt flipped", lf, (), edit("checkpoints/learner.ckpt", lambda d: flip(d, len(d) // 2)),
+         "learner.ckpt: checksum mismatch"),
+        ("a byte of the VAE state store flipped", lf, (), edit("learner/vae_states.f32", lambda d: flip(d, 1001)),
+         "vae_states.f32: checksum mismatch"),
+        ("the steps file cut", lf, (), edit("metrics/steps_actor0.csv",
+                                            lambda d: b"".join(d.splitlines(keepends=True)[:-5])),
+         "steps_actor0.csv: 35 complete rows, the checkpoint needs 40 (truncated)"),
+        ("nothing left to run", lf, ("--episodes", str(first)), None, "the checkpoint already holds 2 episodes"),
+    ]
+    env = dict(os.environ, SKIP_DEFAULT_XML="1")
+    pristine = snapshot(rd)
+    for what, launch_file, extra, change, expected in cases:
+        if change:
+            change()
+        before = snapshot(rd)
+        cmd = [args.launch, launch_file, "--run-dir", rd, "--quiet", "--resume", "--episodes", str(total), *extra]
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env)
+        errors = [line for line in res.stderr.splitlines() if "[error]" in line]
+        if res.returncode != 2 or len(errors) != 1 or expected not in errors[0]:
+            fail(f"{what}: expected exit 2 and one line with '{expected}', got exit {res.returncode}:\n{res.stderr}")
+        if snapshot(rd) != before:
+            fail(f"{what}: the refused resume changed the run directory")
+        # Undo the change for the next case.
+        for rel, data in pristine.items():
+            if data is not None and before.get(rel) != data:
+                with open(os.path.join(rd, rel), "wb") as f:
+                    f.write(data)
+        print(f"learning_test: refused {what}: {errors[0].split('] ', 3)[-1]}")
+    if snapshot(rd) != pristine:
+        fail("the run directory was not restored between the cases")
+
+    # The intact run resumes; a second launcher meanwhile is kept out.
+    cmd = [args.launch, lf, "--run-dir", rd, "--quiet", "--resume", "--episodes", str(total)]
+    first_launcher = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        for _ in range(600):
+            if lock_held(rd) or first_launcher.poll() is not None:
+                break
+            time.sleep(0.01)
+        if first_launcher.poll() is not None:
+            fail(f"the intact resume ended before the second launcher could try: {first_launcher.communicate()[1]}")
+        second = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
+        if second.returncode != 2 or "is in use by another airs_launch" not in second.stderr:
+            fail(f"a second launcher in the same run directory: exit {second.returncode}\n{second.stderr}")
+        _, err = first_launcher.communicate(timeout=600)
+    finally:
+        if first_launcher.poll() is None:
+            first_launcher.kill()
+    if first_launcher.returncode != 0:
+        fail(f"the intact run did not resume (exit {first_launcher.returncode}):\n{err[-3000:]}")
+    n = len(rows(metrics(rd)[0]))
+    summary = open(os.path.join(rd, "learner_summary.yaml")).read()
+    if n != total * PER_EPISODE or "duplicates: 0," not in summary or "missing: 0}" not in summary:
+        fail(f"the resumed run has {n} step rows (expected {total * PER_EPISODE}) or a wrong ledger\n{summary}")
+    print(f"learning_test: OK {len(cases)} kinds of resume refused (exit 2, the run directory byte-identical), "
+          f"a second launcher kept out, the intact run resumed to {n} steps")
+
+
 def mean_last(run_dir, column, last):
     eps = rows(metrics(run_dir)[1])
     vals = [float(r[column]) for r in eps[-last:]]
@@ -183,7 +315,7 @@ def case_learns(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case", choices=["determinism", "resume", "learns"])
+    ap.add_argument("case", choices=["determinism", "resume", "refuse", "learns"])
     ap.add_argument("--launch", required=True)
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
@@ -191,7 +323,7 @@ def main():
     args = ap.parse_args()
     os.makedirs(args.workdir, exist_ok=True)
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
-    {"determinism": case_determinism, "resume": case_resume, "learns": case_learns}[args.case](args)
+    {"determinism": case_determinism, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
 
 
 if __name__ == "__main__":

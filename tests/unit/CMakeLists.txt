@@ -14,6 +14,14 @@ airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
+# Run state on disk: CRC-32, writers on a full disk (a tmpfs, root only), the
+# checkpoint manifest, the run's fingerprint, the resume checks, the lock.
+if(TARGET airs_launch_core)
+  find_package(ZLIB REQUIRED)  # the test's CRC reference (crc32_combine64)
+  airs_add_gtest(unit_run_state unit SOURCES test_run_state.cpp
+                 LIBS airs::state airs::launch_core airs::learner_core airs::env_core yaml-cpp)
+  airs_add_gtest(slow_crc32_4gib slow SOURCES test_crc32_4gib.cpp LIBS airs::state ZLIB::ZLIB)
+endif()
 
 foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})

@@ -7,11 +7,12 @@ add_library(airs_launch_core STATIC
   src/launch_config.cpp
   src/process.cpp
   src/progress.cpp
+  src/resume.cpp
   src/run_report.cpp
 )
 add_library(airs::launch_core ALIAS airs_launch_core)
 target_include_directories(airs_launch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(airs_launch_core PUBLIC airs::env_core yaml-cpp)
+target_link_libraries(airs_launch_core PUBLIC airs::env_core airs::state yaml-cpp)
 airs_set_warnings(airs_launch_core)
 
 add_executable(airs_launch src/main.cpp)

@@ -37,6 +37,7 @@
 #include "launch_config.hpp"
 #include "process.hpp"
 #include "progress.hpp"
+#include "resume.hpp"
 #include "run_report.hpp"
 
 namespace {
@@ -200,13 +201,11 @@ class Launcher {
       return kExitUsage;
     }
     run_id_ = random_run_id();
-    {
-      std::ofstream out(run_dir_ / "config.yaml");
-      out << resolved_yaml(config_, run_id_);
-      if (!out) {
-        log_->error("cannot write {}", (run_dir_ / "config.yaml").string());
-        return kExitFailed;
-      }
+    try {
+      airs::state::write_file_atomic(run_dir_ / "config.yaml", resolved_yaml(config_, run_id_));
+    } catch (const airs::state::StateError& e) {
+      log_->error("{}", e.what());
+      return kExitFailed;
     }
     build_children();
     if (cli_.dry_run) {
@@ -242,20 +241,12 @@ class Launcher {
     if (cli_.resume) {
       // Continue a run from the learner's last checkpoint (the state between
       // two episodes): the env starts at the next episode, the learner loads.
+      // Locked, then checked (resume.hpp), before anything in it is touched.
       run_dir_ = fs::absolute(cli_.run_dir);
-      const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
-      if (!fs::is_regular_file(meta)) throw airs::env::ConfigError("--resume: no checkpoint in " + meta.string());
-      resume_episode_ = YAML::LoadFile(meta.string())["episodes_done"].as<int>();
-      if (resume_episode_ % std::max(config_.actors, 1) != 0) {
-        throw airs::env::ConfigError("--resume: the checkpoint holds " + std::to_string(resume_episode_) +
-                                     " episodes, not a whole number per actor");
-      }
-      resume_episode_ /= std::max(config_.actors, 1);
+      if (!fs::is_directory(run_dir_)) throw airs::env::ConfigError("--resume: " + run_dir_.string() + ": no such run directory");
+      lock_ = lock_run_dir(run_dir_);
+      resume_episode_ = check_resume(run_dir_, config_, resolved_yaml(config_, 0)).episode;
       resume_learner_ = true;
-      if (resume_episode_ >= config_.episodes) {
-        throw airs::env::ConfigError("--resume: the checkpoint already holds " + std::to_string(resume_episode_) +
-                                     " episodes per actor (asked for " + std::to_string(config_.episodes) + ")");
-      }
       std::error_code ec;
       if (fs::exists(run_dir_ / "run.yaml")) {
         fs::rename(run_dir_ / "run.yaml", run_dir_ / ("run.until_episode_" + std::to_string(resume_episode_) + ".yaml"), ec);
@@ -263,6 +254,7 @@ class Launcher {
     } else if (!cli_.run_dir.empty()) {
       run_dir_ = fs::absolute(cli_.run_dir);
       if (fs::exists(run_dir_) && !fs::is_empty(run_dir_)) {
+        if (fs::is_directory(run_dir_)) lock_run_dir(run_dir_);  // names a launcher that holds it
         throw airs::env::ConfigError("--run-dir: " + run_dir_.string() + " exists and is not empty");
       }
     } else {
@@ -275,6 +267,7 @@ class Launcher {
     fs::create_directories(run_dir_ / "logs", ec);
     if (ec) throw airs::env::ConfigError("cannot create " + (run_dir_ / "logs").string() + ": " + ec.message());
     run_dir_ = fs::canonical(run_dir_);
+    if (!lock_) lock_ = lock_run_dir(run_dir_);
     auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir_ / "logs" / "airs_launch.log").string());
     file->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
     log_->sinks().push_back(file);
@@ -534,18 +527,17 @@ class Launcher {
                restarts_, config_.max_restarts);
     shutdown(config_.stop_timeout_s);
     if (g_signals.load() > 0) return interrupt();
-    const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
-    resume_learner_ = fs::is_regular_file(meta);
-    resume_episode_ = 0;
-    if (resume_learner_) {
-      try {
-        resume_episode_ = YAML::LoadFile(meta.string())["episodes_done"].as<int>() / std::max(config_.actors, 1);
-      } catch (const YAML::Exception& e) {
-        failure_ = dead.label() + " died (" + how + ") and " + meta.string() + " is unreadable: " + e.what();
-        log_->error("{}", failure_);
-        return kExitFailed;
-      }
+    std::optional<ResumePoint> point;
+    try {
+      point = restart_point(run_dir_, config_);
+    } catch (const std::exception& e) {
+      failure_ = dead.label() + " died (" + how + ") and its checkpoint cannot be used: " + e.what();
+      log_->error("{}", failure_);
+      return kExitFailed;
     }
+    const fs::path meta = run_dir_ / airs::state::CheckpointManifest::kPath;
+    resume_learner_ = point.has_value();
+    resume_episode_ = point ? point->episode : 0;
     if (resume_episode_ >= config_.episodes) {
       failure_ = dead.label() + " died (" + how + ") after the checkpoint holds every episode";
       log_->error("{}", failure_);
@@ -708,6 +700,7 @@ class Launcher {
   Console console_;
   LaunchConfig config_;
   fs::path run_dir_;
+  std::optional<airs::state::DirLock> lock_;  // on run_dir_, for as long as this launcher runs
   int resume_episode_ = 0;  // --resume or a restart: episodes per actor already done
   bool resume_learner_ = false;  // the learner loads its checkpoint
   int restarts_ = 0;             // restart: on-failure, so far

@@ -1,10 +1,11 @@
 #include "run_report.hpp"
 
 #include <ctime>
-#include <fstream>
 #include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
+
+#include "airs/state/files.hpp"
 
 namespace airs::launch {
 
@@ -87,10 +88,10 @@ void write_run_yaml(const std::filesystem::path& file, const RunReport& r, const
   e << YAML::Key << "restarts" << YAML::Value << r.restarts;
   e << YAML::EndMap;
   e << YAML::EndMap;
-  std::ofstream out(file);
-  if (!out) throw std::runtime_error("cannot write " + file.string());
-  out << "# airs_launch run report. peak_rss_kb: ru_maxrss from wait4(); total.peak_rss_kb sums the nodes.\n"
-      << e.c_str() << "\n";
+  // Whole or not at all: a full disk leaves no run.yaml rather than a cut one.
+  state::write_file_atomic(file, std::string("# airs_launch run report. peak_rss_kb: ru_maxrss from wait4(); "
+                                             "total.peak_rss_kb sums the nodes.\n") +
+                                     e.c_str() + "\n");
 }
 
 }  // namespace airs::launch

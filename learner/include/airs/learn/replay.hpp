@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "airs/state/files.hpp"
+
 namespace airs::learn {
 
 struct StepRecord {
@@ -83,8 +85,12 @@ class SeqLedger {
   std::map<std::uint32_t, PerActor> per_actor_;
 };
 
-// Writes bytes to `path` atomically (temporary file, fsync, rename) with a
-// magic, a version and a CRC-32. Throws std::runtime_error on I/O failure.
+// The checkpoint file: a magic with the format version, the payload's length,
+// the payload and its CRC-32, written to `out` (committed by the caller, e.g.
+// together with the manifest, airs/state/manifest.hpp).
+void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload);
+// The same to `path`, atomically (PATH.tmp, fsync, rename; no PATH.tmp left
+// on failure). Throws state::StateError naming the file and the errno.
 void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload);
 // Reads and verifies a checkpoint; throws std::runtime_error naming the problem.
 std::vector<std::uint8_t> read_checkpoint(const std::string& path);

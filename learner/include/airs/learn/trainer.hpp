@@ -71,7 +71,9 @@ struct TrainerStats {
 };
 
 // Raw pre-training states in a file of float rows; an existing file is
-// reopened with the rows it holds.
+// reopened with the rows it holds. Keeps the CRC-32 of its rows, which the
+// checkpoint manifest records (checkpoints/learner.yaml) so that a resume
+// refuses a store whose bytes changed.
 class StateStore {
  public:
   StateStore(std::string path, std::size_t dim);
@@ -83,10 +85,17 @@ class StateStore {
   std::size_t rows() const { return rows_; }
   // Drops rows from n on (resume from a checkpoint with n rows).
   void truncate(std::size_t n);
+  // Every row on disk (fflush, fsync): before a checkpoint that counts them.
+  // Throws state::StateError naming the file (a full disk, say).
+  void sync();
+  const std::string& path() const { return path_; }
+  std::uint64_t bytes() const { return static_cast<std::uint64_t>(rows_) * dim_ * sizeof(float); }
+  std::uint32_t crc() const { return crc_; }  // CRC-32 of the first bytes() bytes
 
  private:
   std::string path_;
   std::size_t dim_, rows_ = 0;
+  std::uint32_t crc_ = 0;
   std::FILE* f_ = nullptr;
 };
 
@@ -119,6 +128,8 @@ class Trainer {
 
   std::string save() const;
   void load(const std::string& blob);  // throws ModelFormatError
+  // The VAE pre-training store (nullptr when the short policy is not learned).
+  StateStore* store() const { return store_.get(); }
 
  private:
   struct ShortPending {
