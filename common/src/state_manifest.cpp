@@ -238,6 +238,7 @@ std::optional<CheckpointManifest> read_verified_manifest(const fs::path& run_dir
   const auto load = [&run_dir](const fs::path& p) {
     CheckpointManifest m = CheckpointManifest::parse(read_file(p), p.string());
     verify_files(m, run_dir);
+    m.source = p;
     return m;
   };
   if (!fs::exists(meta)) {

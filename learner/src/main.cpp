@@ -274,6 +274,11 @@ int run(const Options& o) {
     // store it lists (airs_launch checked them too; this learner may have been
     // started by hand).
     const airs::state::CheckpointManifest manifest = *airs::state::read_verified_manifest(cli.run_dir);
+    if (manifest.source.extension() == ".tmp") {
+      // The checkpoint a kill interrupted between its two renames: finish it.
+      fs::rename(manifest.source, ckpt_dir / "learner.yaml");
+      log->warn("{}: the manifest of learner.ckpt, renamed into place", manifest.source.string());
+    }
     const std::string other = airs::state::identity_mismatch(manifest.run, identity, root, std::nullopt);
     if (!other.empty()) {
       log->error("--resume: {}", other);

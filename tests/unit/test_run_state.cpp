@@ -131,7 +131,9 @@ class FullDisk : public ::testing::Test {
     } catch (const StateError& e) {
       EXPECT_EQ(std::string(e.what()), "cannot write " + (dir_ / file).string() + ": No space left on device");
     }
-    if (no_tmp_left) EXPECT_FALSE(has_tmp_files(dir_)) << "a .tmp file was left behind";
+    if (no_tmp_left) {
+      EXPECT_FALSE(has_tmp_files(dir_)) << "a .tmp file was left behind";
+    }
   }
   TempDir tmp_;
   fs::path dir_;
@@ -347,6 +349,7 @@ TEST(Manifest, KilledBetweenTheRenamesTakesTheNewManifest) {
   put(r.dir / "checkpoints" / "learner.yaml.tmp", next.to_text());
   const auto got = airs::state::read_verified_manifest(r.dir);
   EXPECT_EQ(got->episodes_done, 3u);
+  EXPECT_EQ(got->source, r.dir / "checkpoints" / "learner.yaml.tmp");
   // A partial .tmp (killed while writing it) is not taken.
   put(r.dir / "checkpoints" / "learner.yaml.tmp", next.to_text().substr(0, 40));
   EXPECT_THROW(airs::state::read_verified_manifest(r.dir), StateError);

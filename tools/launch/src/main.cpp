@@ -219,8 +219,8 @@ class Launcher {
     }
     install_signals();
     const int rc = run_nodes();
-    finish_report(rc);
-    return rc;
+    // A run whose report cannot be written (a full disk) did not end well.
+    return finish_report(rc) || rc != kExitOk ? rc : kExitFailed;
   }
 
  private:
@@ -662,7 +662,8 @@ class Launcher {
     control_->write(rc);
   }
 
-  void finish_report(int rc) {
+  // Writes run.yaml; false (and one error line) when it cannot.
+  bool finish_report(int rc) {
     RunReport r;
     r.run_id = run_id_;
     r.run_dir = run_dir_;
@@ -684,8 +685,10 @@ class Launcher {
     r.launcher_peak_rss_kb = static_cast<long>(airs::dds::peak_rss_kb());
     try {
       write_run_yaml(run_dir_ / "run.yaml", r, children_);
+      return true;
     } catch (const std::exception& e) {
       log_->error("{}", e.what());
+      return false;
     }
   }
 
@@ -799,9 +802,18 @@ RESTARTS (restart: on-failure)
   hangs on its way up is tried again instead of stalling the run. run.yaml lists each node's
   restarts and how its earlier incarnations ended.
 
+RESUME (--resume --run-dir RUN --episodes TOTAL)
+  Before anything in RUN is touched (RUN is locked first: a second launcher gets exit 2), the
+  learner's checkpoint must verify: checkpoints/learner.yaml (its own CRC-32), learner.ckpt and the
+  VAE state store it lists (length and CRC-32), each actor's metrics files (exactly the rows of the
+  episodes it holds), and it must be of the same run: the same actor count, mode and configuration
+  (a fingerprint of config.yaml without the episode count and the launcher's domain, timeouts and
+  restart policy). A refusal is one line naming the file or the key that differs, exit 2, and RUN
+  stays byte-identical (docs/resume.md).
+
 EXIT STATUS
-  0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or
-  missing executable; 130 interrupted.
+  0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file,
+  missing executable, a run directory in use, or a resume refused; 130 interrupted.
 Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
 )";
 
@@ -828,7 +840,8 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", cli.quiet, "No progress line");
   app.add_flag("--resume", cli.resume,
                "Continue the run in --run-dir from its learner checkpoint (checkpoints/learner.yaml): env_node starts at the "
-               "next episode, the learner loads its state; give the total --episodes");
+               "next episode, the learner loads its state; give the total --episodes. Refused (exit 2) unless the "
+               "checkpoint verifies and is of the same run (RESUME below)");
   app.add_flag("--dry-run", cli.dry_run, "Write the run directory's config.yaml, print the node commands, start nothing");
   app.add_option("--build-dir", cli.build_dir, "Where node executables are built (default: the build tree of airs_launch)");
   try {

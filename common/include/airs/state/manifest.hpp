@@ -67,6 +67,9 @@ struct CheckpointManifest {
   std::uint64_t steps = 0;
   RunIdentity run;
   std::vector<FileCheck> files;
+  // Not in the text: the file read_verified_manifest() took it from
+  // (learner.yaml, or learner.yaml.tmp after a kill between the renames).
+  std::filesystem::path source;
 
   // The text of learner.yaml, ending in its own "crc32: " line.
   std::string to_text() const;
