@@ -232,7 +232,8 @@ def case_refuse(args):
         ("the steps file cut", lf, (), edit("metrics/steps_actor0.csv",
                                             lambda d: b"".join(d.splitlines(keepends=True)[:-5])),
          "steps_actor0.csv: 35 complete rows, the checkpoint needs 40 (truncated)"),
-        ("nothing left to run", lf, ("--episodes", str(first)), None, "the checkpoint already holds 2 episodes"),
+        ("nothing left to run", lf, ("--episodes", str(first)), None,
+         "the checkpoint already holds 2 episodes per actor (asked for 2"),
     ]
     env = dict(os.environ, SKIP_DEFAULT_XML="1")
     pristine = snapshot(rd)
@@ -240,7 +241,8 @@ def case_refuse(args):
         if change:
             change()
         before = snapshot(rd)
-        cmd = [args.launch, launch_file, "--run-dir", rd, "--quiet", "--resume", "--episodes", str(total), *extra]
+        episodes = () if "--episodes" in extra else ("--episodes", str(total))
+        cmd = [args.launch, launch_file, "--run-dir", rd, "--quiet", "--resume", *episodes, *extra]
         res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env)
         errors = [line for line in res.stderr.splitlines() if "[error]" in line]
         if res.returncode != 2 or len(errors) != 1 or expected not in errors[0]:
