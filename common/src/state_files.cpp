@@ -106,7 +106,9 @@ void AtomicFile::fail(const std::string& what) {
   throw StateError("cannot write " + path_.string() + ": " + what);
 }
 
-void AtomicFile::write(ByteSpan bytes) {
+void AtomicFile::write(ByteSpan bytes) { write(bytes, crc32(bytes)); }
+
+void AtomicFile::write(ByteSpan bytes, std::uint32_t crc_of_bytes) {
   if (fd_ < 0) throw StateError("cannot write " + path_.string() + ": already closed");
   try {
     write_all(fd_, bytes, path_.string());
@@ -116,7 +118,7 @@ void AtomicFile::write(ByteSpan bytes) {
     ::unlink(tmp_.c_str());
     throw;
   }
-  crc_ = crc32(bytes, crc_);
+  crc_ = static_cast<std::uint32_t>(crc32_combine64(crc_, crc_of_bytes, static_cast<z_off64_t>(bytes.size)));
   bytes_ += bytes.size;
 }
 

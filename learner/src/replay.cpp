@@ -179,7 +179,7 @@ void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& p
   const std::uint32_t crc = state::crc32(payload);
   out.write(state::ByteSpan(kMagic, sizeof kMagic));
   out.write(state::ByteSpan(&n, sizeof n));
-  out.write(payload);
+  out.write(payload, crc);
   out.write(state::ByteSpan(&crc, sizeof crc));
 }
 

@@ -87,6 +87,29 @@ TEST(Crc32, OfFilePrefix) {
   EXPECT_THROW(airs::state::crc32_of_file(t.path() / "missing", 1), StateError);
 }
 
+TEST(AtomicFile, TracksTheLengthAndCrcOfWhatItWrote) {
+  TempDir t;
+  const fs::path p = t.path() / "learner.ckpt";
+  {
+    airs::state::AtomicFile f(p);
+    f.write(std::string("head"));
+    const std::string payload(10000, 'p');
+    f.write(payload, airs::state::crc32(payload));  // a CRC computed by the caller
+    f.write(std::string("tail"));
+    EXPECT_FALSE(fs::exists(p));  // nothing until commit()
+    f.commit();
+    EXPECT_EQ(f.bytes(), 10008u);
+    EXPECT_EQ(f.crc(), airs::state::crc32(slurp(p)));
+  }
+  EXPECT_FALSE(has_tmp_files(t.path()));
+  {
+    airs::state::AtomicFile f(p);
+    f.write(std::string("never committed"));
+  }
+  EXPECT_EQ(slurp(p).size(), 10008u);
+  EXPECT_FALSE(has_tmp_files(t.path()));
+}
+
 // ---- writers on a full disk -------------------------------------------------
 
 TEST(Writers, DevFullGivesEnospcNamingTheFile) {

@@ -65,6 +65,9 @@ class AtomicFile {
   AtomicFile& operator=(const AtomicFile&) = delete;
 
   void write(ByteSpan bytes);
+  // The same, for bytes whose CRC-32 the caller has computed already (a
+  // checkpoint's payload: not read a second time).
+  void write(ByteSpan bytes, std::uint32_t crc_of_bytes);
   // fsync and close PATH.tmp (where a full disk shows at the latest). Called
   // by commit(); call it on several files first to rename them together.
   void sync();
