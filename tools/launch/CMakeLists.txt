@@ -7,13 +7,14 @@ add_library(airs_launch_core STATIC
   src/launch_config.cpp
   src/process.cpp
   src/progress.cpp
+  src/resume.cpp
   src/run_report.cpp
 )
 add_library(airs::launch_core ALIAS airs_launch_core)
 target_include_directories(airs_launch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # Every section is parsed by its node's own parser before anything starts:
 # the parsers' cores (none of them DDS or LibTorch).
-target_link_libraries(airs_launch_core PUBLIC airs::config airs::env_core yaml-cpp
+target_link_libraries(airs_launch_core PUBLIC airs::config airs::env_core airs::state yaml-cpp
   PRIVATE airs::short_agent_core airs::long_agent_core airs::learning airs::learner_core)
 airs_set_warnings(airs_launch_core)
 

@@ -36,6 +36,7 @@
 #include "launch_config.hpp"
 #include "process.hpp"
 #include "progress.hpp"
+#include "resume.hpp"
 #include "run_report.hpp"
 
 namespace {
@@ -168,13 +169,11 @@ class Launcher {
       return kExitUsage;
     }
     run_id_ = random_run_id();
-    {
-      std::ofstream out(run_dir_ / "config.yaml");
-      out << resolved_yaml(config_, run_id_);
-      if (!out) {
-        log_->error("cannot write {}", (run_dir_ / "config.yaml").string());
-        return kExitFailed;
-      }
+    try {
+      airs::state::write_file_atomic(run_dir_ / "config.yaml", resolved_yaml(config_, run_id_));
+    } catch (const airs::state::StateError& e) {
+      log_->error("{}", e.what());
+      return kExitFailed;
     }
     build_children();
     if (cli_.dry_run) {
@@ -188,8 +187,8 @@ class Launcher {
     }
     count_stop_signals();
     const int rc = run_nodes();
-    finish_report(rc);
-    return rc;
+    // A run whose report cannot be written (a full disk) did not end well.
+    return finish_report(rc) || rc != kExitOk ? rc : kExitFailed;
   }
 
  private:
@@ -210,20 +209,12 @@ class Launcher {
     if (cli_.resume) {
       // Continue a run from the learner's last checkpoint (the state between
       // two episodes): the env starts at the next episode, the learner loads.
+      // Locked, then checked (resume.hpp), before anything in it is touched.
       run_dir_ = fs::absolute(cli_.run_dir);
-      const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
-      if (!fs::is_regular_file(meta)) throw airs::env::ConfigError("--resume: no checkpoint in " + meta.string());
-      resume_episode_ = YAML::LoadFile(meta.string())["episodes_done"].as<int>();
-      if (resume_episode_ % std::max(config_.actors, 1) != 0) {
-        throw airs::env::ConfigError("--resume: the checkpoint holds " + std::to_string(resume_episode_) +
-                                     " episodes, not a whole number per actor");
-      }
-      resume_episode_ /= std::max(config_.actors, 1);
+      if (!fs::is_directory(run_dir_)) throw airs::env::ConfigError("--resume: " + run_dir_.string() + ": no such run directory");
+      lock_ = lock_run_dir(run_dir_);
+      resume_episode_ = check_resume(run_dir_, config_, resolved_yaml(config_, 0)).episode;
       resume_learner_ = true;
-      if (resume_episode_ >= config_.episodes) {
-        throw airs::env::ConfigError("--resume: the checkpoint already holds " + std::to_string(resume_episode_) +
-                                     " episodes per actor (asked for " + std::to_string(config_.episodes) + ")");
-      }
       std::error_code ec;
       if (fs::exists(run_dir_ / "run.yaml")) {
         fs::rename(run_dir_ / "run.yaml", run_dir_ / ("run.until_episode_" + std::to_string(resume_episode_) + ".yaml"), ec);
@@ -231,6 +222,7 @@ class Launcher {
     } else if (!cli_.run_dir.empty()) {
       run_dir_ = fs::absolute(cli_.run_dir);
       if (fs::exists(run_dir_) && !fs::is_empty(run_dir_)) {
+        if (fs::is_directory(run_dir_)) lock_run_dir(run_dir_);  // names a launcher that holds it
         throw airs::env::ConfigError("--run-dir: " + run_dir_.string() + " exists and is not empty");
       }
     } else {
@@ -243,6 +235,7 @@ class Launcher {
     fs::create_directories(run_dir_ / "logs", ec);
     if (ec) throw airs::env::ConfigError("cannot create " + (run_dir_ / "logs").string() + ": " + ec.message());
     run_dir_ = fs::canonical(run_dir_);
+    if (!lock_) lock_ = lock_run_dir(run_dir_);
     auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir_ / "logs" / "airs_launch.log").string());
     file->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
     log_->sinks().push_back(file);
@@ -505,18 +498,17 @@ class Launcher {
                restarts_, config_.max_restarts);
     shutdown(config_.stop_timeout_s);
     if (stop_signals() > 0) return interrupt();
-    const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
-    resume_learner_ = fs::is_regular_file(meta);
-    resume_episode_ = 0;
-    if (resume_learner_) {
-      try {
-        resume_episode_ = YAML::LoadFile(meta.string())["episodes_done"].as<int>() / std::max(config_.actors, 1);
-      } catch (const YAML::Exception& e) {
-        failure_ = dead.label() + " died (" + how + ") and " + meta.string() + " is unreadable: " + e.what();
-        log_->error("{}", failure_);
-        return kExitFailed;
-      }
+    std::optional<ResumePoint> point;
+    try {
+      point = restart_point(run_dir_, config_);
+    } catch (const std::exception& e) {
+      failure_ = dead.label() + " died (" + how + ") and its checkpoint cannot be used: " + e.what();
+      log_->error("{}", failure_);
+      return kExitFailed;
     }
+    const fs::path meta = run_dir_ / airs::state::CheckpointManifest::kPath;
+    resume_learner_ = point.has_value();
+    resume_episode_ = point ? point->episode : 0;
     if (resume_episode_ >= config_.episodes) {
       failure_ = dead.label() + " died (" + how + ") after the checkpoint holds every episode";
       log_->error("{}", failure_);
@@ -641,7 +633,8 @@ class Launcher {
     control_->write(rc);
   }
 
-  void finish_report(int rc) {
+  // Writes run.yaml; false (and one error line) when it cannot.
+  bool finish_report(int rc) {
     RunReport r;
     r.run_id = run_id_;
     r.run_dir = run_dir_;
@@ -663,8 +656,10 @@ class Launcher {
     r.launcher_peak_rss_kb = static_cast<long>(airs::dds::peak_rss_kb());
     try {
       write_run_yaml(run_dir_ / "run.yaml", r, children_);
+      return true;
     } catch (const std::exception& e) {
       log_->error("{}", e.what());
+      return false;
     }
   }
 
@@ -679,6 +674,7 @@ class Launcher {
   Console console_;
   LaunchConfig config_;
   fs::path run_dir_;
+  std::optional<airs::state::DirLock> lock_;  // on run_dir_, for as long as this launcher runs
   int resume_episode_ = 0;  // --resume or a restart: episodes per actor already done
   bool resume_learner_ = false;  // the learner loads its checkpoint
   int restarts_ = 0;             // restart: on-failure, so far
@@ -779,9 +775,19 @@ RESTARTS (restart: on-failure)
   hangs on its way up is tried again instead of stalling the run. run.yaml lists each node's
   restarts and how its earlier incarnations ended.
 
+RESUME (--resume --run-dir RUN --episodes TOTAL)
+  Before anything in RUN is touched (RUN is locked first: a second launcher gets exit 2), the
+  learner's checkpoint must verify: checkpoints/learner.yaml (its own CRC-32), learner.ckpt and the
+  VAE state store it lists (length and CRC-32), each actor's metrics files (exactly the rows of the
+  episodes it holds), and it must be of the same run: the same actor count, mode and configuration
+  (a fingerprint of config.yaml without the episode count and the launcher's domain, timeouts and
+  restart policy). A refusal is one line naming the file or the key that differs, exit 2, and RUN
+  stays byte-identical (docs/resume.md).
+
 EXIT STATUS
-  0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or
-  missing executable; 130 interrupted. A node exiting 2 rejected its configuration: never restarted.
+  0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file,
+  missing executable, a run directory in use, or a resume refused; 130 interrupted. A node
+  exiting 2 rejected its configuration: never restarted.
 Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
 )";
 
@@ -808,7 +814,8 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", cli.quiet, "No progress line");
   app.add_flag("--resume", cli.resume,
                "Continue the run in --run-dir from its learner checkpoint (checkpoints/learner.yaml): env_node starts at the "
-               "next episode, the learner loads its state; give the total --episodes");
+               "next episode, the learner loads its state; give the total --episodes. Refused (exit 2) unless the "
+               "checkpoint verifies and is of the same run (RESUME below)");
   app.add_flag("--dry-run", cli.dry_run, "Write the run directory's config.yaml, print the node commands, start nothing");
   app.add_option("--build-dir", cli.build_dir, "Where node executables are built (default: the build tree of airs_launch)");
   try {
