@@ -115,6 +115,13 @@ add_test(NAME system.physics_smoke
          COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/physics_smoke.py
                  $<TARGET_FILE:airs_physics> ${_cfg} ${CMAKE_CURRENT_BINARY_DIR}/physics_smoke)
 set_tests_properties(system.physics_smoke PROPERTIES LABELS system TIMEOUT 300)
+# The same on the calibrated scenario (scenario_from paper.yaml plus fitted
+# keys): the AIRS must lift the SINR there as in the paper's Fig. 5.
+add_test(NAME system.physics_smoke_calibrated
+         COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/physics_smoke.py
+                 $<TARGET_FILE:airs_physics> ${PROJECT_SOURCE_DIR}/launch/paper_calibrated.yaml
+                 ${CMAKE_CURRENT_BINARY_DIR}/physics_smoke_calibrated calibrated)
+set_tests_properties(system.physics_smoke_calibrated PROPERTIES LABELS system TIMEOUT 300)
 
 # The DDS service end to end through the launcher.
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node AND TARGET airs_inproc)

@@ -45,6 +45,7 @@ def read_csv(path):
 
 def main():
     binary, config, out = sys.argv[1:4]
+    calibrated = len(sys.argv) > 4 and sys.argv[4] == "calibrated"
     shutil.rmtree(out, ignore_errors=True)
     res = subprocess.run([binary, "all", "--config", config, "--out", out, "--realisations", "12"],
                          capture_output=True, text=True, timeout=280)
@@ -77,7 +78,18 @@ def main():
     for r in rows:
         if r[col[big + "_mean"]] >= r[col["dirs_limit_mean"]]:
             fail(f"fig4 {big}: SINR {r[col[big + '_mean']]} not below its saturation limit {r[col['dirs_limit_mean']]}")
-    print(f"physics_smoke: OK ({out})")
+    head, rows = read_csv(os.path.join(out, "fig5_sinr_vs_power.csv"))
+    col = {h: j for j, h in enumerate(head)}
+    at = min(range(len(rows)), key=lambda i: abs(rows[i][0] + 2.0))  # the paper's -2 dBW point
+    small = [h for h in head if re.fullmatch(r"airs_\d+_zf_sum_rate_mean", h)]
+    if not small:
+        fail("fig5 has no ZF-rate AIRS curve")
+    gain = rows[at][col[small[0]]] / rows[at][col["no_airs_mean"]]
+    if calibrated and gain < 2.0:
+        fail(f"fig5 calibrated: the AIRS lifts the SINR only {gain:.3f}x at {rows[at][0]} dBW (the fit: about 3.6x)")
+    if not calibrated and gain > 1.05:
+        fail(f"fig5 literal: the AIRS lifts the SINR {gain:.3f}x at {rows[at][0]} dBW, more than the link budget allows")
+    print(f"physics_smoke: OK ({out}; AIRS gain at {rows[at][0]} dBW: {gain:.3f}x)")
 
 
 if __name__ == "__main__":
