@@ -5,3 +5,8 @@ airs_set_warnings(env_step_bench)
 add_executable(dds_ping dds_ping.cpp)
 target_link_libraries(dds_ping PRIVATE airs::dds CLI11::CLI11)
 airs_set_warnings(dds_ping)
+
+# TD3 and DQN update times, reference vs flat, interleaved (scripts/bench_training.sh runs it).
+add_executable(update_bench update_bench.cpp)
+target_link_libraries(update_bench PRIVATE airs::rl airs::learning airs::env_core yaml-cpp)
+airs_set_warnings(update_bench)

@@ -4,7 +4,8 @@
 # policy selection, TD3/DQN updates, VAE pre-training, weight publication,
 # checkpoints, and the rest: DDS hand-offs and waiting), the TD3 and DQN
 # update times, the policy selection time and the peak RSS of every node.
-# Writes results/training_speed.md and .json and keeps the run directory.
+# Writes its section of results/training_speed.md (the others are kept) and
+# results/training_speed.json, and keeps the run directory.
 #
 #   bash scripts/measure_training.sh [EPISODES]    (default 300, the main job)
 set -euo pipefail
@@ -72,7 +73,8 @@ res = {
     "vae_loss_first_epoch": float(learner["vae_loss_first_epoch"]), "vae_loss_last_epoch": float(learner["vae_loss_last_epoch"]),
 }
 json.dump(res, open("results/training_speed.json", "w"), indent=2)
-with open("results/training_speed.md", "w") as f:
+import io, subprocess
+with io.StringIO() as f:
     f.write("## Speed and size of DDADSO training over DDS\n\n")
     f.write(f"`bash scripts/measure_training.sh {episodes}` on commit {commit}: launch/local.yaml (paper scenario, K = 3, "
             f"M = 12, N_A = 128, N_D = 1024), {episodes} episodes of 100 short intervals, lockstep, every node on this "
@@ -96,6 +98,10 @@ with open("results/training_speed.md", "w") as f:
     f.write(f"| **total** | **{total_rss / 1024:.0f}** (target <= 500; the paper reports 1256) |\n\n")
     f.write(f"VAE pre-training (ELBO per sample, normalised units) went from {res['vae_loss_first_epoch']:.1f} in its first "
             f"epoch to {res['vae_loss_last_epoch']:.1f} in its last.\n")
-print(open("results/training_speed.md").read())
+    section = f.getvalue()
+# Only this section of the file is replaced (scripts/bench_training.sh writes another).
+subprocess.run(["python3", "scripts/md_section.py", "results/training_speed.md",
+                "## Speed and size of DDADSO training over DDS"], input=section, text=True, check=True)
+print(section)
 PY
 echo "measure_training: run directory $run_dir"

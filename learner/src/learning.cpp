@@ -142,6 +142,8 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   r.read("explore", c.explore);
   r.read("normalize_rewards", c.normalize_rewards);
   r.read("rate_scale_bps", c.rate_scale_bps);
+  std::string update_impl = "flat";
+  r.read("update_impl", update_impl);
   if (r.has("vae")) parse_vae(r.child("vae"), c.vae);
   if (r.has("td3")) parse_td3(r.child("td3"), c.td3);
   if (r.has("dqn")) parse_dqn(r.child("dqn"), c.dqn);
@@ -158,6 +160,11 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
     r.fail("exploration_states", "must be >= td3.batch_size (" + std::to_string(c.td3.batch_size) + ")");
   }
   if (c.short_algorithm == "ddpg") c.td3 = ddpg(c.td3);
+  if (update_impl != "flat" && update_impl != "reference") {
+    r.fail("update_impl", "expected flat or reference (got " + update_impl + ")");
+  }
+  const UpdateImpl impl = update_impl == "flat" ? UpdateImpl::kFlat : UpdateImpl::kReference;
+  c.vae.update_impl = c.td3.update_impl = c.dqn.update_impl = impl;
 
   // Sizes from the scenario; seeds from its seed (one per network).
   const std::uint64_t seed = sc.config().seed;

@@ -9,15 +9,15 @@
 #include <ATen/Parallel.h>
 #include <torch/nn/module.h>
 #include <torch/nn/modules/linear.h>
-#include <torch/nn/utils/clip_grad.h>
-#include <torch/optim/adam.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 #include <torch/utils.h>
+#include <dlfcn.h>
 #include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -25,6 +25,7 @@
 
 #include "airs/learn/inference.hpp"
 #include "airs/learn/mlp.hpp"
+#include "param_set.hpp"
 
 namespace airs::learn {
 
@@ -161,6 +162,20 @@ DenseNet to_dense(const Mlp& m, NetKind kind, std::uint32_t k, std::uint32_t n) 
   return d;
 }
 
+// Every parameter of `nets`, in order, as one vector.
+std::vector<float> flatten(const std::vector<const Mlp*>& nets) {
+  torch::NoGradGuard ng;
+  std::vector<float> out;
+  for (const Mlp* m : nets) {
+    if (!*m) continue;
+    for (const auto& p : (*m)->parameters()) {
+      const std::vector<float> v = to_vector(p.detach());
+      out.insert(out.end(), v.begin(), v.end());
+    }
+  }
+  return out;
+}
+
 // A copy of `src` with its weights and no gradients (target networks).
 Mlp frozen_copy(const Mlp& src) {
   Mlp dst(src->config());
@@ -174,27 +189,16 @@ Mlp frozen_copy(const Mlp& src) {
   return dst;
 }
 
-void hard_copy(const Mlp& src, Mlp& dst) {
+// Copies the weights of `src` into `dst` (a network of the same sizes).
+void copy_weights(const Mlp& src, Mlp& dst) {
   torch::NoGradGuard ng;
   auto s = src->parameters();
   auto d = dst->parameters();
   for (std::size_t i = 0; i < s.size(); ++i) d[i].copy_(s[i]);
 }
 
-// target <- tau * online + (1 - tau) * target (eq. 32).
-void soft_update(const Mlp& src, Mlp& dst, double tau) {
-  torch::NoGradGuard ng;
-  auto s = src->parameters();
-  auto d = dst->parameters();
-  for (std::size_t i = 0; i < s.size(); ++i) d[i].mul_(1.0 - tau).add_(s[i], tau);
-}
-
 void set_requires_grad(const Mlp& m, bool on) {
   for (auto& p : m->parameters()) p.set_requires_grad(on);
-}
-
-void clip(const std::vector<Tensor>& params, double max_norm) {
-  if (max_norm > 0.0) torch::nn::utils::clip_grad_norm_(params, max_norm);
 }
 
 std::vector<Tensor> concat(std::vector<Tensor> a, const std::vector<Tensor>& b) {
@@ -299,8 +303,10 @@ std::string slash_key(const std::string& prefix, std::string name) {
   return prefix + "/" + name;
 }
 
+// Each tensor as its own copy: a view of a flat buffer (UpdateImpl::kFlat)
+// would otherwise be written with the whole buffer.
 void write_net(OutputArchive& a, const std::string& prefix, const torch::nn::Module& m) {
-  for (const auto& p : m.named_parameters(true)) a.write(slash_key(prefix, p.key()), p.value().detach());
+  for (const auto& p : m.named_parameters(true)) a.write(slash_key(prefix, p.key()), p.value().detach().clone());
 }
 
 // Copies every parameter in place (the optimisers' references stay valid),
@@ -337,18 +343,6 @@ void check_shape(InputArchive& a, const std::vector<std::int64_t>& shape, const 
     throw ModelFormatError(kind + " blob: saved for other network sizes");
 }
 
-void write_opt(OutputArchive& a, const std::string& key, const torch::optim::Optimizer& opt) {
-  OutputArchive sub(a.compilation_unit());
-  opt.save(sub);
-  a.write(key, sub);
-}
-
-void read_opt(InputArchive& a, const std::string& key, torch::optim::Optimizer& opt) {
-  InputArchive sub;
-  a.read(key, sub);
-  opt.load(sub);
-}
-
 void write_gen(OutputArchive& a, const std::string& key, at::Generator g) {  // shares the state
   std::lock_guard<std::mutex> lock(g.mutex());
   a.write(key, g.get_state());
@@ -378,7 +372,18 @@ double metric(const Metrics& m, const std::string& name) {
 }
 
 void set_torch_threads(int intra_op, int inter_op) {
-  if (intra_op >= 1) at::set_num_threads(intra_op);
+  if (intra_op >= 1) {
+    at::set_num_threads(intra_op);
+    // The pthread OpenBLAS that LibTorch calls for matrix products keeps its
+    // own pool (one thread per core), which at::set_num_threads does not
+    // reach; on 64-row products two threads cost more than they save. Looked
+    // up at run time, so another BLAS is left alone, and an explicit
+    // OPENBLAS_NUM_THREADS is respected.
+    using SetThreads = void (*)(int);
+    if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr) {
+      if (auto f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(intra_op);
+    }
+  }
   static std::once_flag once;
   std::call_once(once, [inter_op] {
     try {
@@ -456,7 +461,8 @@ struct Td3::Impl {
   std::int64_t K, N;
   Mlp actor{nullptr}, actor_target{nullptr};
   Mlp critic1{nullptr}, critic2{nullptr}, critic1_target{nullptr}, critic2_target{nullptr};
-  std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt;
+  ParamSet online, targets;  // [actor | critic1 | critic2] and their targets, in one layout
+  std::unique_ptr<AdamStep> actor_opt, critic_opt;
   at::Generator gen;
   std::uint64_t updates = 0, actor_updates = 0;
 
@@ -473,8 +479,13 @@ struct Td3::Impl {
       critic1_target = frozen_copy(critic1);
       if (c.twin_critics) critic2_target = frozen_copy(critic2);
     }
-    actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(), torch::optim::AdamOptions(c.actor_lr));
-    critic_opt = std::make_unique<torch::optim::Adam>(critic_params(), torch::optim::AdamOptions(c.critic_lr));
+    std::vector<Tensor> target_params = concat(actor_target->parameters(), critic1_target->parameters());
+    if (c.twin_critics) target_params = concat(target_params, critic2_target->parameters());
+    online = ParamSet(concat(actor->parameters(), critic_params()), c.update_impl, true);
+    targets = ParamSet(target_params, c.update_impl, false);
+    const std::size_t n_actor = actor->parameters().size();
+    actor_opt = std::make_unique<AdamStep>(online, 0, n_actor, c.actor_lr);
+    critic_opt = std::make_unique<AdamStep>(online, n_actor, online.size(), c.critic_lr);
   }
 
   std::vector<Tensor> critic_params() const {
@@ -549,7 +560,7 @@ struct Td3::Impl {
     if (cfg.twin_critics) critic_loss = critic_loss + torch::mse_loss(critic2->forward(x), y);
     critic_opt->zero_grad();
     critic_loss.backward();
-    clip(critic_params(), cfg.max_grad_norm);
+    critic_opt->clip(cfg.max_grad_norm);
     critic_opt->step();
     ++updates;
 
@@ -572,12 +583,10 @@ struct Td3::Impl {
         actor_loss = actor_loss + cfg.phase_norm_penalty * (norm2 - 1.0).pow(2).mean();
       actor_opt->zero_grad();
       actor_loss.backward();
-      clip(actor->parameters(), cfg.max_grad_norm);
+      actor_opt->clip(cfg.max_grad_norm);
       actor_opt->step();
       set_requires_grad(critic1, true);
-      soft_update(actor, actor_target, cfg.tau);
-      soft_update(critic1, critic1_target, cfg.tau);
-      if (cfg.twin_critics) soft_update(critic2, critic2_target, cfg.tau);
+      soft_update(online, targets, cfg.tau);
       ++actor_updates;
       m.push_back({"actor_loss", actor_loss.item<double>()});
     }
@@ -596,8 +605,8 @@ struct Td3::Impl {
         write_net(a, "critic2", *critic2);
         write_net(a, "critic2_target", *critic2_target);
       }
-      write_opt(a, "actor_opt", *actor_opt);
-      write_opt(a, "critic_opt", *critic_opt);
+      actor_opt->save(a, "actor_opt");
+      critic_opt->save(a, "critic_opt");
       write_gen(a, "gen", gen);
       write_int(a, "updates", static_cast<std::int64_t>(updates));
       write_int(a, "actor_updates", static_cast<std::int64_t>(actor_updates));
@@ -618,8 +627,8 @@ struct Td3::Impl {
         read_net(a, "critic2", *critic2, kind);
         read_net(a, "critic2_target", *critic2_target, kind);
       }
-      read_opt(a, "actor_opt", *actor_opt);
-      read_opt(a, "critic_opt", *critic_opt);
+      actor_opt->load(a, "actor_opt");
+      critic_opt->load(a, "critic_opt");
       read_gen(a, "gen", gen);
       updates = static_cast<std::uint64_t>(read_int(a, "updates"));
       actor_updates = static_cast<std::uint64_t>(read_int(a, "actor_updates"));
@@ -639,6 +648,10 @@ ContinuousAction Td3::act(const std::vector<float>& obs, bool explore, const Nor
 }
 Metrics Td3::update(const ContinuousBatch& batch) { return impl_->update(batch); }
 std::uint64_t Td3::updates() const { return impl_->updates; }
+std::vector<float> Td3::weights() const {
+  const Impl& i = *impl_;
+  return flatten({&i.actor, &i.critic1, &i.critic2, &i.actor_target, &i.critic1_target, &i.critic2_target});
+}
 std::string Td3::save() const { return impl_->save(true); }
 std::string Td3::save_policy() const { return impl_->save(false); }
 std::string Td3::export_actor() const {
@@ -655,7 +668,7 @@ void Td3::load(const std::string& blob) {
 void Td3::load_policy(const std::string& blob) {
   Impl fresh(impl_->cfg);
   fresh.load(blob, false);
-  hard_copy(fresh.actor, impl_->actor);
+  copy_weights(fresh.actor, impl_->actor);
 }
 
 // -------------------------------------------------------------------- DQN
@@ -690,7 +703,8 @@ std::vector<std::int64_t> dqn_shape(const DqnConfig& c) {
 struct Dqn::Impl {
   DqnConfig cfg;
   Mlp q{nullptr}, q_target{nullptr};
-  std::unique_ptr<torch::optim::Adam> opt;
+  ParamSet online, target;
+  std::unique_ptr<AdamStep> opt;
   std::uint64_t updates = 0;
 
   explicit Impl(const DqnConfig& c) : cfg(c) {
@@ -700,7 +714,9 @@ struct Dqn::Impl {
       q = make_mlp(c.obs_dim, c.num_actions, c.hidden, c.activation, c.leaky_slope);
       q_target = frozen_copy(q);
     }
-    opt = std::make_unique<torch::optim::Adam>(q->parameters(), torch::optim::AdamOptions(c.lr));
+    online = ParamSet(q->parameters(), c.update_impl, true);
+    target = ParamSet(q_target->parameters(), c.update_impl, false);
+    opt = std::make_unique<AdamStep>(online, 0, online.size(), c.lr);
   }
 
   std::vector<float> q_values(const std::vector<float>& obs) {
@@ -755,10 +771,10 @@ struct Dqn::Impl {
     }
     opt->zero_grad();
     loss.backward();
-    clip(q->parameters(), cfg.max_grad_norm);
+    opt->clip(cfg.max_grad_norm);
     opt->step();
     ++updates;
-    if (updates % static_cast<std::uint64_t>(cfg.target_period) == 0) hard_copy(q, q_target);
+    if (updates % static_cast<std::uint64_t>(cfg.target_period) == 0) hard_copy(online, target);
     return {{"loss", loss.item<double>()}, {"q_mean", qa.mean().item<double>()}, {"target_mean", y.mean().item<double>()}};
   }
 
@@ -768,7 +784,7 @@ struct Dqn::Impl {
     write_net(a, "q", *q);
     if (full) {
       write_net(a, "q_target", *q_target);
-      write_opt(a, "opt", *opt);
+      opt->save(a, "opt");
       write_int(a, "updates", static_cast<std::int64_t>(updates));
     }
     return seal(full ? "dqn" : "dqn-policy", archive_bytes(a));
@@ -781,7 +797,7 @@ struct Dqn::Impl {
       read_net(a, "q", *q, kind);
       if (!full) return;
       read_net(a, "q_target", *q_target, kind);
-      read_opt(a, "opt", *opt);
+      opt->load(a, "opt");
       updates = static_cast<std::uint64_t>(read_int(a, "updates"));
     });
   }
@@ -807,6 +823,7 @@ int Dqn::greedy(const std::vector<float>& obs) const { return impl_->greedy(obs)
 std::vector<float> Dqn::q_values(const std::vector<float>& obs) const { return impl_->q_values(obs); }
 Metrics Dqn::update(const DiscreteBatch& batch) { return impl_->update(batch); }
 std::uint64_t Dqn::updates() const { return impl_->updates; }
+std::vector<float> Dqn::weights() const { return flatten({&impl_->q, &impl_->q_target}); }
 std::string Dqn::save() const { return impl_->save(true); }
 std::string Dqn::save_policy() const { return impl_->save(false); }
 std::string Dqn::export_q() const { return serialise(to_dense(impl_->q, NetKind::kQ, 0, 0)); }
@@ -818,7 +835,7 @@ void Dqn::load(const std::string& blob) {
 void Dqn::load_policy(const std::string& blob) {
   Impl fresh(impl_->cfg);
   fresh.load(blob, false);
-  hard_copy(fresh.q, impl_->q);
+  copy_weights(fresh.q, impl_->q);
 }
 
 // -------------------------------------------------------------------- VAE
@@ -847,7 +864,8 @@ struct Vae::Impl {
   std::int64_t D, L;
   Mlp encoder{nullptr};  // S_in -> hidden... -> [mu | logvar]
   Mlp decoder{nullptr};  // latent -> reversed hidden... -> S_in
-  std::unique_ptr<torch::optim::Adam> opt;
+  ParamSet params;
+  std::unique_ptr<AdamStep> opt;
   at::Generator gen;
   Tensor mean, scale;  // 1 x S_in normaliser
   bool fitted = false;
@@ -860,8 +878,8 @@ struct Vae::Impl {
       encoder = make_mlp(c.input_dim, 2 * c.latent_dim, c.hidden, Activation::kLeakyReLU, c.leaky_slope);
       decoder = make_mlp(c.latent_dim, c.input_dim, rev, Activation::kLeakyReLU, c.leaky_slope);
     }
-    opt = std::make_unique<torch::optim::Adam>(concat(encoder->parameters(), decoder->parameters()),
-                                               torch::optim::AdamOptions(c.lr));
+    params = ParamSet(concat(encoder->parameters(), decoder->parameters()), c.update_impl, true);
+    opt = std::make_unique<AdamStep>(params, 0, params.size(), c.lr);
     mean = torch::zeros({1, D});
     scale = torch::ones({1, D});
   }
@@ -973,7 +991,7 @@ struct Vae::Impl {
     write_net(a, "encoder", *encoder);
     if (full) {
       write_net(a, "decoder", *decoder);
-      write_opt(a, "opt", *opt);
+      opt->save(a, "opt");
       write_gen(a, "gen", gen);
     }
     return seal(full ? "vae" : "vae-policy", archive_bytes(a));
@@ -995,7 +1013,7 @@ struct Vae::Impl {
       read_net(a, "encoder", *encoder, kind);
       if (!full) return;
       read_net(a, "decoder", *decoder, kind);
-      read_opt(a, "opt", *opt);
+      opt->load(a, "opt");
       read_gen(a, "gen", gen);
     });
   }
@@ -1027,6 +1045,7 @@ std::vector<float> Vae::reconstruct(const std::vector<float>& obs) const {
   return to_vector(impl_->denormalise(impl_->decoder->forward(impl_->posterior(x).first)));
 }
 bool Vae::normaliser_fitted() const { return impl_->fitted; }
+std::vector<float> Vae::weights() const { return flatten({&impl_->encoder, &impl_->decoder}); }
 std::string Vae::save() const { return impl_->save(true); }
 std::string Vae::save_policy() const { return impl_->save(false); }
 std::string Vae::export_encoder() const {
@@ -1047,7 +1066,7 @@ void Vae::load(const std::string& blob) {
 void Vae::load_policy(const std::string& blob) {
   Impl fresh(impl_->cfg);
   fresh.load(blob, false);
-  hard_copy(fresh.encoder, impl_->encoder);
+  copy_weights(fresh.encoder, impl_->encoder);
   impl_->mean = fresh.mean;
   impl_->scale = fresh.scale;
   impl_->fitted = fresh.fitted;

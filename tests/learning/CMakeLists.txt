@@ -3,3 +3,5 @@
 # one by a stated margin. No DDS; about a minute on 2 cores in all.
 airs_add_gtest(learning_rl learning SOURCES test_learning.cpp LIBS airs::rl)
 airs_add_gtest(learning_trainer learning SOURCES test_trainer.cpp LIBS airs::trainer yaml-cpp)
+# The flat and the reference update implementations agree bit for bit (a few seconds).
+airs_add_gtest(learning_update_impl learning SOURCES test_update_impl.cpp LIBS airs::rl)

@@ -51,6 +51,9 @@ struct LearningConfig {
   // Scales of the scalar features next to the latent state: rates are
   // divided by rate_scale_bps; workloads map [min, max] to [-1, 1].
   double rate_scale_bps = 2.0e7;
+  // learning.update_impl: flat (default) | reference, the optimiser
+  // implementation of every network (UpdateImpl, rl.hpp; bitwise-identical
+  // results), copied into vae, td3 and dqn below.
   VaeConfig vae;
   Td3Config td3;
   DqnConfig dqn;

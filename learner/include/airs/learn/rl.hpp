@@ -56,14 +56,25 @@ using Metrics = std::vector<Metric>;
 // Value of `name` in `m`; throws std::out_of_range if absent.
 double metric(const Metrics& m, const std::string& name);
 
-// LibTorch's intra-op threads, and inter-op threads (settable once per
-// process, before any parallel work; later attempts are ignored).
+// LibTorch's intra-op threads (and OpenBLAS's, whose pthread build keeps a
+// pool of its own, unless OPENBLAS_NUM_THREADS is set), and inter-op threads (settable once per process, before
+// any parallel work; later attempts are ignored).
 void set_torch_threads(int intra_op, int inter_op = 1);
 // Seeds LibTorch's global generator (nothing here draws from it after
 // construction; provided for callers that use LibTorch themselves).
 void torch_manual_seed(std::uint64_t seed);
 
 enum class Activation { kReLU, kLeakyReLU };
+
+// How update() runs the optimiser and the target updates; both give
+// bitwise-identical parameters (tests/learning/test_update_impl.cpp) and
+// load each other's saved states.
+// kFlat: every network set's tensors are views of one buffer, and Adam,
+// gradient zeroing and clipping, and soft or hard target updates are single
+// ATen calls over that buffer (about 8 calls per optimiser step).
+// kReference: torch::optim::Adam over separate tensors (ten calls per tensor
+// per step), per-tensor target updates.
+enum class UpdateImpl { kFlat, kReference };
 
 // Draws one standard normal / one uniform in [0, 1). The caller owns the
 // stream, so exploration at step t can come from e.g. env::make_stream(seed,
@@ -104,6 +115,7 @@ struct Td3Config {
   double phase_norm_penalty = 1e-3;
   double max_grad_norm = 0.0;  // gradient-norm clip per optimiser step; 0 = off
   std::uint64_t seed = 1;      // initial weights and target-smoothing noise
+  UpdateImpl update_impl = UpdateImpl::kFlat;
 };
 // TD3 config turned into DDPG: one critic, actor and targets updated every
 // step, no target smoothing. Everything else (sizes, rates, tau) is kept.
@@ -150,6 +162,9 @@ class Td3 {
   // std::invalid_argument for inconsistent sizes or non-finite values.
   Metrics update(const ContinuousBatch& batch);
   std::uint64_t updates() const;  // update() calls so far
+  // Every parameter of the actor, critics and targets, in a fixed order (to
+  // compare two objects, e.g. the two UpdateImpl; save() is not byte-stable).
+  std::vector<float> weights() const;
 
   // Everything: networks, targets, optimisers, counters, generator.
   std::string save() const;
@@ -200,6 +215,7 @@ struct DqnConfig {
   double max_grad_norm = 10.0;  // 0 = off; assumed
   EpsilonSchedule epsilon;
   std::uint64_t seed = 1;
+  UpdateImpl update_impl = UpdateImpl::kFlat;
 };
 
 struct DiscreteBatch {
@@ -229,6 +245,7 @@ class Dqn {
   // copied every target_period updates. Returns loss, q_mean, target_mean.
   Metrics update(const DiscreteBatch& batch);
   std::uint64_t updates() const;
+  std::vector<float> weights() const;  // Q and target network parameters, as Td3::weights
 
   std::string save() const;
   void load(const std::string& blob);
@@ -258,6 +275,7 @@ struct VaeConfig {
   // pre-training data, then frozen (raw channel magnitudes are ~1e-5).
   bool normalize_input = true;
   std::uint64_t seed = 1;  // initial weights, shuffling, reparameterisation
+  UpdateImpl update_impl = UpdateImpl::kFlat;
 };
 
 struct VaeStats {
@@ -289,6 +307,7 @@ class Vae {
   std::vector<float> encode_mean_batch(const std::vector<float>& data, std::size_t rows) const;
   std::vector<float> reconstruct(const std::vector<float>& obs) const;  // raw units
   bool normaliser_fitted() const;
+  std::vector<float> weights() const;  // encoder and decoder parameters, as Td3::weights
 
   std::string save() const;
   void load(const std::string& blob);
