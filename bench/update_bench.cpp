@@ -4,8 +4,10 @@
 //
 //   before        UpdateImpl::kReference, OpenBLAS with its default pool
 //                 (one thread per core; what the learner ran until now)
-//   blas1         kReference, OpenBLAS on one thread
-//   flat          kFlat, OpenBLAS on one thread (the learner's default now)
+//   flat          kFlat, OpenBLAS's pool (the learner's default now; the
+//                 same results, bit for bit)
+//   flat+blas1    kFlat, OpenBLAS on one thread (learner.blas_threads: 1;
+//                 results differ in the last bits)
 //
 // The variants run interleaved, in rounds, on identical batches, so drifts
 // of the machine's speed hit all of them alike; each round's median per
@@ -34,10 +36,6 @@ namespace {
 using namespace airs::learn;
 using Clock = std::chrono::steady_clock;
 
-void set_blas_threads(int n) {
-  using SetThreads = void (*)(int);
-  if (auto f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(n);
-}
 int blas_default_threads() {
   using GetThreads = int (*)();
   auto f = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
@@ -121,12 +119,12 @@ int main(int argc, char** argv) {
     }
   }
   const int blas_threads = blas_default_threads();
-  set_torch_threads(1, 1);  // ATen on one thread, as the learner; also pins OpenBLAS, reset per variant below
+  set_torch_threads(1, 1);  // ATen on one thread, as the learner
   const airs::env::Scenario sc(airs::env::load_scenario_file(config, airs::env::kLaunchFileSections));
   const LearningConfig base = parse_learning_config(YAML::LoadFile(config)["learning"], sc);
   const std::vector<Variant> variants = {{"before", UpdateImpl::kReference, true},
-                                         {"blas1", UpdateImpl::kReference, false},
-                                         {"flat", UpdateImpl::kFlat, false}};
+                                         {"flat", UpdateImpl::kFlat, true},
+                                         {"flat+blas1", UpdateImpl::kFlat, false}};
   const std::vector<int> widths = {64, 128};
 
   // Identical batches for every variant.
@@ -157,8 +155,6 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "update_bench: round %d/%d\n", r + 1, rounds);
   }
-  set_blas_threads(1);
-
   std::printf("| hidden (TD3; DQN twice as wide) | variant | TD3 update ms | vs before | DQN update ms | vs before |\n");
   std::printf("|---|---|---|---|---|---|\n");
   for (int h : widths) {

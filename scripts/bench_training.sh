@@ -14,7 +14,7 @@
 # peer" section of results/training_speed.md (other sections are kept).
 #
 #   bash scripts/bench_training.sh [--rounds 3] [--episodes 300] [--from 40] [--to 120]
-#                                  [--hidden "64 128"] [--peer-steps 3000] [--no-update-bench]
+#                                  [--hidden "64 128"] [--peer-steps 3000] [--blas-threads N] [--no-update-bench]
 #   bash scripts/bench_training.sh --rounds 1 --episodes 50 --from 25 --to 50 --peer-steps 600   # a quick look
 #
 # Installs python3-torch and python3-numpy (Debian) for the peer if missing.
@@ -24,7 +24,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-rounds=3 episodes=300 from=40 to=120 hidden="64 128" peer_steps=3000 update_bench=1 domain=91
+rounds=3 episodes=300 from=40 to=120 hidden="64 128" peer_steps=3000 update_bench=1 domain=91 blas=""
 peer="$(cd .. && pwd)/shared/peers/peer_td3.py"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -36,6 +36,7 @@ while [ $# -gt 0 ]; do
     --peer-steps) peer_steps=$2; shift 2 ;;
     --peer) peer=$2; shift 2 ;;
     --domain) domain=$2; shift 2 ;;
+    --blas-threads) blas=$2; shift 2 ;;  # learner.blas_threads of the main job (default: launch/local.yaml's)
     --no-update-bench) update_bench=0; shift ;;
     *) sed -n '2,/^set -euo/p' "$0" | sed 's/^# \{0,1\}//;$d' >&2; exit 2 ;;
   esac
@@ -68,7 +69,13 @@ for h in $hidden; do
   sed -i -E "s/^(    (actor|critic)_hidden: )\[[0-9, ]+\]/\1[$h, $h]/" "$work/launch_$h/local.yaml"
   [ "$(grep -cE "^    (actor|critic)_hidden: \[$h, $h\]" "$work/launch_$h/local.yaml")" -eq 2 ] || {
     echo "bench_training: could not set the TD3 widths in local.yaml" >&2; exit 1; }
+  if [ -n "$blas" ]; then
+    sed -i -E "s/^(  blas_threads: )[0-9]+/\1$blas/" "$work/launch_$h/local.yaml"
+    grep -qE "^  blas_threads: $blas( |$)" "$work/launch_$h/local.yaml" || {
+      echo "bench_training: could not set learner.blas_threads in local.yaml" >&2; exit 1; }
+  fi
 done
+blas_used=$(sed -nE 's/^  blas_threads: ([0-9]+).*/\1/p' "$work/launch_${hidden%% *}/local.yaml")
 
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -q . && echo " (with uncommitted changes)" || true)
@@ -116,9 +123,9 @@ if [ "$update_bench" = 1 ]; then
 fi
 flock -u 9
 
-python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$peer_steps" "$peer" >"$work/section.md" <<'PY'
+python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$peer_steps" "$peer" "$blas_used" >"$work/section.md" <<'PY'
 import statistics, sys
-results, commit, rounds, episodes, lo, hi, peer_steps, peer = sys.argv[1:9]
+results, commit, rounds, episodes, lo, hi, peer_steps, peer, blas = sys.argv[1:10]
 rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
 widths = sorted({int(r[2]) for r in rows})
 def vals(kind, h, col=3):
@@ -127,7 +134,8 @@ print("## Training throughput against the Python peer\n")
 print(f"`bash scripts/bench_training.sh --rounds {rounds} --episodes {episodes} --from {lo} --to {hi} --peer-steps {peer_steps}` "
       f"on commit {commit}: alternately in one run, for each round and width, the peer "
       f"(`{peer.split('/')[-3]}/{peer.split('/')[-2]}/{peer.split('/')[-1]} H {peer_steps}`: numpy environment step and PyTorch TD3 with the "
-      f"same sizes, one update per step, one thread) and the main job (launch/local.yaml with TD3 widths H, lockstep, "
+      f"same sizes, one update per step, one thread) and the main job (launch/local.yaml with TD3 widths H and "
+      f"learner.blas_threads {blas}, lockstep, "
       f"{episodes} episodes; steady rate between episodes {lo} and {hi}, from the env's per-episode log). "
       f"Medians over {rounds} round(s); the machine is shared, so absolute rates drift, ratios taken in one run less.\n")
 print("| hidden | peer steps/s | main job steady steps/s | ratio | main job training time (s, env wall) | per round (peer / main) |")

@@ -46,6 +46,9 @@ struct LearnerConfig {
   // step's critical path: it lowers its priority by this much (0: not), so
   // that on shared cores the env and the agents run first when they wake.
   int nice_when_storing = 10;
+  // OpenBLAS threads for the updates' matrix products (set_blas_threads);
+  // 0 keeps OpenBLAS's default pool of one thread per core.
+  int blas_threads = 0;
 };
 
 LearnerConfig parse_config(const std::string& file) {
@@ -56,11 +59,13 @@ LearnerConfig parse_config(const std::string& file) {
   r.read("checkpoint_every_episodes", c.checkpoint_every_episodes);
   r.read("checkpoint_min_interval_s", c.checkpoint_min_interval_s);
   r.read("nice_when_storing", c.nice_when_storing);
+  r.read("blas_threads", c.blas_threads);
   r.finish();
   if (c.replay_capacity < 1) r.fail("replay_capacity", "must be >= 1");
   if (c.checkpoint_every_episodes < 0) r.fail("checkpoint_every_episodes", "must be >= 0");
   if (!(c.checkpoint_min_interval_s >= 0.0)) r.fail("checkpoint_min_interval_s", "must be >= 0");
   if (c.nice_when_storing < 0 || c.nice_when_storing > 19) r.fail("nice_when_storing", "must be 0 to 19");
+  if (c.blas_threads < 0) r.fail("blas_threads", "must be >= 0");
   return c;
 }
 
@@ -248,6 +253,9 @@ int run(const Options& o) {
   airs::learn::LearningConfig lcfg;
   if (training) {
     airs::learn::set_torch_threads(1);
+    if (cfg.blas_threads > 0 && !airs::learn::set_blas_threads(cfg.blas_threads)) {
+      log->warn("learner.blas_threads: the BLAS is not OpenBLAS; left as it is");
+    }
     lcfg = airs::learn::parse_learning_config(root["learning"], sc);
     const fs::path store = cli.run_dir.empty() ? fs::temp_directory_path() / ("airs_learner_" + std::to_string(::getpid()))
                                                : fs::path(cli.run_dir) / "learner";

@@ -17,7 +17,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <mutex>
@@ -372,18 +371,7 @@ double metric(const Metrics& m, const std::string& name) {
 }
 
 void set_torch_threads(int intra_op, int inter_op) {
-  if (intra_op >= 1) {
-    at::set_num_threads(intra_op);
-    // The pthread OpenBLAS that LibTorch calls for matrix products keeps its
-    // own pool (one thread per core), which at::set_num_threads does not
-    // reach; on 64-row products two threads cost more than they save. Looked
-    // up at run time, so another BLAS is left alone, and an explicit
-    // OPENBLAS_NUM_THREADS is respected.
-    using SetThreads = void (*)(int);
-    if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr) {
-      if (auto f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(intra_op);
-    }
-  }
+  if (intra_op >= 1) at::set_num_threads(intra_op);
   static std::once_flag once;
   std::call_once(once, [inter_op] {
     try {
@@ -392,6 +380,18 @@ void set_torch_threads(int intra_op, int inter_op) {
       // Already started: LibTorch allows one setting per process.
     }
   });
+}
+
+// The pthread OpenBLAS that LibTorch calls for matrix products keeps its own
+// pool, which at::set_num_threads does not reach. Looked up at run time, so
+// another BLAS is left alone.
+bool set_blas_threads(int n) {
+  if (n < 1) return false;
+  using SetThreads = void (*)(int);
+  auto f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (f == nullptr) return false;
+  f(n);
+  return true;
 }
 
 void torch_manual_seed(std::uint64_t seed) { torch::manual_seed(seed); }

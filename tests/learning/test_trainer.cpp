@@ -306,6 +306,33 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
 }
 
+// learning.update_impl: the reference optimisers publish the same weights, bit
+// for bit, as the flat default (so the lockstep metrics do not depend on it).
+TEST(Trainer, ReferenceAndFlatUpdatesPublishIdenticalWeights) {
+  Fixture f;
+  const LearningConfig ref_cfg = parse_learning_config(
+      YAML::Load("{exploration_states: 30, long_warmup_transitions: 4, vae: {epochs: 2}, update_impl: reference,"
+                 " td3: {actor_hidden: [16], critic_hidden: [16], batch_size: 8},"
+                 " dqn: {hidden: [16], batch_size: 8}}"),
+      f.sc);
+  ASSERT_EQ(ref_cfg.td3.update_impl, UpdateImpl::kReference);
+  ASSERT_EQ(ref_cfg.dqn.update_impl, UpdateImpl::kReference);
+  ASSERT_EQ(ref_cfg.vae.update_impl, UpdateImpl::kReference);
+  ASSERT_EQ(f.cfg.td3.update_impl, UpdateImpl::kFlat);
+  const Inputs in = make_inputs(f, 14);  // 84 short transitions (TD3 updates from the 30th on), 28 long
+  Trainer flat(f.cfg, f.sc, true, true, tmp_dir("flat").string());
+  Trainer ref(ref_cfg, f.sc, true, true, tmp_dir("ref").string());
+  Feed ff, fr;
+  ff.all(flat, in, 0, in.long_outcomes.size(), false);
+  fr.all(ref, in, 0, in.long_outcomes.size(), false);
+  EXPECT_EQ(flat.stats().short_updates, 55u);
+  expect_same_state(flat, ref);
+  ASSERT_EQ(ff.pubs.size(), fr.pubs.size());
+  for (std::size_t i = 0; i < ff.pubs.size(); ++i) {
+    EXPECT_EQ(first_difference(ff.pubs[i].blob, fr.pubs[i].blob), std::string::npos) << "publication " << i;
+  }
+}
+
 // The Fig. 10 failure in miniature: K = 15 UEs and a reward shaped like the
 // environment's, sum_k (lambda1 U_k + lambda2 R_out,k). Each UE's utility
 // term rewards a ratio inside a window (a deadline met; ratios near 0 or 1
@@ -429,6 +456,7 @@ TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   bad("{dqn: {epsilon: {start: 2}}}", "learning.dqn.epsilon.start");
   bad("{vae: {latent: 3}}", "learning.vae.latent");
   bad("{typo: 1}", "learning.typo");
+  bad("{update_impl: fused}", "learning.update_impl");
   const LearningConfig d = parse_learning_config(YAML::Load("{short_algorithm: ddpg, learn_phases: false}"), f.sc);
   EXPECT_FALSE(d.td3.twin_critics);
   EXPECT_EQ(d.td3.policy_delay, 1);

@@ -56,10 +56,16 @@ using Metrics = std::vector<Metric>;
 // Value of `name` in `m`; throws std::out_of_range if absent.
 double metric(const Metrics& m, const std::string& name);
 
-// LibTorch's intra-op threads (and OpenBLAS's, whose pthread build keeps a
-// pool of its own, unless OPENBLAS_NUM_THREADS is set), and inter-op threads (settable once per process, before
-// any parallel work; later attempts are ignored).
+// LibTorch's intra-op threads, and inter-op threads (settable once per
+// process, before any parallel work; later attempts are ignored).
 void set_torch_threads(int intra_op, int inter_op = 1);
+// OpenBLAS's threads for LibTorch's matrix products (its pthread build keeps
+// a pool of its own, one thread per core by default, which set_torch_threads
+// does not reach). n < 1 leaves it alone. One thread is faster for these
+// networks' 64-row products, but it sums some products in another order than
+// the pool does, so results differ in the last bits from a run with the
+// pool. Returns false if the BLAS is not OpenBLAS (nothing changed).
+bool set_blas_threads(int n);
 // Seeds LibTorch's global generator (nothing here draws from it after
 // construction; provided for callers that use LibTorch themselves).
 void torch_manual_seed(std::uint64_t seed);
