@@ -97,7 +97,7 @@ for r in $(seq 1 "$rounds"); do
 import glob, re, sys
 run_dir, lo, hi, r, h = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5]
 t = {}
-for path in glob.glob(f"{run_dir}/env_node_0*.log"):
+for path in glob.glob(f"{run_dir}/logs/env_node_0.log"):
     for line in open(path):
         m = re.match(r"^\[(\d+):(\d+):(\d+\.\d+)\].* episode (\d+)/\d+:", line)
         if m:
@@ -108,7 +108,9 @@ for line in open(f"{run_dir}/env_node_0_summary.yaml"):
     if m:
         summary[m.group(1)] = m.group(2)
 steps, wall = int(summary["steps"]), float(summary["wall_s"])
-per_episode = steps / max(t) if t else 0
+if lo not in t or hi not in t:
+    sys.exit(f"bench_training: no log line of episode {lo} or {hi} in {run_dir}/logs/env_node_0.log")
+per_episode = steps / max(t)
 dt = (t[hi] - t[lo]) % 86400  # across midnight
 print(f"main\t{r}\t{h}\t{(hi - lo) * per_episode / dt:.1f}\t{wall:.1f}")
 PY
