@@ -9,12 +9,13 @@
 //   flat+blas1    kFlat, OpenBLAS on one thread (learner.blas_threads: 1;
 //                 results differ in the last bits)
 //
-// The variants run interleaved, in rounds, on identical batches, so drifts
-// of the machine's speed hit all of them alike; each round's median per
-// variant, then the median over rounds, is reported.
+// The variants run interleaved, one update of each in turn, on identical
+// batches, so drifts of the machine's speed hit all of them alike; the median
+// over every timed update of a variant is reported.
 //
-//   update_bench [--config launch/local.yaml] [--rounds 7] [--updates 150]
+//   update_bench [--config launch/local.yaml] [--rounds 2] [--updates 300]
 #include <dlfcn.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -90,24 +91,11 @@ DiscreteBatch dqn_batch(std::mt19937_64& g, const DqnConfig& c) {
   return b;
 }
 
-// Median ms of `n` calls of f(i) after 10 untimed ones.
-template <typename F>
-double time_ms(int n, F&& f) {
-  for (int i = 0; i < 10; ++i) f(i);
-  std::vector<double> ms;
-  for (int i = 0; i < n; ++i) {
-    const auto t0 = Clock::now();
-    f(i);
-    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-  }
-  return median(ms);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string config = "launch/local.yaml";
-  int rounds = 7, updates = 150;
+  int rounds = 2, updates = 300;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     if (k == "--config") config = argv[i + 1];
@@ -135,37 +123,70 @@ int main(int argc, char** argv) {
   for (int i = 0; i < n_batches; ++i) tb.push_back(td3_batch(g, base.td3));
   for (int i = 0; i < n_batches; ++i) db.push_back(dqn_batch(g, base.dqn));
 
-  std::map<std::string, std::vector<double>> td3_ms, dqn_ms;  // key: width/variant
+  // Round-robin over the variants, one update at a time, so that every
+  // variant sees the same moments of a shared machine's load.
+  // Wall time, and the CPU time of the whole process (every OpenBLAS thread,
+  // spinning included), which a loaded machine disturbs much less.
+  std::map<std::string, std::vector<double>> td3_ms, dqn_ms, td3_cpu, dqn_cpu;  // key: width/variant
+  auto cpu_ms = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+  };
+  auto timed = [&](auto&& f, std::vector<double>* wall, std::vector<double>* cpu) {
+    const double c0 = cpu_ms();
+    const auto t0 = Clock::now();
+    f();
+    const double w = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    const double c = cpu_ms() - c0;
+    if (wall != nullptr) {
+      wall->push_back(w);
+      cpu->push_back(c);
+    }
+  };
   for (int r = 0; r < rounds; ++r) {
     for (int h : widths) {
+      std::vector<Td3> td3s;
+      std::vector<Dqn> dqns;
       for (const Variant& v : variants) {
-        set_blas_threads(v.blas_default ? blas_threads : 1);
         Td3Config tc = base.td3;
         tc.actor_hidden = tc.critic_hidden = {h, h};
         tc.update_impl = v.impl;
-        Td3 td3(tc);
+        td3s.emplace_back(tc);
         DqnConfig qc = base.dqn;
         qc.hidden = {2 * h, 2 * h};  // the main job's DQN is 128 wide next to a TD3 of 64
         qc.update_impl = v.impl;
-        Dqn dqn(qc);
-        const std::string key = std::to_string(h) + "/" + v.name;
-        td3_ms[key].push_back(time_ms(updates, [&](int i) { td3.update(tb[static_cast<std::size_t>(i)]); }));
-        dqn_ms[key].push_back(time_ms(updates, [&](int i) { dqn.update(db[static_cast<std::size_t>(i)]); }));
+        dqns.emplace_back(qc);
+      }
+      for (int i = 0; i < n_batches; ++i) {
+        for (std::size_t k = 0; k < variants.size(); ++k) {
+          set_blas_threads(variants[k].blas_default ? blas_threads : 1);
+          const std::string key = std::to_string(h) + "/" + variants[k].name;
+          const auto j = static_cast<std::size_t>(i);
+          const bool keep = i >= 10;  // the first updates allocate
+          timed([&] { td3s[k].update(tb[j]); }, keep ? &td3_ms[key] : nullptr, &td3_cpu[key]);
+          timed([&] { dqns[k].update(db[j]); }, keep ? &dqn_ms[key] : nullptr, &dqn_cpu[key]);
+        }
       }
     }
     std::fprintf(stderr, "update_bench: round %d/%d\n", r + 1, rounds);
   }
-  std::printf("| hidden (TD3; DQN twice as wide) | variant | TD3 update ms | vs before | DQN update ms | vs before |\n");
-  std::printf("|---|---|---|---|---|---|\n");
+  set_blas_threads(blas_threads);
+
+  std::printf("| hidden (TD3; DQN twice as wide) | variant | TD3 update ms (wall) | TD3 CPU ms | CPU vs before "
+              "| DQN update ms (wall) | DQN CPU ms | CPU vs before |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
   for (int h : widths) {
-    const double t0 = median(td3_ms[std::to_string(h) + "/before"]), d0 = median(dqn_ms[std::to_string(h) + "/before"]);
+    const std::string b = std::to_string(h) + "/before";
+    const double t0 = median(td3_cpu[b]), d0 = median(dqn_cpu[b]);
     for (const Variant& v : variants) {
       const std::string key = std::to_string(h) + "/" + v.name;
-      const double t = median(td3_ms[key]), d = median(dqn_ms[key]);
-      std::printf("| %d | %s | %.3f | %.2fx | %.3f | %.2fx |\n", h, v.name, t, t / t0, d, d / d0);
+      const double tc = median(td3_cpu[key]), dc = median(dqn_cpu[key]);
+      std::printf("| %d | %s | %.3f | %.3f | %.2fx | %.3f | %.3f | %.2fx |\n", h, v.name, median(td3_ms[key]), tc,
+                  tc / t0, median(dqn_ms[key]), dc, dc / d0);
     }
   }
-  std::printf("\nOpenBLAS default threads: %d; %d rounds of %d timed updates per variant (medians of medians).\n",
-              blas_threads, rounds, updates);
+  std::printf("\nOpenBLAS default threads: %d; %d round(s) of %d timed updates per variant, interleaved one by one "
+              "(medians).\n", blas_threads, rounds, updates);
   return 0;
 }
