@@ -59,6 +59,8 @@ learning:
                                    # long_warmup_transitions'); the penalty part of the reward does not depend on the ratios and grows with K
                                    # (about -10 per interval at K = 15), and unstandardised it drove every ratio to 0 (Fig. 10: every deadline missed)
   rate_scale_bps: 2.0e7            # the actor sees R_prev / 2e7 (rates are ~1e7 bit/s at B = 2 MHz) next to the latent
+  update_impl: flat                # flat: Adam and target updates once over one buffer per network set | reference:
+                                   # torch::optim::Adam per tensor; the same results bit for bit, flat is faster
   vae:
     hidden: [16, 8]                # [paper] encoder widths, the decoder mirrors them
     latent_dim: 4                  # [paper]
@@ -98,3 +100,6 @@ learner:
   checkpoint_min_interval_s: 2     # but skip an episode's checkpoint while the last one is younger than this
   nice_when_storing: 10            # a learner with nothing to train (no learned agent) lowers its threads' priority
                                    # by this much, leaving the cores to the step's critical path (0: keep it)
+  blas_threads: 0                  # OpenBLAS threads for the updates' matrix products; 0: OpenBLAS's pool, one per core.
+                                   # 1 is faster here (results/training_speed.md) but sums some products in another
+                                   # order, so metrics differ in the last bits from runs with the pool

@@ -13,6 +13,7 @@ LearnerConfig parse_learner_config(const YAML::Node& section, std::size_t state_
   r.read("checkpoint_every_episodes", c.checkpoint_every_episodes);
   r.read("checkpoint_min_interval_s", c.checkpoint_min_interval_s);
   r.read("nice_when_storing", c.nice_when_storing);
+  r.read("blas_threads", c.blas_threads);
   r.finish();
   if (c.replay_capacity < 1 || c.replay_capacity > limits::kMaxReplayCapacity) {
     r.fail("replay_capacity", "must be in [1, " + std::to_string(limits::kMaxReplayCapacity) + "]");
@@ -26,6 +27,7 @@ LearnerConfig parse_learner_config(const YAML::Node& section, std::size_t state_
     r.fail("checkpoint_min_interval_s", "must be in [0, 1e6]");
   }
   if (c.nice_when_storing < 0 || c.nice_when_storing > 19) r.fail("nice_when_storing", "must be 0 to 19");
+  if (c.blas_threads < 0 || c.blas_threads > 64) r.fail("blas_threads", "must be 0 to 64");
   return c;
 }
 

@@ -229,6 +229,9 @@ int run(const Options& o) {
   airs::learn::LearningConfig lcfg;
   if (training) {
     airs::learn::set_torch_threads(1);
+    if (cfg.blas_threads > 0 && !airs::learn::set_blas_threads(cfg.blas_threads)) {
+      log->warn("learner.blas_threads: the BLAS is not OpenBLAS; left as it is");
+    }
     lcfg = airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc);
     const fs::path store = cli.run_dir.empty() ? fs::temp_directory_path() / ("airs_learner_" + std::to_string(::getpid()))
                                                : fs::path(cli.run_dir) / "learner";

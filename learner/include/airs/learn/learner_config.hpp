@@ -23,6 +23,9 @@ struct LearnerConfig {
   // step's critical path: it lowers its priority by this much (0: not), so
   // that on shared cores the env and the agents run first when they wake.
   int nice_when_storing = 10;
+  // OpenBLAS threads for the updates' matrix products (set_blas_threads);
+  // 0 keeps OpenBLAS's default pool of one thread per core.
+  int blas_threads = 0;
 };
 
 // Reads the learner: mapping (null: the defaults) strictly. `state_floats`
