@@ -463,10 +463,10 @@ void fig5(const Context& ctx) {
   const AirsGeometry ag = sc0.airs_geometry(ctx.base.airs_initial_position);
   const double k_ua = ctx.base.rician_k_ua, k_as = ctx.base.rician_k_as;
   const double na0 = ctx.base.airs_elements;
-  const double cascaded = na0 * na0 * db_to_gain(ag.path_loss_as_db + ctx.base.extra_loss_as_db) *
-                          db_to_gain(ag.path_loss_ua_db.mean() + ctx.base.extra_loss_ua_db) * (k_as / (k_as + 1.0)) *
-                          (k_ua / (k_ua + 1.0));
-  const double direct = db_to_gain(sc0.path_loss_us_db().mean() + ctx.base.extra_loss_us_db);
+  // The scenario's path losses include its extra losses.
+  const double cascaded = na0 * na0 * db_to_gain(ag.path_loss_as_db) * db_to_gain(ag.path_loss_ua_db.mean()) *
+                          (k_as / (k_as + 1.0)) * (k_ua / (k_ua + 1.0));
+  const double direct = db_to_gain(sc0.path_loss_us_db().mean());
   const double ratio_db = 10.0 * std::log10(cascaded / direct);
   md << "\nLink budget: with perfectly aligned phases the cascaded path adds at most about N_A² g_AS g_UA (ι/(ι+1))² = "
      << cascaded << " of power per AP antenna (N_A = " << na0 << ", LoS parts only), against g_US = " << direct
@@ -474,6 +474,8 @@ void fig5(const Context& ctx) {
   if (ratio_db < -20.0) {
     md << "So far below the direct link, no phase design can move the SINR by more than a few per cent unless the "
           "direct links are blocked or the AIRS is far larger.";
+  } else if (ratio_db > 3.0) {
+    md << "The cascaded path is the stronger one, so the AIRS and its phases set the SINR.";
   } else {
     md << "The two paths are comparable, so the AIRS and its phases move the SINR.";
   }
@@ -573,10 +575,14 @@ void fig6(const Context& ctx) {
       }
       const Vec3& bp = plane.positions[static_cast<std::size_t>(best)];
       const Estimate spread = ratio_of_means(u.col(best), u.col(worst));
-      if (first_row) first_spread = std::max(first_spread, spread.mean - 1.0);
+      if (first_row && std::isfinite(spread.mean)) first_spread = std::max(first_spread, spread.mean - 1.0);
       md << "| " << blockage << " dB | " << plane.name << " | (" << bp.x() << ", " << bp.y() << ", " << bp.z() << ") | "
          << fmt(est[static_cast<std::size_t>(best)].mean, 0) << " | " << fmt(est[static_cast<std::size_t>(worst)].mean, 0)
-         << " | " << fmt(100.0 * (spread.mean - 1.0), 3) << "% ± " << fmt(100.0 * spread.ci95, 3) << "% |\n";
+         << " | "
+         << (est[static_cast<std::size_t>(worst)].mean > 0.0
+                 ? fmt(100.0 * (spread.mean - 1.0), 3) + "% ± " + fmt(100.0 * spread.ci95, 3) + "%"
+                 : std::string("unbounded (the worst position meets no deadline)"))
+         << " |\n";
     }
     first_row = false;
   }
