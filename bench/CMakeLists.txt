@@ -5,3 +5,10 @@ airs_set_warnings(env_step_bench)
 add_executable(dds_ping dds_ping.cpp)
 target_link_libraries(dds_ping PRIVATE airs::dds CLI11::CLI11)
 airs_set_warnings(dds_ping)
+
+# One TD3 update and one exploring action at the paper's sizes (LibTorch).
+if(TARGET airs_rl)
+  add_executable(td3_update_bench td3_update_bench.cpp)
+  target_link_libraries(td3_update_bench PRIVATE airs::rl benchmark::benchmark)
+  airs_set_warnings(td3_update_bench)
+endif()

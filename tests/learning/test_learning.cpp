@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <iostream>
@@ -386,46 +385,6 @@ TEST(Td3, SameSeedSameResultsOtherSeedOtherWeights) {
                 ContextualProblem::draw_obs(rng), false);
   for (int i = 0; i < 20; ++i) expect_same(a.update(replay.sample(32, s1)), b.update(replay.sample(32, s2)));
   expect_same(a.act(probe), b.act(probe));
-}
-
-// Median wall time of one update at the paper's sizes (reported, not asserted).
-TEST(Td3, ReportsUpdateTimeAtPaperSizes) {
-  Td3Config cfg;  // obs 4 (latent), K = 3, N_A = 128, hidden 128 x 2, batch 64
-  Td3 agent(cfg);
-  Rand rng(4), sampler(5);
-  const std::size_t A = 3 + 128;
-  MiniReplay replay(4, A, 2000);
-  for (int i = 0; i < 1000; ++i) {
-    std::vector<float> s(4), s2(4), a(A);
-    for (auto& x : s) x = static_cast<float>(rng.normal());
-    for (auto& x : s2) x = static_cast<float>(rng.normal());
-    for (std::size_t j = 0; j < A; ++j) a[j] = static_cast<float>(j < 3 ? rng.uniform() : rng.uniform(0, kTwoPi));
-    replay.push(s, a, static_cast<float>(rng.normal()), s2, false);
-  }
-  std::vector<ContinuousBatch> batches;
-  for (int i = 0; i < 120; ++i) batches.push_back(replay.sample(64, sampler));
-  std::vector<double> ms;
-  for (int i = 0; i < 120; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto m = agent.update(batches[static_cast<std::size_t>(i)]);
-    const auto t1 = std::chrono::steady_clock::now();
-    ASSERT_TRUE(std::isfinite(metric(m, "critic_loss")));
-    if (i >= 20) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  std::vector<double> act_us;
-  for (int i = 0; i < 200; ++i) {
-    const std::vector<float> obs{0.1f, 0.2f, 0.3f, 0.4f};
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto a = agent.act(obs, true, rng.normal_source());
-    const auto t1 = std::chrono::steady_clock::now();
-    act_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-  }
-  std::nth_element(ms.begin(), ms.begin() + static_cast<std::ptrdiff_t>(ms.size() / 2), ms.end());
-  std::nth_element(act_us.begin(), act_us.begin() + static_cast<std::ptrdiff_t>(act_us.size() / 2), act_us.end());
-  std::cout << "TD3 update at paper sizes (obs 4, K 3, N_A 128, hidden 128, batch 64): median " << ms[ms.size() / 2]
-            << " ms; act median " << act_us[act_us.size() / 2] << " us; checkpoint " << agent.save().size()
-            << " bytes, policy " << agent.save_policy().size() << " bytes\n";
-  RecordProperty("td3_update_ms_median", std::to_string(ms[ms.size() / 2]));
 }
 
 // ===================================================================== DQN

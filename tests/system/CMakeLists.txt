@@ -118,9 +118,8 @@ set_tests_properties(system.physics_smoke PROPERTIES LABELS system TIMEOUT 300)
 
 # The DDS service end to end through the launcher.
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node AND TARGET airs_inproc)
-  set(_domain 150)
   foreach(_case lockstep_determinism async_actors rogue inproc_equivalence)
-    math(EXPR _domain "${_domain} + 1")
+    airs_test_domain(_domain system.service.${_case})
     add_test(NAME system.service.${_case}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/service_test.py ${_case}
                      --launch $<TARGET_FILE:airs_launch> --rogue $<TARGET_FILE:rogue_publisher>
@@ -135,9 +134,8 @@ endif()
 # Learning through the DDS nodes: lockstep determinism and the version
 # schedule, resume from a checkpoint, and learning on a reduced scenario.
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
-  set(_domain 140)
   foreach(_case determinism resume learns)
-    math(EXPR _domain "${_domain} + 1")
+    airs_test_domain(_domain system.learning.${_case})
     add_test(NAME system.learning.${_case}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py ${_case}
                      --launch $<TARGET_FILE:airs_launch>
@@ -150,9 +148,8 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
   # Crash recovery: kill -9 each node in turn during a lockstep training run
   # (restart: on-failure); the run completes byte-identical to an
   # uninterrupted one, each transition counted once.
-  set(_domain 130)
   foreach(_node env_node short_agent_node long_agent_node learner)
-    math(EXPR _domain "${_domain} + 1")  # 131 .. 134
+    airs_test_domain(_domain system.faults.kill_${_node})
     add_test(NAME system.faults.kill_${_node}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults_test.py ${_node}
                      --launch $<TARGET_FILE:airs_launch>
@@ -164,11 +161,11 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
   # A restarted node that hangs before its first heartbeat is killed by the
   # launcher after restart_heartbeat_timeout_s and started again: an agent restarted
   # alone, and an agent in the full restart after env_node died.
-  set(_domain 135)
   foreach(_case "long_agent_node;long_agent_node;restart_hangs" "env_node;long_agent_node;full_restart_hangs")
     list(GET _case 0 _killed)
     list(GET _case 1 _hung)
     list(GET _case 2 _name)
+    airs_test_domain(_domain system.faults.${_name})
     add_test(NAME system.faults.${_name}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults_test.py ${_killed} --hang-on-restart ${_hung}
                      --launch $<TARGET_FILE:airs_launch>
@@ -176,7 +173,6 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
                      --workdir ${CMAKE_CURRENT_BINARY_DIR}/faults_${_name} --domain ${_domain})
     set_tests_properties(system.faults.${_name} PROPERTIES LABELS "system;faults" TIMEOUT 900
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
-    math(EXPR _domain "${_domain} + 1")  # 135, 136
   endforeach()
 endif()
 

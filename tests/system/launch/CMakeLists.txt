@@ -21,19 +21,11 @@ if(NOT AIRS_LAUNCH_TEST_PYTHON)
   set(AIRS_LAUNCH_TEST_PYTHON ${Python3_EXECUTABLE})
 endif()
 
-# Each test gets its own DDS domain in [100, 200], derived from a hash of its
-# name (probing on for the next free one among these tests).
-set(_taken)
+# Each test gets its own DDS domain from the tests' allocator (airs_test_domain).
 # airs_launch_test(CASE TIMEOUT_S)
 macro(airs_launch_test case timeout)
   set(_name system.launch.${case})
-  string(MD5 _hash ${_name})
-  string(SUBSTRING ${_hash} 0 6 _hex)
-  math(EXPR _domain "0x${_hex} % 101 + 100")
-  while(_domain IN_LIST _taken)
-    math(EXPR _domain "(${_domain} - 99) % 101 + 100")
-  endwhile()
-  list(APPEND _taken ${_domain})
+  airs_test_domain(_domain ${_name})
   add_test(NAME ${_name}
            COMMAND ${AIRS_LAUNCH_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/launch_test.py ${case}
                    --launcher $<TARGET_FILE:airs_launch> --fake $<TARGET_FILE:airs_fake_node>

@@ -6,10 +6,11 @@ target_link_libraries(airs_udp_loss_shim PRIVATE fastrtps)
 airs_set_warnings(airs_udp_loss_shim)
 
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node AND TARGET env_node)
+  airs_test_domain(_domain system.loss.udp_10_percent)
   add_test(NAME system.loss.udp_10_percent
            COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/loss_test.py
                    --launch $<TARGET_FILE:airs_launch> --shim $<TARGET_FILE:airs_udp_loss_shim>
                    --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
-                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/udp_10_percent --domain 218 --percent 10)
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/udp_10_percent --domain ${_domain} --percent 10)
   set_tests_properties(system.loss.udp_10_percent PROPERTIES LABELS system TIMEOUT 600 ENVIRONMENT SKIP_DEFAULT_XML=1)
 endif()

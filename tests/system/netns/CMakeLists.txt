@@ -13,11 +13,10 @@ endif()
 # two_hosts_secure: the same with security: on in the two-host run.
 foreach(_case two_hosts two_hosts_secure)
   set(_extra)
-  set(_domain 201)
   if(_case STREQUAL "two_hosts_secure")
     set(_extra --security)
-    set(_domain 202)
   endif()
+  airs_test_domain(_domain system.netns.${_case})
   add_test(NAME system.netns.${_case}
            COMMAND ${AIRS_NETNS_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.py
                    --launch $<TARGET_FILE:airs_launch> --build-dir ${PROJECT_BINARY_DIR}

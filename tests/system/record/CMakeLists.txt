@@ -26,9 +26,8 @@ if(NOT AIRS_RECORD_TEST_PYTHON)
   set(AIRS_RECORD_TEST_PYTHON ${Python3_EXECUTABLE})
 endif()
 
-set(_domain 159)
 foreach(_case lockstep_counts sigkill replay_learner monitor)
-  math(EXPR _domain "${_domain} + 1")  # 160 .. 163
+  airs_test_domain(_domain system.record.${_case})
   add_test(NAME system.record.${_case}
            COMMAND ${AIRS_RECORD_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/record_test.py ${_case}
                    --launch $<TARGET_FILE:airs_launch> --record $<TARGET_FILE:airs_record>

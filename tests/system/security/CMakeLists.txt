@@ -16,9 +16,8 @@ if(NOT AIRS_SECURITY_TEST_PYTHON OR NOT AIRS_OPENSSL)
   message(WARNING "No python3 or openssl: the DDS-Security system tests are not registered")
   return()
 endif()
-set(_domain 205)
 foreach(_case authorised unauthenticated unauthorised)
-  math(EXPR _domain "${_domain} + 1")
+  airs_test_domain(_domain system.security.${_case})
   add_test(NAME system.security.${_case}
            COMMAND ${AIRS_SECURITY_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/security_test.py ${_case}
                    --launch $<TARGET_FILE:airs_launch> --probe $<TARGET_FILE:security_probe>

@@ -9,7 +9,7 @@ endif()
 # System test of airs_sweep: the miniature plan mini_plan.yaml end to end on
 # the real nodes (run, aggregate, skip everything on a rerun, rerun one run
 # whose run.yaml is gone, Ctrl-C). sweep_test.py needs only the Python
-# standard library; DDS domains 171-174.
+# standard library; four DDS domains (two runs at a time, twice).
 if(NOT TARGET airs_sweep OR NOT TARGET airs_launch OR NOT TARGET env_node OR NOT TARGET short_agent_node
    OR NOT TARGET long_agent_node OR NOT TARGET learner)
   return()
@@ -21,10 +21,11 @@ if(NOT AIRS_SWEEP_TEST_PYTHON)
   return()
 endif()
 
+airs_test_domain(_domain system.sweep.mini COUNT 4)
 add_test(NAME system.sweep.mini
          COMMAND ${AIRS_SWEEP_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.py
                  --sweep $<TARGET_FILE:airs_sweep> --plan ${CMAKE_CURRENT_SOURCE_DIR}/mini_plan.yaml
-                 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mini --domain 171)
+                 --workdir ${CMAKE_CURRENT_BINARY_DIR}/mini --domain ${_domain})
 set_tests_properties(system.sweep.mini PROPERTIES LABELS system TIMEOUT 240
                      ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
 
