@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 
@@ -25,6 +28,20 @@ std::uint64_t now_ns() {
 namespace {
 std::mutex g_profiles_mu;
 std::string g_loaded_profiles;
+
+int participant_id_of(const ParticipantOptions& options) {
+  if (options.participant_id >= 0) return options.participant_id;
+  const char* env = std::getenv(kParticipantIdEnv);
+  if (env == nullptr || *env == '\0') return -1;
+  char* end = nullptr;
+  const long id = std::strtol(env, &end, 10);
+  if (*end != '\0' || id < 0 || id > kMaxParticipantId) {
+    throw TransportError(std::string(kParticipantIdEnv) + "=" + env + ": not a participant id in [0, " +
+                         std::to_string(kMaxParticipantId) + "]");
+  }
+  return static_cast<int>(id);
+}
+
 }  // namespace
 
 Participant::Participant(const ParticipantOptions& options) : name_(options.name) {
@@ -39,10 +56,21 @@ Participant::Participant(const ParticipantOptions& options) : name_(options.name
     }
   }
   // Created from the profile: a hand-built DomainParticipantQos would ignore the XML.
-  participant_ = factory->create_participant_with_profile(options.domain_id, options.participant_profile);
+  const int id = participant_id_of(options);
+  if (id < 0) {
+    participant_ = factory->create_participant_with_profile(options.domain_id, options.participant_profile);
+  } else {
+    // The same QoS as create_participant_with_profile builds, with our id.
+    fdds::DomainParticipantQos qos;
+    if (factory->get_participant_qos_from_profile(options.participant_profile, qos) == ReturnCode_t::RETCODE_OK) {
+      qos.wire_protocol().participant_id = id;
+      participant_ = factory->create_participant(options.domain_id, qos);
+    }
+  }
   if (participant_ == nullptr) {
     throw TransportError(name_ + ": cannot create participant on domain " + std::to_string(options.domain_id) +
-                         " with profile " + options.participant_profile);
+                         " with profile " + options.participant_profile +
+                         (id >= 0 ? " and participant id " + std::to_string(id) : std::string()));
   }
   fdds::PublisherQos pq = participant_->get_default_publisher_qos();
   fdds::SubscriberQos sq = participant_->get_default_subscriber_qos();
@@ -63,6 +91,11 @@ Participant::~Participant() {
   if (participant_ == nullptr) return;
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  const SecurityMatchCounts m = security_match_counts();
+  if (m.overlaps > 0) {
+    std::fprintf(stderr, "%s: %llu of %llu DDS-Security endpoint matchings overlapped another and were serialised\n",
+                 name_.c_str(), static_cast<unsigned long long>(m.overlaps), static_cast<unsigned long long>(m.calls));
+  }
 }
 
 fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type) {

@@ -158,6 +158,16 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
     set_tests_properties(system.faults.kill_${_node} PROPERTIES LABELS "system;faults" TIMEOUT 900
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
+  # The two agents killed 20 times each over two lockstep training runs, at
+  # random moments: every run completes byte-identical, nothing left in /dev/shm.
+  airs_test_domain(_domain system.faults.agent_kills)
+  add_test(NAME system.faults.agent_kills
+           COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/agent_kills_test.py
+                   --launch $<TARGET_FILE:airs_launch>
+                   --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/faults_agent_kills --domain ${_domain})
+  set_tests_properties(system.faults.agent_kills PROPERTIES LABELS "system;faults" TIMEOUT 900
+                       ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   # A restarted node that hangs before its first heartbeat is killed by the
   # launcher after restart_heartbeat_timeout_s and started again: an agent restarted
   # alone, and an agent in the full restart after env_node died.

@@ -16,6 +16,10 @@ airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_cor
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
+# The telemetry bridge's bounded line reading (airs_telemetry_core).
+if(TARGET airs_telemetry_core)
+  airs_add_gtest(unit_telemetry unit SOURCES test_telemetry.cpp LIBS airs::telemetry_core)
+endif()
 
 foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})

@@ -8,6 +8,7 @@ add_library(airs_launch_core STATIC
   src/process.cpp
   src/progress.cpp
   src/run_report.cpp
+  src/shm.cpp
 )
 add_library(airs::launch_core ALIAS airs_launch_core)
 target_include_directories(airs_launch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -2,7 +2,7 @@
 # datagrams dropped equals a loss-free UDP run byte for byte (loss_test.py).
 # The loss comes from udp_loss_shim, preloaded into every node.
 add_library(airs_udp_loss_shim SHARED udp_loss_shim.cpp)
-target_link_libraries(airs_udp_loss_shim PRIVATE fastrtps)
+target_link_libraries(airs_udp_loss_shim PRIVATE fastrtps ${CMAKE_DL_LIBS})
 airs_set_warnings(airs_udp_loss_shim)
 
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node AND TARGET env_node)

@@ -1,8 +1,9 @@
 // Packet loss for the UDP path of Fast DDS 2.9, for tests (tc netem is not
 // available on the test hosts). Loaded with LD_PRELOAD into the service's
 // nodes, it takes the place of DomainParticipantFactory::
-// create_participant_with_profile: the participant QoS comes from the XML
-// profile as before, and every UDPv4 transport of it is replaced by Fast
+// create_participant_with_profile and of create_participant from a QoS (what
+// a node started by the launcher with a participant id uses): the participant
+// QoS is what it was, and every UDPv4 transport of it is replaced by Fast
 // DDS's test_UDPv4Transport with the same interface whitelist and buffer
 // sizes, whose filter drops each outgoing RTPS datagram (data, heartbeats,
 // acknacks, gaps, discovery: indiscriminate) with probability
@@ -12,6 +13,7 @@
 //   <pid> participants <n> sent <datagrams> dropped <datagrams> non_udp <transports kept>
 // so a test can prove that the loss happened and that nothing bypassed UDP.
 // Without AIRS_TEST_UDP_DROP_PERCENT the factory behaves as Fast DDS's own.
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -87,6 +89,37 @@ bool make_lossy(fdds::DomainParticipantQos& qos, unsigned percent) {
   return any;
 }
 
+// Fast DDS's own DomainParticipantFactory::create_participant(DomainId_t, const DomainParticipantQos&, ...).
+using CreateFn = fdds::DomainParticipant* (*)(fdds::DomainParticipantFactory*, fdds::DomainId_t,
+                                              const fdds::DomainParticipantQos&, fdds::DomainParticipantListener*,
+                                              const fdds::StatusMask&);
+CreateFn real_create() {
+  static const CreateFn fn = reinterpret_cast<CreateFn>(::dlsym(
+      RTLD_NEXT,
+      "_ZN8eprosima7fastdds3dds24DomainParticipantFactory18create_participantEjRKNS1_20DomainParticipantQosEPNS1_"
+      "25DomainParticipantListenerERKNS1_10StatusMaskE"));
+  if (fn == nullptr) {
+    std::fprintf(stderr, "udp_loss_shim: Fast DDS's create_participant not found\n");
+    std::abort();
+  }
+  return fn;
+}
+
+fdds::DomainParticipant* create_lossy(fdds::DomainParticipantFactory* factory, fdds::DomainId_t domain_id,
+                                      fdds::DomainParticipantQos qos, fdds::DomainParticipantListener* listener,
+                                      const fdds::StatusMask& mask, const std::string& what) {
+  const char* env = std::getenv("AIRS_TEST_UDP_DROP_PERCENT");
+  if (env != nullptr && *env != '\0') {
+    const unsigned percent = static_cast<unsigned>(std::strtoul(env, nullptr, 10));
+    if (!make_lossy(qos, percent > 100 ? 100 : percent)) {
+      std::fprintf(stderr, "udp_loss_shim: %s has no UDPv4 transport to make lossy\n", what.c_str());
+      g_non_udp.fetch_add(1);
+    }
+    if (g_participants.fetch_add(1) == 0) std::atexit(write_log);
+  }
+  return real_create()(factory, domain_id, qos, listener, mask);
+}
+
 }  // namespace
 
 namespace eprosima::fastdds::dds {
@@ -97,16 +130,13 @@ DomainParticipant* DomainParticipantFactory::create_participant_with_profile(Dom
                                                                               const StatusMask& mask) {
   DomainParticipantQos qos;
   if (get_participant_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) return nullptr;
-  const char* env = std::getenv("AIRS_TEST_UDP_DROP_PERCENT");
-  if (env != nullptr && *env != '\0') {
-    const unsigned percent = static_cast<unsigned>(std::strtoul(env, nullptr, 10));
-    if (!make_lossy(qos, percent > 100 ? 100 : percent)) {
-      std::fprintf(stderr, "udp_loss_shim: profile %s has no UDPv4 transport to make lossy\n", profile_name.c_str());
-      g_non_udp.fetch_add(1);
-    }
-    if (g_participants.fetch_add(1) == 0) std::atexit(write_log);
-  }
-  return create_participant(domain_id, qos, listener, mask);
+  return create_lossy(this, domain_id, qos, listener, mask, "profile " + profile_name);
+}
+
+DomainParticipant* DomainParticipantFactory::create_participant(DomainId_t domain_id, const DomainParticipantQos& qos,
+                                                                 DomainParticipantListener* listener,
+                                                                 const StatusMask& mask) {
+  return create_lossy(this, domain_id, qos, listener, mask, "a participant QoS");
 }
 
 }  // namespace eprosima::fastdds::dds

@@ -1,7 +1,9 @@
 // The recording file without DDS: what BagWriter writes BagReader reads back
 // in receive order, filters and offsets select, the summary and metadata.yaml
-// count it, and a writer that dies without finishing (a forked child that
-// _exit()s mid-batch) leaves every committed batch and nothing else.
+// count it, a writer that dies without finishing (a forked child that
+// _exit()s mid-batch) leaves every committed batch and nothing else, every
+// message's CRC catches a flipped bit in its payload or stamps, and a
+// recording of the older format without CRCs is still read.
 #include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -162,6 +164,102 @@ TEST_F(BagTest, CommitsByAgeOnTick) {
   EXPECT_EQ(w.committed(), 1u);
   w.tick();
   EXPECT_EQ(w.committed(), 1u);
+}
+
+// Runs one SQL statement on the recording (as a corruption would act on the file).
+void sql(const fs::path& db_file, const std::string& statement) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(db_file.c_str(), &db), SQLITE_OK);
+  char* err = nullptr;
+  EXPECT_EQ(sqlite3_exec(db, statement.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "") << " in " << statement;
+  sqlite3_free(err);
+  sqlite3_close(db);
+}
+
+// Every message read; the BagError's text if reading threw.
+std::string read_all(const std::string& dir, std::size_t* n = nullptr) {
+  try {
+    BagReader r(dir);
+    std::size_t count = 0;
+    r.for_each({}, 0, [&](const Message&) {
+      ++count;
+      return true;
+    });
+    if (n != nullptr) *n = count;
+    return "";
+  } catch (const airs::bag::BagError& e) {
+    return e.what();
+  }
+}
+
+TEST_F(BagTest, CrcOfEveryMessageIsCheckedOnRead) {
+  {
+    BagWriter w(dir_.string(), {});
+    const auto t = w.add_topic({0, "airs/a", "airs::msg::A", "cdr", ""});
+    for (int i = 0; i < 4; ++i) w.write(msg(t, 100 + i, static_cast<std::uint8_t>(i), 64));
+    w.finish();
+  }
+  std::size_t n = 0;
+  EXPECT_EQ(read_all(dir_.string(), &n), "");
+  EXPECT_EQ(n, 4u);
+  EXPECT_TRUE(BagReader(dir_.string()).checksummed());
+  EXPECT_NE(read(dir_ / airs::bag::kMetadataFile).find("format: airs-recording/2"), std::string::npos);
+
+  // The stored CRC is the documented one: zlib's CRC-32 of the payload, then of the three integers.
+  Message m = msg(1, 102, 2, 64);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir_ / "recording.db3").c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* q = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT crc32 FROM messages WHERE timestamp = 102", -1, &q, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+  EXPECT_EQ(static_cast<std::uint32_t>(sqlite3_column_int64(q, 0)), airs::bag::message_crc(m));
+  sqlite3_finalize(q);
+  sqlite3_close(db);
+  EXPECT_NE(airs::bag::message_crc(m), 0u);
+
+  // Each corruption, on a fresh copy: a bit in a payload (first, middle, last
+  // byte), a payload cut short, a stamp, the topic id, the CRC itself.
+  const std::vector<std::string> corruptions = {
+      "UPDATE messages SET data = X'01' || substr(data, 2) WHERE timestamp = 102",
+      "UPDATE messages SET data = substr(data, 1, 31) || X'12' || substr(data, 33) WHERE timestamp = 102",
+      "UPDATE messages SET data = substr(data, 1, 63) || X'03' WHERE timestamp = 102",
+      "UPDATE messages SET data = substr(data, 1, 63) WHERE timestamp = 102",
+      "UPDATE messages SET source_timestamp = source_timestamp + 1 WHERE timestamp = 102",
+      "UPDATE messages SET timestamp = timestamp + 1000 WHERE timestamp = 102",
+      "UPDATE messages SET topic_id = 2 WHERE timestamp = 102",
+      "UPDATE messages SET crc32 = (crc32 + 1) % 4294967296 WHERE timestamp = 102",
+  };
+  const fs::path pristine = dir_ / "pristine.db3";
+  fs::copy_file(dir_ / "recording.db3", pristine);
+  for (const auto& c : corruptions) {
+    fs::copy_file(pristine, dir_ / "recording.db3", fs::copy_options::overwrite_existing);
+    sql(dir_ / "recording.db3", c);
+    const std::string err = read_all(dir_.string());
+    EXPECT_NE(err.find("fails its CRC: the recording is corrupt"), std::string::npos) << c << ": " << err;
+    EXPECT_NE(err.find("message 3 "), std::string::npos) << c << ": " << err;
+  }
+}
+
+TEST_F(BagTest, OlderRecordingsWithoutCrcAreReadUnchecked) {
+  // airs-recording/1: the same tables without the crc32 column.
+  fs::create_directories(dir_);
+  sql(dir_ / "recording.db3",
+      "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, serialization_format TEXT NOT NULL,"
+      " offered_qos_profiles TEXT NOT NULL);"
+      "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL,"
+      " source_timestamp INTEGER NOT NULL, data BLOB NOT NULL);"
+      "CREATE TABLE info(key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+      "INSERT INTO info VALUES ('format', 'airs-recording/1');"
+      "INSERT INTO topics VALUES (1, 'airs/a', 'airs::msg::A', 'cdr', '');"
+      "INSERT INTO messages VALUES (1, 1, 10, 5, X'00010000'), (2, 1, 20, 15, X'00010000');");
+  std::size_t n = 0;
+  EXPECT_EQ(read_all(dir_.string(), &n), "");
+  EXPECT_EQ(n, 2u);
+  EXPECT_FALSE(BagReader(dir_.string()).checksummed());
+  // A format this build does not know is refused by name.
+  sql(dir_ / "recording.db3", "UPDATE info SET value = 'airs-recording/9' WHERE key = 'format'");
+  const std::string err = read_all(dir_.string());
+  EXPECT_NE(err.find("format 'airs-recording/9' is not one this build reads"), std::string::npos) << err;
 }
 
 }  // namespace

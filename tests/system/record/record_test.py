@@ -489,8 +489,43 @@ def case_replay_learner(args):
             diff = [(actor, k) for actor in set(a) | set(b) for k in set(a.get(actor, {})) | set(b.get(actor, {}))
                     if a.get(actor, {}).get(k) != b.get(actor, {}).get(k)]
             fail(f"{part} of the replayed learner differs from the original's at {sorted(diff)}")
+    checked, flipped_row = check_crcs(args, os.path.join(rd, "recording"))
     print(f"record_test: OK the replay of {steps} step outcomes into a fresh learner gives the original "
-          f"learner's ledgers and replay buffer ({res.stderr.strip().splitlines()[-1]})")
+          f"learner's ledgers and replay buffer ({res.stderr.strip().splitlines()[-1]}); the CRCs of all {checked} "
+          f"messages match the documented formula, and one flipped bit in message {flipped_row} stops airs_replay")
+
+
+def check_crcs(args, recording):
+    """Every row's crc32 is docs/recording.md's formula; a copy with one bit flipped in a step outcome's
+    payload is refused by airs_replay before it publishes anything."""
+    db = sqlite3.connect(os.path.join(recording, "recording.db3"))
+    n = 0
+    for topic_id, ts, src, data, crc in db.execute("SELECT topic_id, timestamp, source_timestamp, data, crc32 FROM messages"):
+        if zlib.crc32(struct.pack("<qqq", topic_id, ts, src), zlib.crc32(data)) != crc:
+            fail(f"a message's crc32 {crc} is not the documented CRC of its row")
+        n += 1
+    row, = db.execute("SELECT m.id FROM messages m JOIN topics t ON t.id = m.topic_id WHERE t.name = 'airs/step_outcome' "
+                      "ORDER BY m.id LIMIT 1 OFFSET 10").fetchone()
+    db.close()
+    bad = os.path.join(args.workdir, "recording_flipped")
+    shutil.rmtree(bad, ignore_errors=True)
+    shutil.copytree(recording, bad)
+    db = sqlite3.connect(os.path.join(bad, "recording.db3"))
+    data = bytearray(db.execute("SELECT data FROM messages WHERE id = ?", (row,)).fetchone()[0])
+    data[len(data) // 2] ^= 0x04
+    db.execute("UPDATE messages SET data = ? WHERE id = ?", (bytes(data), row))
+    db.commit()
+    if db.execute("PRAGMA integrity_check").fetchone()[0] != "ok":
+        fail("the flipped copy does not pass SQLite's integrity check (the test means a flip SQLite cannot see)")
+    db.close()
+    res = subprocess.run([args.replay, bad, "--fast", "--wait-readers", "0", "--domain", str(args.domain),
+                          "--profiles", args.profiles], capture_output=True, text=True, timeout=120, env=env())
+    want = f"message {row} (topic id"
+    if res.returncode != 1 or want not in res.stderr or "fails its CRC" not in res.stderr or "replaying" in res.stderr:
+        fail(f"airs_replay of a recording with a flipped bit exited {res.returncode} (want 1, naming message {row}, "
+             f"before replaying):\n{res.stderr[-2000:]}")
+    shutil.rmtree(bad, ignore_errors=True)
+    return n, row
 
 
 # ---- (d) ---------------------------------------------------------------------

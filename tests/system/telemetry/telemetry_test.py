@@ -12,7 +12,11 @@ checks that
     logged each with the file name and line;
   - the learner stored exactly the good step outcomes (40) and the complete
     long intervals (8), each once, and rejected nothing;
-  - a --check-only pass (no DDS) reports the same lines.
+  - a --check-only pass (no DDS) reports the same lines;
+  - bounded input (--check-only): a 48 MB line is rejected as too_long while the
+    bridge's peak RSS stays below the line's size, and 200 000 bad lines give a
+    summary of a few kB (counts per kind, the first 1000 line numbers, five
+    examples per kind).
 """
 import argparse
 import json
@@ -20,6 +24,7 @@ import math
 import os
 import random
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -125,6 +130,8 @@ def bad_rows(fmt, good):
     out.append(("range", line(variant(airs_grid_index=100000))))
     out.append(("range", line(variant(long_index=I))))
     out.append(("order", None))  # a repeat of the good row before it (filled in below)
+    # Far beyond the line limit the bridge derives from the scenario (about 80 kB here).
+    out.append(("too_long", line(variant(h_as=base["h_as"] * 200))))
     if fmt == "csv":
         cells = csv_line(base).split(",")
         out.append(("fields", ",".join(cells[:-1])))
@@ -162,7 +169,7 @@ def write_file(path, fmt, rng):
     for n, row in enumerate(good):
         text = csv_line(row) if fmt == "csv" else json_line(row)
         lines.append(text)
-        if n % 3 == 2:
+        if n % 3 == 2 or n == len(good) - 1:
             item = next(bad_iter, None)
             if item is not None:
                 kind, bad_text = item
@@ -191,6 +198,56 @@ def read_summary(path):
     published = {k.strip(): int(v) for k, v in (kv.split(":") for kv in get("published").strip("{}").split(","))}
     return {"accepted": int(get("accepted")), "kinds": kinds, "lines": lines, "published": published,
             "long_incomplete": int(get("long_incomplete"))}
+
+
+BIG_LINE_BYTES = 48 << 20
+BAD_LINES = 200000
+
+
+def check_bounded(args, launch, env, fmt):
+    """A huge line and very many bad lines: the bridge's memory and its summary stay small."""
+    path = os.path.join(args.workdir, f"bounded.{fmt}")
+    with open(path, "w") as f:
+        if fmt == "csv":
+            f.write(",".join(COLUMNS) + "\n")
+            chunk = "0.5;" * (1 << 18)
+            f.write("0,0,0,1;2,")
+        else:
+            chunk = "0.5, " * (1 << 18)
+            f.write('{"episode": 0, "h_as": [')
+        for _ in range(BIG_LINE_BYTES // len(chunk) + 1):
+            f.write(chunk)
+        f.write("0\n")
+        f.write(("x\n" if fmt == "csv" else "[\n") * BAD_LINES)
+    summary = os.path.join(args.workdir, "bounded_summary.yaml")
+    res = subprocess.run([args.bridge, "--config", launch, "--file", path, "--check-only", "--summary", summary],
+                         capture_output=True, text=True, timeout=120, env=env)
+    peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    os.remove(path)
+    if res.returncode != 0:
+        fail(f"--check-only of the huge file exited {res.returncode}\n{res.stderr[-3000:]}")
+    if peak_kb * 1024 >= BIG_LINE_BYTES:
+        fail(f"the bridge's peak RSS was {peak_kb} kB reading a {BIG_LINE_BYTES >> 20} MB line: it held the line")
+    first = 2 if fmt == "csv" else 1
+    rep = read_summary(summary)
+    many = "fields" if fmt == "csv" else "syntax"
+    if {k: v for k, v in rep["kinds"].items() if v} != {"too_long": 1, many: BAD_LINES}:
+        fail(f"huge file: rejections by kind {rep['kinds']}, expected too_long 1 and {many} {BAD_LINES}")
+    if rep["lines"][:2] != [first, first + 1] or len(rep["lines"]) != 1000:
+        fail(f"huge file: the summary lists {len(rep['lines'])} lines starting {rep['lines'][:3]}, expected the first 1000")
+    text = open(summary).read()
+    if f"rejected_lines_not_listed: {BAD_LINES + 1 - 1000}\n" not in text:
+        fail(f"huge file: the summary does not count the lines it leaves out\n{text[:2000]}")
+    if text.count("{line: ") != 6 or f"- {{line: {first}, why: \"longer than" not in text:
+        fail(f"huge file: expected five examples of {many} and one of too_long\n{text[:3000]}")
+    if len(text) > 16384:
+        fail(f"huge file: the summary has {len(text)} bytes")
+    if not re.search(rf"bounded\.{fmt}:{first}: row rejected \(too_long\)", res.stderr):
+        fail(f"huge file: the over-long line was not logged by file and line\n{res.stderr[-2000:]}")
+    log_bytes = len(res.stderr)
+    if log_bytes > 65536:
+        fail(f"huge file: {log_bytes} bytes of log for {BAD_LINES} bad lines")
+    return peak_kb, len(text)
 
 
 def learner_counts(run_dir):
@@ -245,6 +302,7 @@ def main():
     if res.returncode != 0:
         fail(f"--check-only exited {res.returncode}\n{res.stderr[-3000:]}")
     check_report("check-only", read_summary(check_sum), n_good, expected)
+    peak_kb, summary_bytes = check_bounded(args, launch, env, args.format)
 
     # Bridge -> learner over DDS.
     rd = os.path.join(args.workdir, "run")
@@ -283,7 +341,8 @@ def main():
     if rejected != 0:
         fail(f"the learner rejected {rejected} samples of the bridge")
     print(f"telemetry_test: OK {args.format}: {len(expected)} bad rows rejected by line and kind "
-          f"{sorted(set(k for _, k in expected))}; the learner stored the {n_good} good step outcomes and {n_long} long outcomes")
+          f"{sorted(set(k for _, k in expected))}; the learner stored the {n_good} good step outcomes and {n_long} long outcomes; "
+          f"a {BIG_LINE_BYTES >> 20} MB line and {BAD_LINES} bad lines: peak RSS {peak_kb} kB, summary {summary_bytes} bytes")
 
 
 if __name__ == "__main__":

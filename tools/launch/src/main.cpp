@@ -38,6 +38,7 @@
 #include "process.hpp"
 #include "progress.hpp"
 #include "run_report.hpp"
+#include "shm.hpp"
 
 namespace {
 
@@ -219,7 +220,8 @@ class Launcher {
       return kExitOk;
     }
     install_signals();
-    const int rc = run_nodes();
+    const int rc = run_nodes();  // the launcher's own participant is gone when it returns
+    if (const std::size_t n = shm_.release_all()) log_->debug("removed {} shared-memory files the nodes left", n);
     finish_report(rc);
     return rc;
   }
@@ -369,7 +371,7 @@ class Launcher {
                run_dir_.string(), children_.size(), config_.actors, config_.episodes, config_.mode, config_.domain);
     for (Child& c : children_) {
       try {
-        spawn(c);
+        start(c);
         log_->debug("started {} (pid {})", c.label(), c.pid);
       } catch (const std::exception& e) {
         log_->error("{}", e.what());
@@ -395,8 +397,9 @@ class Launcher {
     while (true) {
       if (g_signals.load() > 0) return interrupt();
       for (Child& c : children_) {
-        if (reap(c)) return fail(c, "it exited before it was ready");
+        if (reap_child(c)) return fail(c, "it exited before it was ready");
       }
+      note_shm();
       std::vector<std::string> waiting;
       for (const Child& c : children_) {
         if (!table_.get(c.name, c.actor).ready) waiting.push_back(c.label());
@@ -412,7 +415,7 @@ class Launcher {
           ++restarts_;
           const std::string how = kill_silent(c);
           const auto until = Clock::now() + std::chrono::seconds(5);
-          while (c.running && !reap(c) && Clock::now() < until) std::this_thread::sleep_for(kPoll);
+          while (c.running && !reap_child(c) && Clock::now() < until) std::this_thread::sleep_for(kPoll);
           if (c.running) return fail(c, "it did not die of SIGKILL within 5 s");
           log_->warn("{}: restart {} of {}: starting it again", how, restarts_, config_.max_restarts);
           respawn(c, c.killed_because);
@@ -455,7 +458,7 @@ class Launcher {
       if (g_signals.load() > 0) return interrupt();
       bool restarted = false;
       for (Child& c : children_) {
-        if (!reap(c)) continue;
+        if (!reap_child(c)) continue;
         if (!c.status.ok()) {
           if (config_.restart != "on-failure" || restarts_ >= config_.max_restarts) return fail(c, "");
           const int rc = restart(c);
@@ -467,6 +470,7 @@ class Launcher {
         if (c.name != "env_node") log_->warn("{} exited (exit code 0) before the run ended", c.label());
       }
       if (restarted) continue;
+      note_shm();
       for (Child& c : children_) {
         const bool restarted_silent = c.running && !c.earlier_exits.empty() && !c.signalled_kill && unheard(c);
         if (restarted_silent && seconds_since(c.started_at) > config_.restart_heartbeat_timeout_s) {
@@ -562,12 +566,48 @@ class Launcher {
     return wait_ready(Clock::now());
   }
 
+  // ---- shared memory of the children (shm.hpp) -------------------------------
+  // Every incarnation gets a participant id no earlier process of the run
+  // had, so its shared-memory ports are new ones.
+  void start(Child& c) {
+    c.env.clear();
+    if (const auto id = participant_ids_.next()) {
+      c.env.push_back(std::string(airs::dds::kParticipantIdEnv) + "=" + std::to_string(*id));
+    } else if (!ids_ran_out_) {
+      ids_ran_out_ = true;
+      log_->warn("more than {} node starts in this run: the next ones get Fast DDS's participant ids (a restarted node may "
+                 "then reuse a dead node's shared-memory ports)", airs::dds::kMaxParticipantId);
+    }
+    spawn(c);
+  }
+
+  // What the running children own in /dev/shm, looked at every second.
+  void note_shm() {
+    if (last_shm_note_ != Clock::time_point{} && seconds_since(last_shm_note_) < 1.0) return;
+    last_shm_note_ = Clock::now();
+    std::vector<pid_t> pids;
+    for (const Child& c : children_) {
+      if (c.running) pids.push_back(c.pid);
+    }
+    shm_.note(pids);
+  }
+
+  // reap(), and the shared-memory files of a child that has ended go with it.
+  bool reap_child(Child& c) {
+    const pid_t pid = c.pid;
+    if (!reap(c)) return false;
+    if (const std::size_t n = shm_.release(pid)) {
+      log_->debug("{} ({}): removed {} shared-memory files it left", c.label(), c.status.describe(), n);
+    }
+    return true;
+  }
+
   void respawn(Child& c, const std::string& how_it_ended) {
     c.earlier_exits.push_back(how_it_ended);
     c.signalled_term = c.signalled_kill = false;
     c.killed_because.clear();
     table_.forget(c.name, c.actor);
-    spawn(c);
+    start(c);
     c.started_at = Clock::now();
     log_->debug("restarted {} (pid {})", c.label(), c.pid);
   }
@@ -626,7 +666,7 @@ class Launcher {
     auto running = [&] {
       bool any = false;
       for (Child& c : children_) {
-        reap(c);
+        reap_child(c);
         any = any || c.running;
       }
       return any;
@@ -713,6 +753,10 @@ class Launcher {
   int restarts_ = 0;             // restart: on-failure, so far
   std::uint64_t run_id_ = 0;
   std::vector<Child> children_;
+  ParticipantIds participant_ids_{airs::dds::kMaxParticipantId};
+  bool ids_ran_out_ = false;
+  ShmLedger shm_;
+  Clock::time_point last_shm_note_{};
   HeartbeatTable table_;
   std::unique_ptr<Progress> progress_;
   airs::dds::Writer<airs::msg::RunControl, airs::msg::RunControlPubSubType>* control_ = nullptr;
@@ -778,7 +822,10 @@ WHAT HAPPENS
   2. Every node starts as
        EXE [SUBCOMMAND] --config RUN/config.yaml --run-dir RUN --domain D --run-id R [--actor A]
            [--actors N] --profiles XML --wait-start ARGS...
-     with stdout and stderr appended to RUN/logs/<name>[_<actor>].out.
+     with stdout and stderr appended to RUN/logs/<name>[_<actor>].out, and AIRS_DDS_PARTICIPANT_ID=N in
+     its environment: a participant id (so shared-memory ports) no earlier process of the run had, so a
+     restarted node never takes a killed one's ports. Shared-memory files a node leaves in /dev/shm
+     (killed, it cannot remove them) are removed when it has ended.
   3. When each has reported "ready" on airs/heartbeat and matched the airs/run_control writer,
      RUN_START is published. A node not ready within start_timeout_s fails the run (named).
   4. Progress on stderr from the env_nodes' heartbeats (airs/heartbeat): episode, steps done out of

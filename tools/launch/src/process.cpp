@@ -33,6 +33,17 @@ void spawn(Child& c) {
   std::vector<char*> argv;
   for (auto& a : c.argv) argv.push_back(a.data());
   argv.push_back(nullptr);
+  std::vector<std::string> env_strings = c.env;
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string entry = *e;
+    const std::string key = entry.substr(0, entry.find('=') + 1);
+    if (std::none_of(c.env.begin(), c.env.end(), [&](const std::string& x) { return x.rfind(key, 0) == 0; })) {
+      env_strings.push_back(entry);
+    }
+  }
+  std::vector<char*> envp;
+  for (auto& e : env_strings) envp.push_back(e.data());
+  envp.push_back(nullptr);
   const int log_fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (log_fd < 0) throw std::runtime_error(c.label() + ": cannot open " + c.log.string() + ": " + std::strerror(errno));
   const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
@@ -68,7 +79,7 @@ void spawn(Child& c) {
       (void)ignored;
       ::_exit(127);
     }
-    ::execv(argv[0], argv.data());
+    ::execve(argv[0], argv.data(), envp.data());
     const int err = errno;
     ssize_t ignored = ::write(pipe_fd[1], &err, sizeof err);
     (void)ignored;

@@ -32,6 +32,7 @@ struct Child {
   std::vector<std::string> argv;    // argv[0] is the executable
   std::filesystem::path log;        // stdout and stderr, appended
   int nice = 0;                     // added to the launcher's niceness before exec
+  std::vector<std::string> env;     // "NAME=value" set for the child, on top of the launcher's environment
   pid_t pid = -1;
   bool running = false;
   ExitStatus status;

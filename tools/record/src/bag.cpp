@@ -1,7 +1,9 @@
 #include "bag.hpp"
 
 #include <sqlite3.h>
+#include <zlib.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 
@@ -13,7 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// rosbag2's sqlite3 layout, plus messages.source_timestamp and the info table.
+// rosbag2's sqlite3 layout, plus messages.source_timestamp, messages.crc32
+// (message_crc) and the info table.
 const char* kSchema = R"sql(
 CREATE TABLE topics(
   id INTEGER PRIMARY KEY,
@@ -26,7 +29,8 @@ CREATE TABLE messages(
   topic_id INTEGER NOT NULL,
   timestamp INTEGER NOT NULL,
   source_timestamp INTEGER NOT NULL,
-  data BLOB NOT NULL);
+  data BLOB NOT NULL,
+  crc32 INTEGER NOT NULL);
 CREATE INDEX timestamp_idx ON messages (timestamp ASC);
 CREATE TABLE info(key TEXT PRIMARY KEY, value TEXT NOT NULL);
 )sql";
@@ -79,7 +83,25 @@ std::string utc_iso(std::int64_t ns) {
   return buf;
 }
 
+std::string info_value(sqlite3* db, const std::string& path, const std::string& key) {
+  Statement q(db, path, "SELECT value FROM info WHERE key = ?");
+  sqlite3_bind_text(q.get(), 1, key.c_str(), -1, SQLITE_TRANSIENT);
+  return q.step() ? q.text(0) : std::string();
+}
+
 }  // namespace
+
+std::uint32_t message_crc(const Message& m) {
+  uLong c = crc32_z(crc32(0L, Z_NULL, 0), m.data.data(), m.data.size());
+  std::array<unsigned char, 24> stamps{};
+  const std::int64_t fields[3] = {m.topic_id, m.timestamp_ns, m.source_timestamp_ns};
+  for (std::size_t f = 0; f < 3; ++f) {
+    const auto u = static_cast<std::uint64_t>(fields[f]);
+    for (std::size_t b = 0; b < 8; ++b) stamps[8 * f + b] = static_cast<unsigned char>(u >> (8 * b));
+  }
+  c = crc32_z(c, stamps.data(), stamps.size());
+  return static_cast<std::uint32_t>(c);
+}
 
 std::string db_path_of(const std::string& recording) {
   const fs::path p(recording);
@@ -106,7 +128,7 @@ BagWriter::BagWriter(const std::string& dir, WriterOptions options) : dir_(dir),
   exec("PRAGMA journal_mode=WAL");
   exec("PRAGMA synchronous=NORMAL");
   exec(kSchema);
-  if (sqlite3_prepare_v2(db_, "INSERT INTO messages(topic_id, timestamp, source_timestamp, data) VALUES (?, ?, ?, ?)",
+  if (sqlite3_prepare_v2(db_, "INSERT INTO messages(topic_id, timestamp, source_timestamp, data, crc32) VALUES (?, ?, ?, ?, ?)",
                          -1, &insert_, nullptr) != SQLITE_OK) {
     fail(db_, db_path_, "cannot prepare the insert");
   }
@@ -165,6 +187,7 @@ void BagWriter::write(const Message& m) {
   sqlite3_bind_int64(insert_, 2, m.timestamp_ns);
   sqlite3_bind_int64(insert_, 3, m.source_timestamp_ns);
   sqlite3_bind_blob(insert_, 4, m.data.data(), static_cast<int>(m.data.size()), SQLITE_STATIC);
+  sqlite3_bind_int64(insert_, 5, static_cast<std::int64_t>(message_crc(m)));
   const int rc = sqlite3_step(insert_);
   sqlite3_reset(insert_);
   sqlite3_clear_bindings(insert_);
@@ -213,7 +236,19 @@ BagReader::BagReader(const std::string& recording) : path_(db_path_of(recording)
     db_ = nullptr;
     throw BagError(path_ + ": cannot open: " + why);
   }
-  topics_ = read_topics(db_, path_);
+  try {
+    const std::string format = info_value(db_, path_, "format");
+    if (format == kFormat) {
+      checksummed_ = true;
+    } else if (format != kFormatNoCrc) {
+      throw BagError(path_ + ": format '" + format + "' is not one this build reads (" + kFormat + ", " + kFormatNoCrc + ")");
+    }
+    topics_ = read_topics(db_, path_);
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
 }
 
 BagReader::~BagReader() { sqlite3_close(db_); }
@@ -222,9 +257,10 @@ Summary BagReader::summary() const { return summarize(db_, path_); }
 
 void BagReader::for_each(const std::set<std::int64_t>& topic_ids, std::int64_t from_ns,
                          const std::function<bool(const Message&)>& f, std::size_t head_bytes) const {
+  const bool check = checksummed_ && head_bytes == 0;
   std::string sql = "SELECT topic_id, timestamp, source_timestamp, " +
                     (head_bytes > 0 ? "substr(data, 1, " + std::to_string(head_bytes) + ")" : std::string("data")) +
-                    " FROM messages WHERE timestamp >= ?";
+                    (check ? ", crc32, id" : "") + " FROM messages WHERE timestamp >= ?";
   if (!topic_ids.empty()) {
     sql += " AND topic_id IN (";
     bool first = true;
@@ -245,6 +281,10 @@ void BagReader::for_each(const std::set<std::int64_t>& topic_ids, std::int64_t f
     const auto* b = static_cast<const std::uint8_t*>(sqlite3_column_blob(q.get(), 3));
     const int n = sqlite3_column_bytes(q.get(), 3);
     m.data.assign(b, b + n);
+    if (check && static_cast<std::uint32_t>(q.i64(4)) != message_crc(m)) {
+      throw BagError(path_ + ": message " + std::to_string(q.i64(5)) + " (topic id " + std::to_string(m.topic_id) +
+                     ", received at " + std::to_string(m.timestamp_ns) + " ns) fails its CRC: the recording is corrupt");
+    }
     if (!f(m)) return;
   }
 }

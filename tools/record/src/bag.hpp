@@ -5,8 +5,11 @@
 // BagWriter appends messages in batched transactions on a WAL journal, so a
 // writer killed at any point leaves a readable file holding every committed
 // batch; finish() commits, writes metadata.yaml from the file's own counts and
-// folds the WAL into the main file. BagReader reads topics and messages in
-// receive-time order. No DDS here. Neither class is thread-safe: each object
+// folds the WAL into the main file. Every message row carries a CRC-32 of its
+// payload and stamps (format airs-recording/2), which BagReader checks on every
+// full read, so a flipped bit that SQLite's own checks pass is still caught;
+// recordings of airs-recording/1 (no CRC) stay readable, unchecked. BagReader
+// reads topics and messages in receive-time order. No DDS here. Neither class is thread-safe: each object
 // is used from one thread. Errors throw BagError naming the file and the
 // SQLite message.
 #pragma once
@@ -33,7 +36,8 @@ class BagError : public std::runtime_error {
 
 inline constexpr const char* kDbFile = "recording.db3";
 inline constexpr const char* kMetadataFile = "metadata.yaml";
-inline constexpr const char* kFormat = "airs-recording/1";
+inline constexpr const char* kFormat = "airs-recording/2";        // messages carry crc32
+inline constexpr const char* kFormatNoCrc = "airs-recording/1";   // older: no crc32 column, still read
 
 struct TopicMeta {
   std::int64_t id = 0;                       // topics.id
@@ -49,6 +53,11 @@ struct Message {
   std::int64_t source_timestamp_ns = 0;  // the writer's source timestamp, ns since the Unix epoch
   std::vector<std::uint8_t> data;        // serialized payload exactly as on the wire
 };
+
+// The CRC-32 (zlib's) a message row carries: of `data`, continued over
+// topic_id, timestamp and source_timestamp as 8-byte little-endian integers.
+// In Python: zlib.crc32(struct.pack("<qqq", topic_id, ts, src_ts), zlib.crc32(data)).
+std::uint32_t message_crc(const Message& m);
 
 struct TopicCount {
   TopicMeta topic;
@@ -118,7 +127,8 @@ class BagWriter {
 
 class BagReader {
  public:
-  // Opens a recording (its directory or its .db3) read-only.
+  // Opens a recording (its directory or its .db3) read-only. Throws BagError
+  // for a format it does not know.
   explicit BagReader(const std::string& recording);
   ~BagReader();
   BagReader(const BagReader&) = delete;
@@ -126,10 +136,14 @@ class BagReader {
 
   const std::vector<TopicMeta>& topics() const { return topics_; }
   Summary summary() const;
+  // The rows carry a CRC (airs-recording/2); false for airs-recording/1.
+  bool checksummed() const { return checksummed_; }
 
   // Calls f for each message of `topic_ids` (empty: every topic) received at
   // or after `from_ns`, in (timestamp, id) order, until f returns false.
-  // With head_bytes > 0 only the first head_bytes of each payload are read.
+  // Each message read whole is checked against its CRC first: a mismatch
+  // throws BagError naming the row. With head_bytes > 0 only the first
+  // head_bytes of each payload are read, and nothing is checked.
   void for_each(const std::set<std::int64_t>& topic_ids, std::int64_t from_ns,
                 const std::function<bool(const Message&)>& f, std::size_t head_bytes = 0) const;
 
@@ -137,6 +151,7 @@ class BagReader {
   std::string path_;
   sqlite3* db_ = nullptr;
   std::vector<TopicMeta> topics_;
+  bool checksummed_ = false;
 };
 
 // Summary of the database `db` (an open connection).

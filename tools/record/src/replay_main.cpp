@@ -149,6 +149,10 @@ int run(const Options& o) {
   if (o.quiet) log->set_level(spdlog::level::warn);
   airs::bag::BagReader bag(o.recording);
   const airs::bag::Summary summary = bag.summary();
+  if (!bag.checksummed()) {
+    log->warn("{}: {} has no message checksums: a corrupt message would be replayed as it is", o.recording,
+              airs::bag::kFormatNoCrc);
+  }
   const std::vector<std::string> wanted = o.topics;
   airs::ops::select_topics(wanted, "--topics");  // names must be known
 
@@ -187,14 +191,16 @@ int run(const Options& o) {
 
   const std::int64_t from_ns = summary.start_ns + static_cast<std::int64_t>(o.start_offset_s * 1e9);
   // A writer per partition the recording uses, before the first sample, so
-  // that readers match before anything is sent.
+  // that readers match before anything is sent. This pass reads every message
+  // whole, which checks its CRC: a corrupt recording is refused before any
+  // message goes out.
   std::uint64_t total = 0;
   bag.for_each(ids, from_ns, [&](const airs::bag::Message& m) {
     const auto h = airs::ops::read_header(m.data.data(), m.data.size());
     if (h) outputs[m.topic_id]->open(h->actor_id());
     ++total;
     return true;
-  }, 64);
+  }, bag.checksummed() ? 0 : 64);
   const int need = o.wait_readers >= 0 ? o.wait_readers : (o.fast ? 1 : 0);
   const auto wait_ms = std::chrono::milliseconds(static_cast<long>(o.wait_timeout_s * 1000));
   if (need > 0) {
@@ -277,7 +283,8 @@ PARTITIONS AND QOS
   are written unchanged: receivers that check the run id need the recorded run's id (--run-id).
 
 EXIT STATUS
-  0 replayed; 1 readers not matched in time, a payload that does not decode, DDS or file error;
+  0 replayed; 1 readers not matched in time, a payload that does not decode, a message that fails its
+  CRC (checked for every message before the first is published), DDS or file error;
   2 bad command line; 130 interrupted.
 )";
 

@@ -5,8 +5,11 @@
 // a LongOutcome at the end of each complete long interval.
 //
 // Bad rows are dropped, logged with file name and line number (the first few
-// of each kind; all of them go to the summary) and counted by kind; the run
-// goes on. Every published sample passes the receivers' own check() first.
+// of each kind) and counted by kind; the run goes on. A line longer than
+// --max-line-bytes is rejected (too_long) without ever being held whole, so
+// memory does not grow with the input; the summary keeps counts, the first
+// rejected line numbers and a few examples per kind. Every published sample
+// passes the receivers' own check() first.
 //
 //   airs_telemetry --config launch.yaml --file ap.csv --domain 7 --run-id 5 --stop-at-end
 //   airs_telemetry --config launch.yaml --file ap.jsonl --check-only
@@ -14,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -41,19 +45,54 @@ struct Options {
   bool check_only = false;     // parse and report, no DDS
   std::string summary;         // default: <run-dir>/telemetry_summary.yaml
   int log_per_kind = 20;
+  std::size_t max_line_bytes = 0;  // 0: tel::default_max_line_bytes of the scenario
+  int summary_examples = 5;        // rejected rows per kind quoted in the summary
 };
+
+constexpr std::size_t kSummaryLines = 1000;  // rejected line numbers listed in the summary
+constexpr std::size_t kWhyBytes = 200;       // of a rejection's reason, in the log and the summary
+
+std::string shorten(const std::string& why) { return why.size() <= kWhyBytes ? why : why.substr(0, kWhyBytes) + "..."; }
+
+// A YAML double-quoted scalar.
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20 || c == 0x7f) {
+      out += fmt::format("\\x{:02x}", c);
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
 
 // Everything counted about a file.
 struct Report {
+  struct Example {
+    std::size_t line;
+    std::string why;
+  };
   std::size_t lines = 0, rows = 0, accepted = 0;
   std::uint64_t by_kind[static_cast<int>(tel::RowError::kCount)] = {};
-  std::vector<std::size_t> rejected_lines;
+  std::vector<std::size_t> rejected_lines;  // the first kSummaryLines
+  std::vector<Example> examples[static_cast<int>(tel::RowError::kCount)];  // the first few per kind
   std::uint64_t short_states = 0, step_outcomes = 0, long_states = 0, long_outcomes = 0, contract_rejects = 0;
   std::uint64_t long_incomplete = 0;
   std::uint64_t rejected() const {
     std::uint64_t n = 0;
     for (auto c : by_kind) n += c;
     return n;
+  }
+  // Counts a rejected row; keeps what the summary shows of it. Memory stays bounded.
+  void reject(tel::RowError kind, std::size_t line, const std::string& why, int examples_per_kind) {
+    const auto k = static_cast<int>(kind);
+    ++by_kind[k];
+    if (rejected_lines.size() < kSummaryLines) rejected_lines.push_back(line);
+    if (static_cast<int>(examples[k].size()) < examples_per_kind) examples[k].push_back({line, shorten(why)});
   }
 };
 
@@ -66,7 +105,15 @@ void write_report(const std::string& path, const Options& o, const tel::Telemetr
   }
   f << "}\nrejected_lines: [";
   for (std::size_t i = 0; i < r.rejected_lines.size(); ++i) f << (i ? ", " : "") << r.rejected_lines[i];
-  f << "]\nhas_long: " << (parser.has_long() ? "true" : "false") << "\nlong_incomplete: " << r.long_incomplete
+  f << "]\nrejected_lines_not_listed: " << r.rejected() - r.rejected_lines.size() << "\nrejected_examples:";
+  bool any = false;
+  for (int k = 1; k < static_cast<int>(tel::RowError::kCount); ++k) {
+    if (r.examples[k].empty()) continue;
+    any = true;
+    f << "\n  " << tel::row_error_name(static_cast<tel::RowError>(k)) << ":";
+    for (const auto& e : r.examples[k]) f << "\n    - {line: " << e.line << ", why: " << quoted(e.why) << "}";
+  }
+  f << (any ? "" : " {}") << "\nhas_long: " << (parser.has_long() ? "true" : "false") << "\nlong_incomplete: " << r.long_incomplete
     << "\npublished: {short_state: " << r.short_states << ", step_outcome: " << r.step_outcomes << ", long_state: " << r.long_states
     << ", long_outcome: " << r.long_outcomes << "}\nfailed_contract_check: " << r.contract_rejects << "\n";
 }
@@ -270,9 +317,11 @@ int run(const Options& o) {
   layout.long_per_episode = expect.long_per_episode;
   tel::TelemetryParser parser(layout, parse_format(o.format));
   tel::LongTracker longs(layout);
+  const std::size_t max_line = o.max_line_bytes > 0 ? o.max_line_bytes : tel::default_max_line_bytes(layout);
 
-  std::ifstream in(o.file);
+  std::ifstream in(o.file, std::ios::binary);
   if (!in) throw airs::env::ConfigError("--file: cannot open " + o.file);
+  tel::LineReader reader(in, max_line);
   const std::string fname = fs::path(o.file).filename().string();
 
   std::unique_ptr<Publisher> pub;
@@ -286,29 +335,32 @@ int run(const Options& o) {
   tel::Row row;
   std::optional<tel::LongStart> start;
   std::optional<tel::LongEnd> end;
-  std::string line;
+  tel::LineReader::Line line;
   const auto t0 = std::chrono::steady_clock::now();
   auto next = t0;
   const auto period = o.rate_hz > 0 ? std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz))
                                     : std::chrono::steady_clock::duration::zero();
-  while (std::getline(in, line) && !airs::dds::shutdown_requested()) {
+  while (reader.next(line) && !airs::dds::shutdown_requested()) {
     ++rep.lines;
     tel::LineResult res;
     try {
-      res = parser.feed(line, rep.lines, row);
+      res = line.too_long ? parser.feed_too_long(line.text, rep.lines, max_line) : parser.feed(line.text, rep.lines, row);
     } catch (const tel::TelemetryFormatError& e) {
       throw airs::env::ConfigError(fname + ": " + e.what());
+    } catch (const std::bad_alloc&) {
+      // A row within the line limit should never get here; if one does, it is that row's fault.
+      res = {tel::LineResult::Kind::kRejected, tel::RowError::kTooLong,
+             "out of memory while parsing its " + std::to_string(line.bytes) + " bytes"};
     }
     if (res.kind == tel::LineResult::Kind::kSkip) continue;
     ++rep.rows;
     if (pub) pub->counters().received.fetch_add(1);
     if (res.kind == tel::LineResult::Kind::kRejected) {
       const auto k = static_cast<int>(res.error);
-      if (static_cast<int>(rep.by_kind[k]) < o.log_per_kind) {
-        log->warn("{}:{}: row rejected ({}): {}", fname, rep.lines, tel::row_error_name(res.error), res.why);
+      if (rep.by_kind[k] < static_cast<std::uint64_t>(o.log_per_kind)) {
+        log->warn("{}:{}: row rejected ({}): {}", fname, rep.lines, tel::row_error_name(res.error), shorten(res.why));
       }
-      ++rep.by_kind[k];
-      rep.rejected_lines.push_back(rep.lines);
+      rep.reject(res.error, rep.lines, res.why, o.summary_examples);
       if (pub) pub->counters().rejected.store(rep.rejected());
       continue;
     }
@@ -329,7 +381,7 @@ int run(const Options& o) {
   rep.long_incomplete = longs.incomplete();
   for (int k = 1; k < static_cast<int>(tel::RowError::kCount); ++k) {
     if (rep.by_kind[k] > static_cast<std::uint64_t>(o.log_per_kind)) {
-      log->warn("{}: {} more '{}' rows rejected (not logged; every line is in the summary)", fname,
+      log->warn("{}: {} more '{}' rows rejected (counted in the summary, not logged)", fname,
                 rep.by_kind[k] - static_cast<std::uint64_t>(o.log_per_kind), tel::row_error_name(static_cast<tel::RowError>(k)));
     }
   }
@@ -361,7 +413,13 @@ int main(int argc, char** argv) {
   app.add_flag("--stop-at-end", o.stop_at_end, "Publish RUN_STOP for --run-id once every sample is acknowledged");
   app.add_flag("--check-only", o.check_only, "Parse and report the file; no DDS");
   app.add_option("--summary", o.summary, "Summary YAML (default: <run-dir>/telemetry_summary.yaml)");
-  app.add_option("--log-per-kind", o.log_per_kind, "Rejected rows logged per kind (all are counted and listed in the summary)")
+  app.add_option("--log-per-kind", o.log_per_kind, "Rejected rows logged per kind (all are counted in the summary)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-line-bytes", o.max_line_bytes,
+                 "Longest line read; a longer one is rejected (too_long) unread (default: 64 bytes per number of a row "
+                 "of the scenario, plus 64 KiB)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 30));
+  app.add_option("--summary-examples", o.summary_examples, "Rejected rows per kind quoted in the summary")
+      ->check(CLI::Range(0, 1000));
   return airs::dds::node_main(app, argc, argv, "airs_telemetry", [&] { return run(o); });
 }

@@ -22,6 +22,7 @@ const char* row_error_name(RowError e) {
     case RowError::kSize: return "size";
     case RowError::kRange: return "range";
     case RowError::kOrder: return "order";
+    case RowError::kTooLong: return "too_long";
     case RowError::kCount: break;
   }
   return "?";
@@ -277,6 +278,18 @@ LineResult TelemetryParser::feed(std::string_view line, std::size_t line_no, Row
   return check(row);
 }
 
+LineResult TelemetryParser::feed_too_long(std::string_view prefix, std::size_t line_no, std::size_t limit) {
+  std::string_view t = prefix;
+  while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
+  if (!t.empty() && t.front() == '#') return {};
+  if (format_ == Format::kAuto && !t.empty()) format_ = t.front() == '{' ? Format::kJsonLines : Format::kCsv;
+  if ((format_ == Format::kCsv || format_ == Format::kAuto) && !header_seen_) {
+    throw TelemetryFormatError("line " + std::to_string(line_no) + ": the CSV header is longer than " + std::to_string(limit) +
+                               " bytes");
+  }
+  return reject(RowError::kTooLong, "longer than " + std::to_string(limit) + " bytes (the rows of this scenario need less)");
+}
+
 LineResult TelemetryParser::parse_csv(std::string_view line, Row& row) {
   std::size_t fields = 1;
   for (char ch : line) fields += ch == ',' ? 1 : 0;
@@ -501,6 +514,35 @@ void LongTracker::on_row(const Row& row, std::optional<LongStart>& start, std::o
       ++incomplete_;
     }
   }
+}
+
+std::size_t default_max_line_bytes(const Layout& l) {
+  const std::size_t k = l.num_ues, m = l.ap_antennas, na = l.airs_elements;
+  // workload, prev_rate, ratio and the six results: K each; h_as, h_ua, the
+  // phases, g_last; the position and the scalars.
+  const std::size_t numbers = 9 * k + 2 * na * m + 2 * na * k + na + 2 * m * k + 3 + 8;
+  return 64 * numbers + 64 * 1024;
+}
+
+LineReader::LineReader(std::istream& in, std::size_t max_bytes) : in_(in), max_(max_bytes) {}
+
+bool LineReader::next(Line& line) {
+  buf_.clear();
+  std::size_t bytes = 0;
+  bool any = false;
+  std::streambuf* sb = in_.rdbuf();
+  if (sb == nullptr) return false;
+  for (int c = sb->sbumpc(); c != std::char_traits<char>::eof(); c = sb->sbumpc()) {
+    any = true;
+    if (c == '\n') break;
+    if (bytes < max_) buf_.push_back(static_cast<char>(c));
+    ++bytes;
+  }
+  if (!any) return false;
+  line.text = buf_;
+  line.too_long = bytes > max_;
+  line.bytes = bytes;
+  return true;
 }
 
 }  // namespace airs::telemetry

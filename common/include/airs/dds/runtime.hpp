@@ -65,7 +65,28 @@ struct ParticipantOptions {
   std::string participant_profile = "airs_participant";
   std::string name = "airs_node";
   std::string data_partition;  // partition of the publisher and subscriber; empty: default
+  // RTPS participant id, which fixes the participant's ports (shared-memory
+  // and UDP). -1: the environment's AIRS_DDS_PARTICIPANT_ID if set (the
+  // launcher gives every node it starts an id no earlier process of the run
+  // had), else Fast DDS's choice (the lowest free ports).
+  int participant_id = -1;
 };
+
+// The environment variable the launcher sets for each node it starts.
+inline constexpr const char* kParticipantIdEnv = "AIRS_DDS_PARTICIPANT_ID";
+// Participant ids whose ports stay inside their domain's port range (Fast DDS's
+// default port mapping: 250 ports per domain, 2 per participant after 10).
+inline constexpr int kMaxParticipantId = 119;
+
+// Calls Fast DDS made in this process to its DDS-Security matching of a
+// discovered participant's builtin endpoints, and how many of them found
+// another one in progress on another thread (fastdds_security_race.cpp
+// serialises them: Fast DDS 2.9.1 races there).
+struct SecurityMatchCounts {
+  std::uint64_t calls = 0;
+  std::uint64_t overlaps = 0;
+};
+SecurityMatchCounts security_match_counts();
 
 // Monotonic nanoseconds (steady clock), the stamp of every sample.
 std::uint64_t now_ns();

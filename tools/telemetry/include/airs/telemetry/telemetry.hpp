@@ -14,11 +14,17 @@
 // state where a row at j = 0 carries g_last, a long outcome when all J rows
 // of that interval were accepted.
 //
-// No DDS, no I/O. Neither class is thread-safe; parse one file per object.
+// LineReader cuts a stream into lines in bounded memory: a line longer than
+// its limit is never held whole; the parser rejects it (too_long) by its
+// number, from the first bytes kept.
+//
+// No DDS; the only I/O is LineReader's reading of a stream it is given. No
+// class is thread-safe; parse one file per object.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <istream>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -60,7 +66,7 @@ struct Row {
   std::vector<float> g_last;           // 2 M K on a row that starts a long interval; empty: none
 };
 
-enum class RowError : int { kNone = 0, kSyntax, kFields, kNumber, kNonFinite, kSize, kRange, kOrder, kCount };
+enum class RowError : int { kNone = 0, kSyntax, kFields, kNumber, kNonFinite, kSize, kRange, kOrder, kTooLong, kCount };
 const char* row_error_name(RowError e);
 
 enum class Format { kAuto, kCsv, kJsonLines };
@@ -81,6 +87,10 @@ class TelemetryParser {
   // accepted row; otherwise `row` is unspecified. Throws TelemetryFormatError
   // only for an unusable CSV header.
   LineResult feed(std::string_view line, std::size_t line_no, Row& row);
+  // Line `line_no` was longer than `limit` bytes; `prefix` holds its first
+  // bytes. A comment is skipped; any other line is rejected (too_long). Throws
+  // TelemetryFormatError when the line would have been the CSV header.
+  LineResult feed_too_long(std::string_view prefix, std::size_t line_no, std::size_t limit);
 
   Format format() const { return format_; }
   // The CSV header has a g_last column (JSON lines: some row had one).
@@ -99,6 +109,29 @@ class TelemetryParser {
   std::vector<int> columns_;  // CSV: field index -> column id
   bool have_last_ = false;
   int last_[3] = {0, 0, 0};   // (episode, long, short) of the last accepted row
+};
+
+// The longest line a row of `layout` needs: 64 bytes per number (a double in
+// full precision with its separator takes at most 26) plus 64 KiB for the
+// names, the brackets and slack. About 330 kB at the paper's sizes.
+std::size_t default_max_line_bytes(const Layout& layout);
+
+// Lines of a stream, each at most `max_bytes` long in memory.
+class LineReader {
+ public:
+  struct Line {
+    std::string_view text;  // the line without its '\n', cut at max_bytes; valid until the next call
+    bool too_long = false;  // the line was longer than max_bytes (text is its start)
+    std::size_t bytes = 0;  // the whole line's length, without the '\n'
+  };
+  LineReader(std::istream& in, std::size_t max_bytes);
+  // The next line; false at the end of the stream (a last line without '\n' is a line).
+  bool next(Line& line);
+
+ private:
+  std::istream& in_;
+  std::size_t max_;
+  std::string buf_;
 };
 
 // A long interval's start (publish a LongState) or its end (a LongOutcome).

@@ -1,0 +1,77 @@
+// Fast DDS 2.9 shared memory of the nodes a launcher starts.
+//
+// A participant's shared-memory transport owns files in /dev/shm: its segment
+// (fastrtps_<uuid>) and a port per listening locator (fastrtps_port<N>), each
+// with a lock file (<name>_el) it holds an exclusive flock on while it lives,
+// and for a port a named mutex (sem.<name>_mutex). A participant killed with
+// SIGKILL leaves them behind. Worse, a participant started later that gets the
+// same port number takes the dead port for a zombie, removes its file and
+// creates a new one, while every peer that had the old port open keeps writing
+// into the old mapping (Fast DDS 2.9's zombie-port reset does not mark the old
+// port bad, and a peer notices a dead listener only if it died waiting): the
+// new participant never hears those peers over shared memory.
+//
+// So the launcher (1) gives every process it starts a participant id no
+// earlier process of the run had (ParticipantIds), which fixes its ports, so a
+// restarted node never reuses a dead node's port; and (2) notes which files
+// each child owns while it runs (from /proc/locks) and removes those that are
+// left when it has ended (remove_left_over).
+//
+// Not thread-safe; Linux only.
+#pragma once
+
+#include <sys/types.h>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace airs::launch {
+
+// Participant ids for the processes of one run: 1, 2, 3, ... up to `max`
+// (0 is left to the launcher's own participant, which Fast DDS gives the
+// lowest free id).
+class ParticipantIds {
+ public:
+  explicit ParticipantIds(int max) : max_(max) {}
+  // The next unused id, or nullopt once they have run out: that process then
+  // gets Fast DDS's choice, as a node started by hand does.
+  std::optional<int> next();
+
+ private:
+  int max_;
+  int next_ = 1;
+};
+
+// The names (without directory) of the Fast DDS shared-memory objects each of
+// `pids` owns now: those whose "<name>_el" lock in `dir` it holds (an
+// exclusive flock, listed in /proc/locks). A pid that owns nothing is absent.
+std::map<pid_t, std::vector<std::string>> owned_shm_names(const std::vector<pid_t>& pids,
+                                                          const std::string& dir = "/dev/shm");
+
+// For each name whose lock nobody holds any more: removes <name>, <name>_el
+// and sem.<name>_mutex from `dir`. Returns the number of files removed.
+std::size_t remove_left_over(const std::vector<std::string>& names, const std::string& dir = "/dev/shm");
+
+// What a launcher knows about its children's shared memory, by pid.
+class ShmLedger {
+ public:
+  explicit ShmLedger(std::string dir = "/dev/shm") : dir_(std::move(dir)) {}
+  // Adds what each of `pids` owns now (call while they run; one read of
+  // /proc/locks and one listing of the directory for all of them).
+  void note(const std::vector<pid_t>& pids);
+  // `pid` has ended: removes what it left; returns the number of files removed.
+  std::size_t release(pid_t pid);
+  // Every child has ended: removes whatever is left of anything any of them
+  // owned (a peer that still wrote to a dead node's port after its release
+  // may have made that port's file again). Returns the number of files removed.
+  std::size_t release_all();
+
+ private:
+  std::string dir_;
+  std::map<pid_t, std::vector<std::string>> owned_;
+  std::vector<std::string> released_;  // names of children that have ended
+};
+
+}  // namespace airs::launch
