@@ -25,6 +25,11 @@ foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_co
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
 endforeach()
 
+# The launcher's shared-memory hygiene (tools/launch/src/shm.cpp): files only.
+if(TARGET airs_launch_core)
+  airs_add_gtest(unit_launch_shm unit SOURCES test_launch_shm.cpp LIBS airs::launch_core)
+endif()
+
 # The experiment sweep's core (plan expansion, skip and resume, statistics over
 # seeds): no process is started.
 if(TARGET airs_sweep_core)

@@ -87,9 +87,17 @@ def held(path):
 def left_over_shm(before):
     """Fast DDS files in /dev/shm that appeared since `before` and belong to no live participant: a segment
     or port whose lock (<name>_el, or <name>_sl for a shared port) nobody holds, with its lock files and
-    named mutex (sem.<name>_mutex)."""
+    named mutex (sem.<name>_mutex), and data-sharing segments of writers whose process is gone (no running
+    process has the low 16 bits of the pid their GUID holds)."""
     left = []
+    live16 = {int(p) & 0xFFFF for p in os.listdir("/proc") if p.isdigit()}
     for name in sorted(set(os.listdir(SHM_DIR)) - before):
+        if name.startswith("fast_datasharing_"):
+            # A writer's data-sharing segment: its GUID prefix holds the low 16 bits of its process id.
+            b = name[len("fast_datasharing_"):].split("_", 1)[0].split(".")
+            if len(b) == 12 and (int(b[4], 16) | int(b[5], 16) << 8) not in live16:
+                left.append(name)
+            continue
         base = name[len("sem."):] if name.startswith("sem.") else name
         if not base.startswith("fastrtps_"):
             continue

@@ -571,7 +571,8 @@ class Launcher {
   // had, so its shared-memory ports are new ones.
   void start(Child& c) {
     c.env.clear();
-    if (const auto id = participant_ids_.next()) {
+    const auto id = participant_ids_.next();
+    if (id) {
       c.env.push_back(std::string(airs::dds::kParticipantIdEnv) + "=" + std::to_string(*id));
     } else if (!ids_ran_out_) {
       ids_ran_out_ = true;
@@ -579,13 +580,18 @@ class Launcher {
                  "then reuse a dead node's shared-memory ports)", airs::dds::kMaxParticipantId);
     }
     spawn(c);
+    if (id) participant_id_of_[c.pid] = *id;
   }
 
-  // What the running children own in /dev/shm, looked at every second.
+  // What the running children (and the launcher's own participant) own in
+  // /dev/shm, looked at every second. A node killed while it had a peer's
+  // port open leaves that port's reference count up, so Fast DDS never removes
+  // the peer's port either: the launcher removes whatever is left of all of
+  // them at the end (shm_.release_all()).
   void note_shm() {
     if (last_shm_note_ != Clock::time_point{} && seconds_since(last_shm_note_) < 1.0) return;
     last_shm_note_ = Clock::now();
-    std::vector<pid_t> pids;
+    std::vector<pid_t> pids = {::getpid()};
     for (const Child& c : children_) {
       if (c.running) pids.push_back(c.pid);
     }
@@ -596,7 +602,10 @@ class Launcher {
   bool reap_child(Child& c) {
     const pid_t pid = c.pid;
     if (!reap(c)) return false;
-    if (const std::size_t n = shm_.release(pid)) {
+    const auto id = participant_id_of_.find(pid);
+    const std::size_t n = shm_.release(pid, id == participant_id_of_.end() ? std::nullopt : std::optional<int>(id->second));
+    if (id != participant_id_of_.end()) participant_id_of_.erase(id);
+    if (n > 0) {
       log_->debug("{} ({}): removed {} shared-memory files it left", c.label(), c.status.describe(), n);
     }
     return true;
@@ -754,6 +763,7 @@ class Launcher {
   std::uint64_t run_id_ = 0;
   std::vector<Child> children_;
   ParticipantIds participant_ids_{airs::dds::kMaxParticipantId};
+  std::map<pid_t, int> participant_id_of_;  // of the running children
   bool ids_ran_out_ = false;
   ShmLedger shm_;
   Clock::time_point last_shm_note_{};

@@ -1,6 +1,7 @@
 #include "shm.hpp"
 
 #include <dirent.h>
+#include <signal.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -9,6 +10,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -52,6 +54,24 @@ bool locked(const std::string& path) {
   const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
   ::close(fd);  // releases our lock, if we took it
   return held;
+}
+
+// A running process whose id has these low 16 bits (the pid a GUID prefix
+// holds): with pid_max above 65536 another process may share them.
+bool process_with_low_bits(unsigned pid16) {
+  DIR* d = ::opendir("/proc");
+  if (d == nullptr) return true;  // cannot tell: assume so
+  bool found = false;
+  while (const dirent* e = ::readdir(d)) {
+    char* end = nullptr;
+    const unsigned long p = std::strtoul(e->d_name, &end, 10);
+    if (end != e->d_name && *end == '\0' && (p & 0xFFFFu) == pid16) {
+      found = true;
+      break;
+    }
+  }
+  ::closedir(d);
+  return found;
 }
 
 }  // namespace
@@ -102,14 +122,45 @@ void ShmLedger::note(const std::vector<pid_t>& pids) {
   }
 }
 
-std::size_t ShmLedger::release(pid_t pid) {
+std::size_t remove_data_sharing(pid_t pid, int participant_id, const std::string& dir) {
+  // fast_datasharing_01.0f.<host>.<pid lo>.<pid hi>.<random>.<random>.<id, 4 bytes LE>_<entity>
+  constexpr const char* kDataSharing = "fast_datasharing_";
+  std::size_t removed = 0;
+  DIR* d = ::opendir(dir.c_str());
+  if (d == nullptr) return 0;
+  std::vector<std::string> doomed;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.rfind(kDataSharing, 0) != 0) continue;
+    unsigned b[12];
+    if (std::sscanf(name.c_str() + std::char_traits<char>::length(kDataSharing), "%2x.%2x.%2x.%2x.%2x.%2x.%2x.%2x.%2x.%2x.%2x.%2x_",
+                    &b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &b[7], &b[8], &b[9], &b[10], &b[11]) != 12) {
+      continue;
+    }
+    const unsigned pid16 = b[4] | (b[5] << 8);
+    const unsigned id = b[8] | (b[9] << 8) | (b[10] << 16) | (b[11] << 24);
+    if (pid16 == (static_cast<unsigned>(pid) & 0xFFFFu) && id == static_cast<unsigned>(participant_id)) doomed.push_back(name);
+  }
+  ::closedir(d);
+  if (doomed.empty() || process_with_low_bits(static_cast<unsigned>(pid) & 0xFFFFu)) return 0;
+  for (const auto& name : doomed) {
+    if (::unlink((dir + "/" + name).c_str()) == 0) ++removed;
+  }
+  return removed;
+}
+
+std::size_t ShmLedger::release(pid_t pid, std::optional<int> participant_id) {
+  std::size_t removed = 0;
+  // Only once the process is gone (a pid still in use is someone's).
+  if (participant_id && ::kill(pid, 0) != 0) removed += remove_data_sharing(pid, *participant_id, dir_);
   const auto it = owned_.find(pid);
-  if (it == owned_.end()) return 0;
-  const std::size_t removed = remove_left_over(it->second, dir_);
+  if (it == owned_.end()) return removed;
+  removed += remove_left_over(it->second, dir_);
   released_.insert(released_.end(), it->second.begin(), it->second.end());
   owned_.erase(it);
   return removed;
 }
+
 
 std::size_t ShmLedger::release_all() {
   std::size_t removed = 0;

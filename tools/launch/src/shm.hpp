@@ -11,11 +11,18 @@
 // port bad, and a peer notices a dead listener only if it died waiting): the
 // new participant never hears those peers over shared memory.
 //
+// And a killed participant never closes the peers' ports it wrote to, so their
+// reference counts stay up and Fast DDS does not remove those ports either when
+// their owners exit. Its writers' data-sharing segments
+// (fast_datasharing_<writer GUID>, about 1.3 MB each here) stay too; a GUID
+// prefix holds the low 16 bits of the process id and the participant id.
+//
 // So the launcher (1) gives every process it starts a participant id no
 // earlier process of the run had (ParticipantIds), which fixes its ports, so a
 // restarted node never reuses a dead node's port; and (2) notes which files
-// each child owns while it runs (from /proc/locks) and removes those that are
-// left when it has ended (remove_left_over).
+// each child (and its own participant) owns while it runs (from /proc/locks),
+// removes those a child left when it has ended, and at the end of the run
+// whatever is left of any of them (ShmLedger).
 //
 // Not thread-safe; Linux only.
 #pragma once
@@ -54,6 +61,12 @@ std::map<pid_t, std::vector<std::string>> owned_shm_names(const std::vector<pid_
 // and sem.<name>_mutex from `dir`. Returns the number of files removed.
 std::size_t remove_left_over(const std::vector<std::string>& names, const std::string& dir = "/dev/shm");
 
+// Removes the data-sharing segments in `dir` of the writers of the participant
+// with id `participant_id` in process `pid`, which has ended; nothing while a
+// running process has the same low 16 bits of its id. Returns the number of
+// files removed.
+std::size_t remove_data_sharing(pid_t pid, int participant_id, const std::string& dir = "/dev/shm");
+
 // What a launcher knows about its children's shared memory, by pid.
 class ShmLedger {
  public:
@@ -61,8 +74,10 @@ class ShmLedger {
   // Adds what each of `pids` owns now (call while they run; one read of
   // /proc/locks and one listing of the directory for all of them).
   void note(const std::vector<pid_t>& pids);
-  // `pid` has ended: removes what it left; returns the number of files removed.
-  std::size_t release(pid_t pid);
+  // `pid` has ended: removes what it left (with `participant_id`, the
+  // participant id it was given: also its data-sharing segments); returns the
+  // number of files removed.
+  std::size_t release(pid_t pid, std::optional<int> participant_id = std::nullopt);
   // Every child has ended: removes whatever is left of anything any of them
   // owned (a peer that still wrote to a dead node's port after its release
   // may have made that port's file again). Returns the number of files removed.
