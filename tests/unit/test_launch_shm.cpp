@@ -140,6 +140,12 @@ TEST_F(LaunchShm, RemovesTheDataSharingSegmentsOfADeadParticipant) {
   EXPECT_EQ(ledger.release(pid, 14), 1u);
 }
 
+TEST(LaunchShmPorts, FastDdsDefaultPortMapping) {
+  // Domain 0, participant 0: the well-known 7410 (discovery) and 7411 (data).
+  EXPECT_EQ(airs::launch::default_port_names(0, 0), (std::vector<std::string>{"fastrtps_port7410", "fastrtps_port7411"}));
+  EXPECT_EQ(airs::launch::default_port_names(134, 12), (std::vector<std::string>{"fastrtps_port40934", "fastrtps_port40935"}));
+}
+
 TEST(ParticipantIds, EachOnceThenNone) {
   airs::launch::ParticipantIds ids(3);
   EXPECT_EQ(ids.next(), 1);

@@ -26,8 +26,11 @@ going (env_node has written its first episode, so every node has passed discover
 authentication and RUN_START is out) and require that episodes kept completing for at
 least S seconds after every probe was armed: the probes attack the run itself.
 
-A secured start-up that stalls before RUN_START (a node stays unmatched; a Fast DDS 2.9.1
-race, see docs/security.md) is started once more, its run directory kept as RUN.stalled.
+Nothing is started twice: a secured start-up that stalls fails the test (Fast DDS 2.9.1's
+matching race that used to stall one now and then is serialised by every node,
+common/src/fastdds_security_race.cpp; docs/security.md). Each run's nodes report in their
+logs how many of their DDS-Security endpoint matchings overlapped another (the race the
+serialisation took away); the test prints the totals.
 """
 import argparse
 import filecmp
@@ -69,11 +72,9 @@ long_agent_node: {{policy: random}}
 learner: {{replay_capacity: 2000, checkpoint_every_episodes: 0}}
 """
 
-# The launcher's start-up deadline: a secured start takes a few seconds; a stalled one
-# never completes, so it is cut short here and started once more. env_node's own
-# deadline is longer, so the launcher is the one that reports the stall.
-START_TIMEOUT_S = 30
-START_ATTEMPTS = 2
+# The launcher's start-up deadline (its default): a secured start takes a few seconds.
+# env_node's own deadline is longer, so the launcher is the one that reports a stall.
+START_TIMEOUT_S = 60
 
 SECURITY_PROPS = [
     ("dds.sec.auth.plugin", "builtin.PKI-DH"),
@@ -131,34 +132,24 @@ def env():
     return dict(os.environ, SKIP_DEFAULT_XML="1")
 
 
-class StartupStall(Exception):
-    """The launcher gave up before RUN_START because a node stayed unmatched."""
-
-
 def check_launch_exit(cmd, rc, out, err):
-    if rc == 0:
-        return
-    stall = re.search(r"^airs_launch: ((?:not ready within|run-control writer matched by) .*)$", err, re.M)
-    if stall:
-        raise StartupStall(stall.group(1))
-    fail(f"{' '.join(cmd)} exited {rc}\n{out[-3000:]}\n{err[-3000:]}")
+    if rc != 0:
+        fail(f"{' '.join(cmd)} exited {rc}\n{out[-3000:]}\n{err[-3000:]}")
 
 
-def with_start_retry(launch_file, run_dir, attempt):
-    """attempt() once more if the start-up of a secured run stalled; the stalled run directory is kept beside."""
-    secured = re.search(r"^  security: on$", open(launch_file).read(), re.M) is not None
-    for n in range(1, START_ATTEMPTS + 1):
-        try:
-            return attempt()
-        except StartupStall as e:
-            if not secured:
-                fail(f"{run_dir}: the start-up of a run without security stalled: {e}")
-            if n == START_ATTEMPTS:
-                fail(f"{run_dir}: the start-up stalled {n} times in a row, last: {e}")
-            kept = run_dir + ".stalled"
-            shutil.rmtree(kept, ignore_errors=True)
-            os.rename(run_dir, kept)
-            log(f"{os.path.basename(run_dir)}: start-up stalled ({e}); logs in {kept}; starting it once more")
+OVERLAPS = re.compile(r": (\d+) of (\d+) DDS-Security endpoint matchings overlapped another and were serialised$", re.M)
+
+
+def matching_overlaps(run_dir):
+    """(overlapping, all) DDS-Security endpoint matchings the run's nodes reported (common/src/fastdds_security_race.cpp)."""
+    overlaps = calls = 0
+    logs = os.path.join(run_dir, "logs")
+    for name in os.listdir(logs) if os.path.isdir(logs) else []:
+        if name.endswith(".out"):
+            for m in OVERLAPS.finditer(open(os.path.join(logs, name), errors="replace").read()):
+                overlaps += int(m.group(1))
+                calls += int(m.group(2))
+    return overlaps, calls
 
 
 def launch_cmd(args, launch_file, run_dir):
@@ -166,12 +157,18 @@ def launch_cmd(args, launch_file, run_dir):
 
 
 def run_launch(args, launch_file, run_dir, timeout=300):
-    def attempt():
-        shutil.rmtree(run_dir, ignore_errors=True)
-        cmd = launch_cmd(args, launch_file, run_dir)
-        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env())
-        check_launch_exit(cmd, res.returncode, res.stdout, res.stderr)
-    with_start_retry(launch_file, run_dir, attempt)
+    shutil.rmtree(run_dir, ignore_errors=True)
+    cmd = launch_cmd(args, launch_file, run_dir)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env())
+    check_launch_exit(cmd, res.returncode, res.stdout, res.stderr)
+    report_overlaps(run_dir)
+
+
+def report_overlaps(run_dir):
+    overlaps, _ = matching_overlaps(run_dir)
+    if overlaps:
+        log(f"{os.path.basename(run_dir)}: {overlaps} DDS-Security endpoint matchings of its nodes overlapped "
+            f"another (serialised; each was a chance of a stalled start-up before)")
 
 
 def episodes_done(run_dir):
@@ -241,10 +238,6 @@ class Probe:
 
 def run_attacked(args, launch_file, run_dir, probes):
     """Runs the launcher; once the run is going, starts each probe (name, profiles); returns their reports."""
-    return with_start_retry(launch_file, run_dir, lambda: attack_once(args, launch_file, run_dir, probes))
-
-
-def attack_once(args, launch_file, run_dir, probes):
     shutil.rmtree(run_dir, ignore_errors=True)
     cmd = launch_cmd(args, launch_file, run_dir)
     started, unarmed, window = [], False, None
@@ -296,6 +289,7 @@ def attack_once(args, launch_file, run_dir, probes):
         fail(f"episodes went on for only {seconds:.1f} s ({during} episodes) after the probes were armed; "
              f"at least {args.attack_window_s} s needed: raise --attack-episodes")
     log(f"{os.path.basename(run_dir)}: every probe was armed during the last {during} of {total} episodes ({seconds:.1f} s)")
+    report_overlaps(run_dir)
     return reports
 
 

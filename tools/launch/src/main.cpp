@@ -580,7 +580,10 @@ class Launcher {
                  "then reuse a dead node's shared-memory ports)", airs::dds::kMaxParticipantId);
     }
     spawn(c);
-    if (id) participant_id_of_[c.pid] = *id;
+    if (id) {
+      participant_id_of_[c.pid] = *id;
+      shm_.expect(c.pid, default_port_names(config_.domain, *id));
+    }
   }
 
   // What the running children (and the launcher's own participant) own in

@@ -113,12 +113,19 @@ std::size_t remove_left_over(const std::vector<std::string>& names, const std::s
   return removed;
 }
 
+std::vector<std::string> default_port_names(int domain, int participant_id) {
+  const int discovery = 7400 + 250 * domain + 10 + 2 * participant_id;
+  return {std::string(kPrefix) + "port" + std::to_string(discovery), std::string(kPrefix) + "port" + std::to_string(discovery + 1)};
+}
+
 void ShmLedger::note(const std::vector<pid_t>& pids) {
-  for (auto& [pid, names] : owned_shm_names(pids, dir_)) {
-    auto& known = owned_[pid];
-    for (auto& n : names) {
-      if (std::find(known.begin(), known.end(), n) == known.end()) known.push_back(std::move(n));
-    }
+  for (auto& [pid, names] : owned_shm_names(pids, dir_)) expect(pid, names);
+}
+
+void ShmLedger::expect(pid_t pid, const std::vector<std::string>& names) {
+  auto& known = owned_[pid];
+  for (const auto& n : names) {
+    if (std::find(known.begin(), known.end(), n) == known.end()) known.push_back(n);
   }
 }
 

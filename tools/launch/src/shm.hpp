@@ -57,6 +57,12 @@ class ParticipantIds {
 std::map<pid_t, std::vector<std::string>> owned_shm_names(const std::vector<pid_t>& pids,
                                                           const std::string& dir = "/dev/shm");
 
+// The shared-memory port names of participant `participant_id` on `domain`
+// under Fast DDS's default port mapping (RTPS: 7400 + 250 d + 10 + 2 p for
+// discovery, one more for data), which the profiles keep: a node's ports
+// before anyone could look at its locks.
+std::vector<std::string> default_port_names(int domain, int participant_id);
+
 // For each name whose lock nobody holds any more: removes <name>, <name>_el
 // and sem.<name>_mutex from `dir`. Returns the number of files removed.
 std::size_t remove_left_over(const std::vector<std::string>& names, const std::string& dir = "/dev/shm");
@@ -74,6 +80,8 @@ class ShmLedger {
   // Adds what each of `pids` owns now (call while they run; one read of
   // /proc/locks and one listing of the directory for all of them).
   void note(const std::vector<pid_t>& pids);
+  // Adds names `pid` will own (a node killed before note() saw it).
+  void expect(pid_t pid, const std::vector<std::string>& names);
   // `pid` has ended: removes what it left (with `participant_id`, the
   // participant id it was given: also its data-sharing segments); returns the
   // number of files removed.
