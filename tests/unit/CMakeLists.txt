@@ -14,14 +14,18 @@ airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
+<<<<<<< HEAD
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
 # The telemetry bridge's bounded line reading (airs_telemetry_core).
 if(TARGET airs_telemetry_core)
   airs_add_gtest(unit_telemetry unit SOURCES test_telemetry.cpp LIBS airs::telemetry_core)
 endif()
+=======
+airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::config)
+>>>>>>> main
 
-foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer)
+foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer unit_launch_file)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
 endforeach()
 
@@ -37,8 +41,20 @@ if(TARGET airs_sweep_core)
   target_compile_definitions(unit_sweep PRIVATE ${AIRS_UNIT_DEFS})
 endif()
 
+# The launcher's checks of every section before anything starts: no process is started.
+if(TARGET airs_launch_core)
+  airs_add_gtest(unit_launch_config unit SOURCES test_launch_config.cpp LIBS airs::launch_core yaml-cpp)
+  target_compile_definitions(unit_launch_config PRIVATE ${AIRS_UNIT_DEFS})
+endif()
+
 # The Oracle's placement search (experiments/oracle): no process is started.
 if(TARGET airs_oracle_core)
   airs_add_gtest(unit_oracle unit SOURCES test_oracle.cpp LIBS airs::oracle_core airs::env_core yaml-cpp)
   target_compile_definitions(unit_oracle PRIVATE ${AIRS_UNIT_DEFS})
+endif()
+
+# The calibration of the scenario to the paper's reported points
+# (experiments/calibrate.hpp): no process is started.
+if(TARGET airs_calibration)
+  airs_add_gtest(unit_calibrate unit SOURCES test_calibrate.cpp LIBS airs::calibration airs::env_core yaml-cpp)
 endif()

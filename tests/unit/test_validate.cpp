@@ -16,6 +16,7 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "airs/config/limits.hpp"
 #include "airs/dds/validate.hpp"
 
 namespace {
@@ -28,6 +29,8 @@ namespace msg = airs::msg;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+constexpr double kMaxWorkload = airs::config::limits::kMaxWorkloadBits;  // the bounds both the config and the validators use
+constexpr double kMaxRate = airs::config::limits::kMaxRateBps;
 
 // K = 2, M = 3, N_A = 4, a grid of 10 positions, J = 5, I = 4.
 Expected expected() {
@@ -220,9 +223,9 @@ TEST(Validate, ShortState) {
       {"h_ua inf", [](S& s) { s.h_ua()[15] = -std::numeric_limits<float>::infinity(); }, Reject::kNonFinite, "h_ua[15]"},
       {"prev_rate NaN", [](S& s) { s.prev_rate_bps()[0] = kNaN; }, Reject::kNonFinite, "prev_rate_bps[0]"},
       {"negative workload", [](S& s) { s.workload_bits()[0] = -1.0; }, Reject::kRange, "workload_bits[0] = -1"},
-      {"huge workload", [](S& s) { s.workload_bits()[1] = 2e12; }, Reject::kRange, "workload_bits[1]"},
+      {"huge workload", [](S& s) { s.workload_bits()[1] = 2 * kMaxWorkload; }, Reject::kRange, "workload_bits[1]"},
       {"negative rate", [](S& s) { s.prev_rate_bps()[1] = -1.0; }, Reject::kRange, "prev_rate_bps[1]"},
-      {"huge rate", [](S& s) { s.prev_rate_bps()[0] = 2e15; }, Reject::kRange, "prev_rate_bps[0]"},
+      {"huge rate", [](S& s) { s.prev_rate_bps()[0] = 2 * kMaxRate; }, Reject::kRange, "prev_rate_bps[0]"},
       {"position NaN", [](S& s) { s.airs_position_m()[2] = kNaN; }, Reject::kNonFinite, "airs_position_m"},
       {"position inf", [](S& s) { s.airs_position_m()[0] = -kInf; }, Reject::kNonFinite, "airs_position_m"},
       {"negative grid index", [](S& s) { s.airs_grid_index(-1); }, Reject::kRange, "airs_grid_index -1"},
@@ -233,8 +236,8 @@ TEST(Validate, ShortState) {
 TEST(Validate, ShortStateRangeEnds) {
   // The ends of the ranges are allowed.
   msg::ShortState s = good_short_state();
-  s.workload_bits({0.0, 1e12});
-  s.prev_rate_bps({0.0, 1e15});
+  s.workload_bits({0.0, kMaxWorkload});
+  s.prev_rate_bps({0.0, kMaxRate});
   EXPECT_TRUE(airs::dds::check(s, expected()).ok());
 }
 

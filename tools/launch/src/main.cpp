@@ -12,7 +12,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
@@ -52,20 +51,6 @@ constexpr auto kPoll = std::chrono::milliseconds(50);
 constexpr double kResendS = 2.0;          // RUN_START / RUN_STOP re-sent this often while unanswered
 constexpr std::size_t kTailLines = 10;
 
-std::atomic<int> g_signals{0};
-std::atomic<int> g_last_signal{0};
-extern "C" void airs_launch_on_signal(int s) {
-  g_last_signal.store(s);
-  g_signals.fetch_add(1);
-}
-
-void install_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = airs_launch_on_signal;
-  sigemptyset(&sa.sa_mask);
-  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
-}
-
 struct Cli {
   std::string launch_file;
   std::string run_dir;
@@ -78,28 +63,11 @@ struct Cli {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::string shell_quote(const std::string& s) {
-  if (!s.empty() && s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+") == std::string::npos) {
-    return s;
-  }
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
 std::uint64_t random_run_id() {
   std::random_device rd;
   std::uint64_t id = 0;
   while (id == 0) id = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
   return id;
-}
-
-// Where the node executables live: airs_launch is <build>/tools/launch/airs_launch.
-fs::path default_build_root() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return fs::current_path();
-  return self.parent_path().parent_path().parent_path();
 }
 
 // The progress line and the log share stderr: a log line first clears an
@@ -190,7 +158,7 @@ class Launcher {
     t_start_ = Clock::now();
     try {
       config_ = load_launch(cli_.launch_file, cli_.overrides);
-      resolve_executables(config_, cli_.build_dir.empty() ? default_build_root() : fs::path(cli_.build_dir));
+      resolve_executables(config_, cli_.build_dir.empty() ? build_root_of_self() : fs::path(cli_.build_dir));
       check_executables();
       make_run_dir();
     } catch (const airs::env::ConfigError& e) {
@@ -219,7 +187,7 @@ class Launcher {
       log_->info("dry run: {} wrote config.yaml; nothing started", run_dir_.string());
       return kExitOk;
     }
-    install_signals();
+    count_stop_signals();
     const int rc = run_nodes();  // the launcher's own participant is gone when it returns
     if (const std::size_t n = shm_.release_all()) log_->debug("removed {} shared-memory files the nodes left", n);
     finish_report(rc);
@@ -395,7 +363,7 @@ class Launcher {
   int wait_ready(Clock::time_point since) {
     const auto deadline = since + std::chrono::milliseconds(static_cast<long>(config_.start_timeout_s * 1000));
     while (true) {
-      if (g_signals.load() > 0) return interrupt();
+      if (stop_signals() > 0) return interrupt();
       for (Child& c : children_) {
         if (reap_child(c)) return fail(c, "it exited before it was ready");
       }
@@ -455,11 +423,14 @@ class Launcher {
     auto last_start = Clock::now();
     std::set<std::string> reported_failed;
     while (true) {
-      if (g_signals.load() > 0) return interrupt();
+      if (stop_signals() > 0) return interrupt();
       bool restarted = false;
       for (Child& c : children_) {
         if (!reap_child(c)) continue;
         if (!c.status.ok()) {
+          // Exit code 2 is a node rejecting its configuration: a restart would too.
+          const bool config_error = c.status.exited && c.status.code == kExitUsage;
+          if (config_error) return fail(c, "exit code 2 is a configuration error: not restarted");
           if (config_.restart != "on-failure" || restarts_ >= config_.max_restarts) return fail(c, "");
           const int rc = restart(c);
           if (rc != kExitOk) return rc;
@@ -505,7 +476,7 @@ class Launcher {
     // Orderly stop: the others finish on RUN_STOP (the learner checkpoints).
     log_->info("environment finished after {:.1f} s; RUN_STOP sent", run_s_);
     shutdown(config_.stop_timeout_s);
-    if (g_signals.load() > 0) return interrupt();
+    if (stop_signals() > 0) return interrupt();
     for (Child& c : children_) {
       if (c.status.ok()) {
         if (c.signalled_term) log_->warn("{} needed SIGTERM to exit after RUN_STOP", c.label());
@@ -537,7 +508,7 @@ class Launcher {
     log_->warn("{} died ({}); restart {} of {}: every node restarts from the learner's last checkpoint", dead.label(), how,
                restarts_, config_.max_restarts);
     shutdown(config_.stop_timeout_s);
-    if (g_signals.load() > 0) return interrupt();
+    if (stop_signals() > 0) return interrupt();
     const fs::path meta = run_dir_ / "checkpoints" / "learner.yaml";
     resume_learner_ = fs::is_regular_file(meta);
     resume_episode_ = 0;
@@ -641,7 +612,7 @@ class Launcher {
   int interrupt() {
     console_.clear();
     interrupted_ = true;
-    const int s = g_last_signal.load();
+    const int s = last_stop_signal();
     failure_ = std::string("interrupted by ") + (s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : s == SIGHUP ? "SIGHUP" : "a signal");
     log_->warn("{}: stopping every node", failure_);
     shutdown(0.0);
@@ -671,9 +642,9 @@ class Launcher {
   // SIGTERM at once. A further signal skips straight to SIGKILL.
   void shutdown(double grace_s) {
     // A signal during the grace period skips to SIGTERM; a second one in all skips to SIGKILL.
-    const int signals_at_entry = g_signals.load();
+    const int signals_at_entry = stop_signals();
     const auto hurry = [&](bool terminating) {
-      return terminating ? g_signals.load() >= 2 : g_signals.load() > signals_at_entry;
+      return terminating ? stop_signals() >= 2 : stop_signals() > signals_at_entry;
     };
     auto running = [&] {
       bool any = false;
@@ -824,10 +795,12 @@ LAUNCH FILE
                     step's critical path (a recorder, a monitor) yields shared cores to the env and
                     the agents. A learner with nothing to train lowers its own priority already
                     (learner.nice_when_storing); both add up, to at most 19
-  scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file); a scenario:
-                             beside it is merged on top, key by key
+  scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file; it may itself have
+                             scenario_from:, a chain); a scenario: beside it is merged on top, key by key
   scenario:, physics:, env_node:, short_agent_node:, long_agent_node:, learner:, <node name>:
-                             node sections, copied through to config.yaml
+                             node sections, copied through to config.yaml; scenario, env_node, the agents',
+                             learning and learner are parsed by their nodes' parsers before anything starts
+                             (a wrong type, range, null or key given twice: exit 2, no run directory)
 
 WHAT HAPPENS
   1. The run directory (--run-dir, default <runs_dir>/<UTC time>_<launch file stem>) gets config.yaml
@@ -868,7 +841,7 @@ RESTARTS (restart: on-failure)
 
 EXIT STATUS
   0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file or
-  missing executable; 130 interrupted.
+  missing executable; 130 interrupted. A node exiting 2 rejected its configuration: never restarted.
 Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
 )";
 
