@@ -14,16 +14,13 @@ airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
-<<<<<<< HEAD
+airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::config)
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
 # The telemetry bridge's bounded line reading (airs_telemetry_core).
 if(TARGET airs_telemetry_core)
   airs_add_gtest(unit_telemetry unit SOURCES test_telemetry.cpp LIBS airs::telemetry_core)
 endif()
-=======
-airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::config)
->>>>>>> main
 
 foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer unit_launch_file)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
