@@ -177,7 +177,7 @@ def check_layout(db):
     cols = lambda t: [r[1] for r in db.execute(f"PRAGMA table_info({t})")]
     if cols("topics") != ["id", "name", "type", "serialization_format", "offered_qos_profiles"]:
         fail(f"topics columns {cols('topics')}")
-    if cols("messages") != ["id", "topic_id", "timestamp", "source_timestamp", "data"]:
+    if cols("messages") != ["id", "topic_id", "timestamp", "source_timestamp", "data", "crc32"]:
         fail(f"messages columns {cols('messages')}")
     ok = db.execute("PRAGMA integrity_check").fetchone()[0]
     if ok != "ok":
