@@ -57,20 +57,24 @@ msg::SampleHeader good_header() {
   return h;
 }
 
-msg::ShortState good_short_state() {
-  msg::ShortState s;
-  s.header(good_header());
-  s.num_ues(2);
-  s.ap_antennas(3);
-  s.airs_elements(4);
-  s.workload_bits({2e4, 4e4});
-  s.h_as(std::vector<float>(2 * 4 * 3, 0.5f));
-  s.h_ua(std::vector<float>(2 * 4 * 2, -0.5f));
-  s.prev_rate_bps({0.0, 1e6});
-  s.airs_position_m({0.0, 190.0, 100.0});
-  s.airs_grid_index(9);
-  return s;
+// The fields a ShortState and a StepOutcome share, valid for expected().
+template <typename T>
+T with_good_state(std::int32_t grid_index) {
+  T m;
+  m.header(good_header());
+  m.num_ues(2);
+  m.ap_antennas(3);
+  m.airs_elements(4);
+  m.workload_bits({2e4, 4e4});
+  m.h_as(std::vector<float>(2 * 4 * 3, 0.5f));
+  m.h_ua(std::vector<float>(2 * 4 * 2, -0.5f));
+  m.prev_rate_bps({0.0, 1e6});
+  m.airs_position_m({0.0, 190.0, 100.0});
+  m.airs_grid_index(grid_index);
+  return m;
 }
+
+msg::ShortState good_short_state() { return with_good_state<msg::ShortState>(9); }
 
 msg::ShortAction good_short_action() {
   msg::ShortAction a;
@@ -81,17 +85,7 @@ msg::ShortAction good_short_action() {
 }
 
 msg::StepOutcome good_outcome() {
-  msg::StepOutcome o;
-  o.header(good_header());
-  o.num_ues(2);
-  o.ap_antennas(3);
-  o.airs_elements(4);
-  o.workload_bits({2e4, 4e4});
-  o.h_as(std::vector<float>(2 * 4 * 3, 0.5f));
-  o.h_ua(std::vector<float>(2 * 4 * 2, -0.5f));
-  o.prev_rate_bps({1e6, 2e6});
-  o.airs_position_m({0.0, 190.0, 100.0});
-  o.airs_grid_index(0);
+  auto o = with_good_state<msg::StepOutcome>(0);
   o.offload_ratio({0.5, 1.0});
   o.airs_phase({0.0, 1.0, 2.0, 3.0});
   o.sinr({3.0, 4.0});

@@ -20,7 +20,6 @@ the peers that still write to it): about 3 kills in 30 ended in a failed run.
 """
 import argparse
 import fcntl
-import filecmp
 import os
 import random
 import shutil
@@ -31,7 +30,7 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import learning_test  # noqa: E402
-from faults_test import node_pid  # noqa: E402
+from faults_test import differs_or_miscounted, episodes_done, node_pid, restarts_of  # noqa: E402
 
 EXPLORATION = 40
 AGENTS = ("short_agent_node", "long_agent_node")
@@ -56,14 +55,6 @@ def steps_done(run_dir):
     """Steps whose outcome env_node has written (its steps CSV; flushed at least at each episode end)."""
     try:
         with open(os.path.join(run_dir, "metrics", "steps_actor0.csv")) as f:
-            return max(0, sum(1 for _ in f) - 1)
-    except OSError:
-        return 0
-
-
-def episodes_done(run_dir):
-    try:
-        with open(os.path.join(run_dir, "metrics", "episodes_actor0.csv")) as f:
             return max(0, sum(1 for _ in f) - 1)
     except OSError:
         return 0
@@ -164,21 +155,14 @@ def check_run(run_dir, whole, done, episodes):
     report = open(os.path.join(run_dir, "run.yaml")).read()
     if "status: ok" not in report:
         fail(f"{run_dir}/run.yaml does not say ok\n{report}")
-    restarted = {}
-    for block in report.split("\n  - ")[1:]:
-        name = block.split("name: ", 1)[1].split("\n", 1)[0].strip()
-        restarted[name] = int(block.split("restarts: ", 1)[1].split("\n", 1)[0])
+    restarted = restarts_of(report)
     for name, count in restarted.items():
         want = sum(1 for agent, _, _ in done if agent == name)
         if count != want:
             fail(f"{run_dir}: {name} restarted {count} times, killed {want} times: {restarted}")
-    for fa, fb in zip(learning_test.metrics(whole), learning_test.metrics(run_dir)):
-        if not filecmp.cmp(fa, fb, shallow=False):
-            fail(f"{run_dir}: the metrics with {len(done)} kills differ from the uninterrupted run's: {fa} vs {fb}")
-    summary = open(os.path.join(run_dir, "learner_summary.yaml")).read()
-    total = episodes * learning_test.PER_EPISODE
-    if f"short_transitions: {total}\n" not in summary or "duplicates: 0," not in summary or "missing: 0}" not in summary:
-        fail(f"{run_dir}: learner ledger or counts wrong\n{summary}")
+    wrong = differs_or_miscounted(whole, run_dir, episodes)
+    if wrong:
+        fail(f"{run_dir} ({len(done)} kills): {wrong}")
 
 
 def main():

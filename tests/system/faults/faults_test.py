@@ -100,6 +100,28 @@ def node_pid(node, run_dir):
     return None
 
 
+def restarts_of(report):
+    """{node name: restarts} from the text of a run.yaml."""
+    restarted = {}
+    for block in report.split("\n  - ")[1:]:
+        name = block.split("name: ", 1)[1].split("\n", 1)[0].strip()
+        restarted[name] = int(block.split("restarts: ", 1)[1].split("\n", 1)[0])
+    return restarted
+
+
+def differs_or_miscounted(whole, run_dir, episodes):
+    """What is wrong with RUN_DIR against the uninterrupted run WHOLE of EPISODES episodes: metrics not
+    byte-identical, or a learner ledger that lost or doubled a transition; None if nothing."""
+    for fa, fb in zip(learning_test.metrics(whole), learning_test.metrics(run_dir)):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            return f"the metrics differ from the uninterrupted run's: {fa} vs {fb}"
+    summary = open(os.path.join(run_dir, "learner_summary.yaml")).read()
+    total = episodes * learning_test.PER_EPISODE
+    if f"short_transitions: {total}\n" not in summary or "duplicates: 0," not in summary or "missing: 0}" not in summary:
+        return f"learner ledger or counts wrong\n{summary}"
+    return None
+
+
 def episodes_done(run_dir):
     path = os.path.join(run_dir, "metrics", "episodes_actor0.csv")
     try:
@@ -164,11 +186,7 @@ def main():
     report = open(os.path.join(killed, "run.yaml")).read()
     if "status: ok" not in report:
         fail(f"run.yaml does not say ok\n{report}")
-    restarted = {}
-    for block in report.split("\n  - ")[1:]:
-        name = block.split("name: ", 1)[1].split("\n", 1)[0].strip()
-        count = int(block.split("restarts: ", 1)[1].split("\n", 1)[0])
-        restarted[name] = count
+    restarted = restarts_of(report)
     if hung and "no heartbeat within" not in report:
         fail(f"run.yaml does not say that the silent restart was killed\n{report}")
     stateless = args.node.endswith("_agent_node")
@@ -179,13 +197,10 @@ def main():
     if "signal 9" not in report:
         fail(f"run.yaml does not record the SIGKILL\n{report}")
 
-    for fa, fb in zip(learning_test.metrics(whole), learning_test.metrics(killed)):
-        if not filecmp.cmp(fa, fb, shallow=False):
-            fail(f"the run with {args.node} killed differs from the uninterrupted one: {fa} vs {fb}")
-    summary = open(os.path.join(killed, "learner_summary.yaml")).read()
+    wrong = differs_or_miscounted(whole, killed, EPISODES)
+    if wrong:
+        fail(f"after {args.node} was killed: {wrong}")
     total = EPISODES * learning_test.PER_EPISODE
-    if f"short_transitions: {total}\n" not in summary or "duplicates: 0," not in summary or "missing: 0}" not in summary:
-        fail(f"learner ledger or counts wrong after {args.node} was killed\n{summary}")
     print(f"faults_test: OK {args.node} killed (SIGKILL) after {at} episodes; restarted "
           f"{'(' + hung + ' hung on its restart and was killed after ' + str(HANG_TIMEOUT_S) + ' s) ' if hung else ''}"
           f"{'alone' if stateless else 'with every node from the checkpoint'}; {total} transitions, none lost or "
