@@ -17,12 +17,19 @@
 // Both functions are exported by libfastrtps and every call to them goes
 // through its PLT, so definitions of the same symbols here take their place
 // (ELF symbol interposition: the executable comes first in the lookup). Each
-// takes one process-wide mutex and calls Fast DDS's own function, found with
-// dlsym(RTLD_NEXT): the calls no longer overlap, nothing else changes. With a
-// Fast DDS that has no such functions the library never calls these.
+// takes a process-wide mutex of its own and calls Fast DDS's function, found
+// with dlsym(RTLD_NEXT): calls of one function no longer overlap, nothing
+// else changes. One mutex for both deadlocks: the key-exchange matching runs
+// on the stateless reader's listener, which holds that reader's lock, while
+// the other function takes that lock in matched_writer_add. The two share no
+// data, so each guards its own. In case of a lock order not foreseen here, a
+// call that has waited kWaitMs goes on without the mutex (as 2.9.1 would) and
+// is counted. With a Fast DDS that has no such functions the library never
+// calls these.
 #include <dlfcn.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
@@ -35,8 +42,9 @@ namespace {
 
 using MatchFn = void (*)(void* security_manager, const void* participant_data);
 
-std::mutex g_match_mu;
-std::atomic<std::uint64_t> g_calls{0}, g_overlaps{0};
+constexpr auto kWaitMs = std::chrono::milliseconds(200);
+
+std::atomic<std::uint64_t> g_calls{0}, g_overlaps{0}, g_unserialised{0};
 
 MatchFn original(const char* symbol) {
   const auto fn = reinterpret_cast<MatchFn>(::dlsym(RTLD_NEXT, symbol));
@@ -47,14 +55,14 @@ MatchFn original(const char* symbol) {
   return fn;
 }
 
-void serialised(MatchFn fn, void* self, const void* data) {
+void serialised(std::timed_mutex& mu, MatchFn fn, void* self, const void* data) {
   g_calls.fetch_add(1);
-  std::unique_lock<std::mutex> lock(g_match_mu, std::try_to_lock);
+  std::unique_lock<std::timed_mutex> lock(mu, std::try_to_lock);
   if (!lock.owns_lock()) {
-    // Another receive thread is matching a peer right now: without the lock
-    // this is the race.
+    // Another receive thread is in the same function right now: without the
+    // lock this is the race.
     g_overlaps.fetch_add(1);
-    lock.lock();
+    if (!lock.try_lock_for(kWaitMs)) g_unserialised.fetch_add(1);
   }
   fn(self, data);
 }
@@ -65,7 +73,7 @@ void serialised(MatchFn fn, void* self, const void* data) {
 
 }  // namespace
 
-SecurityMatchCounts security_match_counts() { return {g_calls.load(), g_overlaps.load()}; }
+SecurityMatchCounts security_match_counts() { return {g_calls.load(), g_overlaps.load(), g_unserialised.load()}; }
 
 }  // namespace airs::dds
 
@@ -77,10 +85,12 @@ extern "C" void airs_match_key_exchange_endpoints(void* self, const void* data) 
 
 extern "C" void airs_match_builtin_endpoints(void* self, const void* data) {
   static const airs::dds::MatchFn fn = airs::dds::original(AIRS_MATCH_BUILTIN);
-  airs::dds::serialised(fn, self, data);
+  static std::timed_mutex mu;
+  airs::dds::serialised(mu, fn, self, data);
 }
 
 extern "C" void airs_match_key_exchange_endpoints(void* self, const void* data) {
   static const airs::dds::MatchFn fn = airs::dds::original(AIRS_MATCH_KEY_EXCHANGE);
-  airs::dds::serialised(fn, self, data);
+  static std::timed_mutex mu;
+  airs::dds::serialised(mu, fn, self, data);
 }

@@ -93,8 +93,11 @@ Participant::~Participant() {
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   const SecurityMatchCounts m = security_match_counts();
   if (m.overlaps > 0) {
-    std::fprintf(stderr, "%s: %llu of %llu DDS-Security endpoint matchings overlapped another and were serialised\n",
-                 name_.c_str(), static_cast<unsigned long long>(m.overlaps), static_cast<unsigned long long>(m.calls));
+    std::fprintf(stderr,
+                 "%s: %llu of %llu DDS-Security endpoint matchings overlapped another and were serialised (%llu went on "
+                 "unserialised after a wait)\n",
+                 name_.c_str(), static_cast<unsigned long long>(m.overlaps), static_cast<unsigned long long>(m.calls),
+                 static_cast<unsigned long long>(m.unserialised));
   }
 }
 

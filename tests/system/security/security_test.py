@@ -137,19 +137,22 @@ def check_launch_exit(cmd, rc, out, err):
         fail(f"{' '.join(cmd)} exited {rc}\n{out[-3000:]}\n{err[-3000:]}")
 
 
-OVERLAPS = re.compile(r": (\d+) of (\d+) DDS-Security endpoint matchings overlapped another and were serialised$", re.M)
+OVERLAPS = re.compile(r": (\d+) of (\d+) DDS-Security endpoint matchings overlapped another and were serialised "
+                      r"\((\d+) went on unserialised after a wait\)$", re.M)
 
 
 def matching_overlaps(run_dir):
-    """(overlapping, all) DDS-Security endpoint matchings the run's nodes reported (common/src/fastdds_security_race.cpp)."""
-    overlaps = calls = 0
+    """(overlapping, all, unserialised) DDS-Security endpoint matchings the run's nodes reported
+    (common/src/fastdds_security_race.cpp)."""
+    overlaps = calls = unserialised = 0
     logs = os.path.join(run_dir, "logs")
     for name in os.listdir(logs) if os.path.isdir(logs) else []:
         if name.endswith(".out"):
             for m in OVERLAPS.finditer(open(os.path.join(logs, name), errors="replace").read()):
                 overlaps += int(m.group(1))
                 calls += int(m.group(2))
-    return overlaps, calls
+                unserialised += int(m.group(3))
+    return overlaps, calls, unserialised
 
 
 def launch_cmd(args, launch_file, run_dir):
@@ -165,10 +168,11 @@ def run_launch(args, launch_file, run_dir, timeout=300):
 
 
 def report_overlaps(run_dir):
-    overlaps, _ = matching_overlaps(run_dir)
+    overlaps, _, unserialised = matching_overlaps(run_dir)
     if overlaps:
         log(f"{os.path.basename(run_dir)}: {overlaps} DDS-Security endpoint matchings of its nodes overlapped "
-            f"another (serialised; each was a chance of a stalled start-up before)")
+            f"another (serialised; each was a chance of a stalled start-up before; {unserialised} went on "
+            f"unserialised after a wait)")
 
 
 def episodes_done(run_dir):

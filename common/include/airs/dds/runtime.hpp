@@ -79,12 +79,14 @@ inline constexpr const char* kParticipantIdEnv = "AIRS_DDS_PARTICIPANT_ID";
 inline constexpr int kMaxParticipantId = 119;
 
 // Calls Fast DDS made in this process to its DDS-Security matching of a
-// discovered participant's builtin endpoints, and how many of them found
-// another one in progress on another thread (fastdds_security_race.cpp
-// serialises them: Fast DDS 2.9.1 races there).
+// discovered participant's builtin endpoints, how many of them found another
+// one in progress on another thread (fastdds_security_race.cpp serialises
+// them: Fast DDS 2.9.1 races there), and how many of those went on unserialised
+// after a wait (a lock order the fix did not foresee).
 struct SecurityMatchCounts {
   std::uint64_t calls = 0;
   std::uint64_t overlaps = 0;
+  std::uint64_t unserialised = 0;
 };
 SecurityMatchCounts security_match_counts();
 
