@@ -23,10 +23,21 @@ if(TARGET airs_launch_core)
                  LIBS airs::state airs::launch_core airs::learner_core airs::env_core yaml-cpp)
   airs_add_gtest(slow_crc32_4gib slow SOURCES test_crc32_4gib.cpp LIBS airs::state ZLIB::ZLIB)
 endif()
+# The sample validators (common/src/validate.cpp): every check, no DDS entity.
+airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
+# The telemetry bridge's bounded line reading (airs_telemetry_core).
+if(TARGET airs_telemetry_core)
+  airs_add_gtest(unit_telemetry unit SOURCES test_telemetry.cpp LIBS airs::telemetry_core)
+endif()
 
 foreach(t unit_geometry unit_random unit_link unit_offload unit_scenario unit_config unit_optimizer unit_launch_file)
   target_compile_definitions(${t} PRIVATE ${AIRS_UNIT_DEFS})
 endforeach()
+
+# The launcher's shared-memory hygiene (tools/launch/src/shm.cpp): files only.
+if(TARGET airs_launch_core)
+  airs_add_gtest(unit_launch_shm unit SOURCES test_launch_shm.cpp LIBS airs::launch_core)
+endif()
 
 # The experiment sweep's core (plan expansion, skip and resume, statistics over
 # seeds): no process is started.
