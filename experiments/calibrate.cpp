@@ -1,7 +1,7 @@
 #include "calibrate.hpp"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,13 +9,13 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include <yaml-cpp/yaml.h>
 
 #include "airs/env/config.hpp"
 #include "airs/env/link.hpp"
 #include "airs/env/yaml_reader.hpp"
+#include "montecarlo.hpp"
 
 namespace airs::experiments {
 
@@ -74,18 +74,6 @@ ScenarioConfig apply_knobs(const ScenarioConfig& base, const Knobs& k) {
 
 namespace {
 
-// f(i) for i in [0, n) on `threads` threads; f must only write its own slot.
-void parallel_for(int n, int threads, const std::function<void(int)>& f) {
-  std::vector<std::thread> pool;
-  const int t = std::max(1, std::min(threads, n));
-  for (int w = 0; w < t; ++w) {
-    pool.emplace_back([&, w] {
-      for (int i = w; i < n; i += t) f(i);
-    });
-  }
-  for (auto& th : pool) th.join();
-}
-
 State drawn(const Scenario& sc, int r) {
   State st = sc.initial_state();
   st.clock.episode = r;
@@ -108,14 +96,7 @@ double mean_sinr(const MatrixXc& g, const MatrixXc& jam, double p_w, double nois
 }
 
 Eigen::VectorXd phases_for(const State& st, double p_w, double noise_w, PhaseObjective objective) {
-  if (objective == PhaseObjective::kChannelPower) return airs::env::optimize_airs_phases(st);
-  return airs::env::optimize_airs_phases_zf(st, Eigen::VectorXd::Constant(st.ch.h_us.cols(), p_w / noise_w));
-}
-
-double mean_with_phases(const State& st, const Eigen::VectorXd& phase, double p_w, double noise_w) {
-  MatrixXc g;
-  airs::env::effective_channel(st, phase, g);
-  return mean_sinr(g, st.jam, p_w, noise_w);
+  return airs::env::optimize_airs_phases(st, objective, Eigen::VectorXd::Constant(st.ch.h_us.cols(), p_w / noise_w));
 }
 
 // Smallest x in [lo, hi] with f(x) >= target for an increasing f (bisection).
@@ -128,6 +109,12 @@ double bisect(const std::function<double(double)>& f, double target, double lo, 
 }
 
 }  // namespace
+
+double mean_jammed_sinr(const State& st, const Eigen::VectorXd& airs_phase, double p_w, double noise_w) {
+  MatrixXc g;
+  airs::env::effective_channel(st, airs_phase, g);
+  return mean_sinr(g, st.jam, p_w, noise_w);
+}
 
 PointValues evaluate_points(const ScenarioConfig& base, const Knobs& knobs, const CalibrationTargets& t, int first,
                             int n, int threads) {
@@ -156,9 +143,9 @@ PointValues evaluate_points(const ScenarioConfig& base, const Knobs& knobs, cons
     rows(i, 3) = mean_sinr(sa.ch.h_us, sa.jam, t.power_lo_w, noise, true, &sa.ch.h_aj, aj.aj_power_w);
     rows(i, 4) = mean_sinr(sa.ch.h_us, sa.jam, t.power_hi_w, noise, true, &sa.ch.h_aj, aj.aj_power_w);
     const State ss = drawn(sc_small, r);
-    rows(i, 5) = mean_with_phases(ss, phases_for(ss, p0, noise, t.objective), p0, noise);
+    rows(i, 5) = mean_jammed_sinr(ss, phases_for(ss, p0, noise, t.objective), p0, noise);
     const State sl = drawn(sc_large, r);
-    rows(i, 6) = mean_with_phases(sl, phases_for(sl, p0, noise, t.objective), p0, noise);
+    rows(i, 6) = mean_jammed_sinr(sl, phases_for(sl, p0, noise, t.objective), p0, noise);
   });
   const Eigen::VectorXd m = rows.colwise().mean();
   PointValues v;
@@ -216,7 +203,7 @@ double Calibrator::sinr_with_airs(const Knobs& k, int elements, PhaseObjective o
     State st = states[static_cast<std::size_t>(i)];
     st.ch.h_us *= a_us;
     st.jam *= a_ud;  // h_D,k = H_DS^H Theta_D H_UD[:,k] scales with the UD amplitude
-    out[i] = mean_with_phases(st, phases_for(st, p0, noise, objective), p0, noise);
+    out[i] = mean_jammed_sinr(st, phases_for(st, p0, noise, objective), p0, noise);
   });
   return out.mean();
 }

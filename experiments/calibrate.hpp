@@ -83,6 +83,11 @@ struct PointValues {
   double aj_growth = 0.0;           // the same under the active jammer (reference only; NaN from the fast path)
 };
 
+// Mean over the UEs of the DIRS-jammed SINR with zero-forcing on the
+// effective channel of `airs_phase` (empty: no AIRS), equal power p_w per UE;
+// 0 where G^H G is singular (as evaluate()). Used by the physics figures too.
+double mean_jammed_sinr(const airs::env::State& st, const Eigen::VectorXd& airs_phase, double p_w, double noise_w);
+
 // Reference: every point re-computed through apply_knobs and fresh Scenarios
 // over realisations [first, first + n) (each realisation's first short
 // interval, AIRS at base.airs_initial_position).

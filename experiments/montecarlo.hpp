@@ -42,22 +42,30 @@ class Progress {
   std::thread printer_;
 };
 
+// Calls f(i) for every i in [0, n) on `threads` threads (the caller's among
+// them), each index once, taken in order as threads come free.
 template <typename F>
-Eigen::MatrixXd run_realisations(int n, int width, int threads, Progress& progress, F f) {
-  Eigen::MatrixXd out(n, width);
+void parallel_for(int n, int threads, F f) {
   std::atomic<int> next{0};
   auto worker = [&]() {
-    Eigen::VectorXd row(width);
-    for (int r = next++; r < n; r = next++) {
-      f(r, row);
-      out.row(r) = row.transpose();
-      progress.add();
-    }
+    for (int i = next++; i < n; i = next++) f(i);
   };
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+}
+
+template <typename F>
+Eigen::MatrixXd run_realisations(int n, int width, int threads, Progress& progress, F f) {
+  Eigen::MatrixXd out(n, width);
+  parallel_for(n, threads, [&](int r) {
+    thread_local Eigen::VectorXd row;
+    row.resize(width);
+    f(r, row);
+    out.row(r) = row.transpose();
+    progress.add();
+  });
   return out;
 }
 

@@ -251,19 +251,13 @@ void fig4(const Context& ctx) {
 
 // ---------------------------------------------------------------- Fig. 5
 double mean_sinr_with_phases(const Scenario& sc, const State& st, const Eigen::VectorXd& phase, double p) {
-  MatrixXc g, w;
-  effective_channel(st, phase, g);
-  zf_combiner(g, w);
-  Eigen::VectorXd sinr;
-  sinr_dirs(w, g, st.jam, equal_power(sc.num_ues(), p), sc.config().noise_w, sinr);
-  return sinr.mean();
+  return airs::experiments::mean_jammed_sinr(st, phase, p, sc.config().noise_w);
 }
 
 // Phases by `objective` for transmit power p per UE (the ZF-rate optimiser
 // depends on p / sigma^2; the channel-power one does not).
 Eigen::VectorXd phases_at(const Scenario& sc, const State& st, PhaseObjective objective, double p) {
-  if (objective == PhaseObjective::kChannelPower) return optimize_airs_phases(st);
-  return optimize_airs_phases_zf(st, Eigen::VectorXd::Constant(sc.num_ues(), p / sc.config().noise_w));
+  return optimize_airs_phases(st, objective, Eigen::VectorXd::Constant(sc.num_ues(), p / sc.config().noise_w));
 }
 
 std::string optimizer_label(PhaseObjective o) {

@@ -222,9 +222,13 @@ Eigen::VectorXd optimize_airs_phases_zf(const State& st, const Eigen::VectorXd& 
   return optimize_zf_rate_from(csi, snr, starts, options);
 }
 
-Eigen::VectorXd optimize_airs_phases(const Scenario& sc, const State& st, PhaseObjective objective) {
+Eigen::VectorXd optimize_airs_phases(const State& st, PhaseObjective objective, const Eigen::VectorXd& snr) {
   if (objective == PhaseObjective::kChannelPower) return optimize_airs_phases(st);
-  return optimize_airs_phases_zf(st, sc.tx_power_w() / sc.config().noise_w);
+  return optimize_airs_phases_zf(st, snr);
+}
+
+Eigen::VectorXd optimize_airs_phases(const Scenario& sc, const State& st, PhaseObjective objective) {
+  return optimize_airs_phases(st, objective, sc.tx_power_w() / sc.config().noise_w);
 }
 
 ShortAction model_based_action(const Scenario& sc, const State& st, Outcome* out, PhaseObjective objective) {

@@ -77,7 +77,10 @@ Eigen::VectorXd optimize_zf_rate_from(const PilotCsi& csi, const Eigen::VectorXd
 // k with its direct path at the AP's first antenna.
 Eigen::VectorXd optimize_airs_phases_zf(const State& st, const Eigen::VectorXd& snr, const ZfRateOptions& options = {});
 
-// Phases by the chosen objective with snr_k = p_k / sigma^2 of the scenario.
+// Phases by the chosen objective; `snr` (p_k / sigma^2) is used by kZfSumRate only.
+Eigen::VectorXd optimize_airs_phases(const State& st, PhaseObjective objective, const Eigen::VectorXd& snr);
+
+// The same with snr_k = p_k / sigma^2 of the scenario.
 Eigen::VectorXd optimize_airs_phases(const Scenario& sc, const State& st, PhaseObjective objective);
 
 // The model-based short action: optimised phases, then for each UE the
