@@ -55,8 +55,8 @@ if [ -s "$runs/oracle.yaml" ] && [ -s "$runs/oracle_positions.csv" ]; then
   echo "run_experiments: Oracle from $runs/oracle.yaml (searched by an earlier call)"
 else
   # The search keeps the channel-power phases: 847 positions x seeds x draws
-  # with the ZF-rate optimiser (3.4 ms of CPU an action at N_A = 128 against
-  # 0.47 ms, BM_Phases) would take about an hour on the paper profile, not 13 min.
+  # with the ZF-rate optimiser (2.1 ms an action at N_A = 128 against 0.37 ms,
+  # BM_Phases) would take about 40 min on the paper profile, not 13 min.
   "$oracle" --config launch/local.yaml --seeds "$seeds" --realisations "$realisations" --threads 2 \
     --phases channel_power --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
   mv "$runs/oracle_positions.part.csv" "$runs/oracle_positions.csv"

@@ -122,11 +122,11 @@ double zf_sum_rate(const PilotCsi& csi, const Eigen::VectorXd& airs_phase, const
   return zf_value(p, snr);
 }
 
-double zf_sum_rate_gradient(const PilotCsi& csi, const Eigen::VectorXd& airs_phase, const Eigen::VectorXd& snr,
-                            Eigen::VectorXd& grad) {
-  ZfPoint p;
-  zf_point(csi, airs_phase, p);
-  grad = Eigen::VectorXd::Zero(airs_phase.size());
+namespace {
+
+// zf_sum_rate_gradient at a point already factorised.
+double gradient_at(const PilotCsi& csi, const ZfPoint& p, const Eigen::VectorXd& snr, Eigen::VectorXd& grad) {
+  grad = Eigen::VectorXd::Zero(p.v.size());
   if (!p.ok) return -std::numeric_limits<double>::infinity();
   // d[B]_kk = -2 Re(w_k^H dG b_k) with w_k = G b_k and dG = H_AS^H diag(dv) H_UA,
   // dv_n = j v_n dtheta_n; d log2(1 + s/B)/dB = -s / (B (B + s) ln 2).
@@ -134,7 +134,7 @@ double zf_sum_rate_gradient(const PilotCsi& csi, const Eigen::VectorXd& airs_pha
   const MatrixXc a = csi.h_as * w;      // N_A x K
   const MatrixXc c = csi.h_ua * p.b;    // N_A x K
   const Eigen::Index k_ues = p.b.rows();
-  VectorXc z = VectorXc::Zero(airs_phase.size());
+  VectorXc z = VectorXc::Zero(p.v.size());
   for (Eigen::Index k = 0; k < k_ues; ++k) {
     const double bkk = p.b(k, k).real();
     const double beta = snr[k] / (bkk * (bkk + snr[k]) * std::log(2.0));
@@ -142,6 +142,15 @@ double zf_sum_rate_gradient(const PilotCsi& csi, const Eigen::VectorXd& airs_pha
   }
   for (Eigen::Index n = 0; n < z.size(); ++n) grad[n] = -2.0 * std::imag(z[n] * p.v[n]);
   return zf_value(p, snr);
+}
+
+}  // namespace
+
+double zf_sum_rate_gradient(const PilotCsi& csi, const Eigen::VectorXd& airs_phase, const Eigen::VectorXd& snr,
+                            Eigen::VectorXd& grad) {
+  ZfPoint p;
+  zf_point(csi, airs_phase, p);
+  return gradient_at(csi, p, snr, grad);
 }
 
 Eigen::VectorXd optimize_zf_rate_from(const PilotCsi& csi, const Eigen::VectorXd& snr,
@@ -166,11 +175,11 @@ Eigen::VectorXd optimize_zf_rate_from(const PilotCsi& csi, const Eigen::VectorXd
       // Armijo backtracking: accept only a step that raises f.
       bool accepted = false;
       Eigen::VectorXd trial;
-      double f_trial = f;
+      ZfPoint at_trial;  // kept: the accepted trial's gradient needs its factorisation
       for (int bt = 0; bt < 30; ++bt) {
         trial = theta + step * grad;
-        f_trial = zf_sum_rate(csi, trial, snr);
-        if (f_trial >= f + 1e-4 * step * gg) {
+        zf_point(csi, trial, at_trial);
+        if (zf_value(at_trial, snr) >= f + 1e-4 * step * gg) {
           accepted = true;
           break;
         }
@@ -181,7 +190,7 @@ Eigen::VectorXd optimize_zf_rate_from(const PilotCsi& csi, const Eigen::VectorXd
       grad_prev = grad;
       theta = trial;
       const double f_old = f;
-      f = zf_sum_rate_gradient(csi, theta, snr, grad);
+      f = gradient_at(csi, at_trial, snr, grad);
       if (f - f_old <= options.tolerance * std::abs(f)) break;
     }
     if (f > f_best) {
