@@ -87,5 +87,4 @@ learning:
     epsilon: {kind: linear, start: 1.0, end: 0.05, steps: 1500}   # over the first 1500 long intervals (150 episodes, half the main job)
 
 learner:
-  replay_capacity: 1000            # raw states kept per actor (15 kB each), checkpointed for inspection and replay checks; the TD3 replay (learning.td3) holds latent states
-  checkpoint_every_episodes: 10    # checkpoint networks, optimisers, replay, generators and ledger every N episodes (0: only at the end)
+  checkpoint_every_episodes: 10    # checkpoint networks, optimisers, replay rings, generators and ledgers every N episodes (0: only at the end)

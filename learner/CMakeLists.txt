@@ -1,10 +1,12 @@
-# learner_core: replay buffers, the sequence ledger and checkpoints (no DDS);
-# learner: the node.
+# learner_core: the intake (sequence ledgers, episode counts, content
+# digests), checkpoints (framing, when, the pair with its manifest, resume)
+# and the learner: section (no DDS, no LibTorch); learner: the node, which
+# wires DDS to it and to airs_trainer.
 find_package(ZLIB REQUIRED)
-add_library(airs_learner_core src/replay.cpp src/learner_config.cpp)
+add_library(airs_learner_core src/ledger.cpp src/checkpoint.cpp src/learner_config.cpp)
 add_library(airs::learner_core ALIAS airs_learner_core)
 target_include_directories(airs_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_learner_core PUBLIC airs::state PRIVATE airs::config ZLIB::ZLIB)
+target_link_libraries(airs_learner_core PUBLIC airs::state airs::config yaml-cpp)
 airs_set_warnings(airs_learner_core)
 
 add_executable(learner src/main.cpp)
@@ -39,9 +41,9 @@ airs_set_warnings(airs_learning)
 
 # airs_trainer: the learner's training core (transitions, VAE pre-training,
 # updates, weights to publish) on airs_rl.
-add_library(airs_trainer src/trainer.cpp)
+add_library(airs_trainer src/trainer.cpp src/trainer_summary.cpp)
 add_library(airs::trainer ALIAS airs_trainer)
-target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning PRIVATE airs::state)
+target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning airs::learner_core PRIVATE airs::state spdlog::spdlog)
 airs_set_warnings(airs_trainer)
 
 # The header-only lockstep schedule (schedule.hpp), for env_node.

@@ -33,7 +33,7 @@ $learner
 env_node: {mode: lockstep, episodes: $episodes, require_learner: ${6:-true}${4:+, $4}}
 short_agent_node: {policy: model_based}
 long_agent_node: {policy: fixed}
-learner: {replay_capacity: 1000}
+learner: {}
 YAML
 }
 
@@ -52,7 +52,7 @@ open(sys.argv[2], "w").write(s)
 PY
 sed "s|profiles: $root/launch/dds_profiles.xml|profiles: $work/reliable_profiles.xml|" "$work/shm.yaml" > "$work/reliable.yaml"
 # The learner at the env's and the agents' priority (it lowers its own when it only stores).
-sed "s|^learner: {replay_capacity: 1000}|learner: {replay_capacity: 1000, nice_when_storing: 0}|" "$work/shm.yaml" > "$work/nice0.yaml"
+sed "s|^learner: {}|learner: {nice_when_storing: 0}|" "$work/shm.yaml" > "$work/nice0.yaml"
 grep -q "nice_when_storing: 0" "$work/nice0.yaml"
 same=yes
 for r in $(seq 1 "$repeats"); do

@@ -94,8 +94,8 @@ with io.StringIO() as f:
         f.write(f"| {k} | {v:.1f} | {100 * v / wall:.1f}% |\n")
     f.write("\n| node | peak RSS (MB) |\n|---|---|\n")
     for k, v in rss.items():
-        f.write(f"| {k} | {v / 1024:.0f} |\n")
-    f.write(f"| **total** | **{total_rss / 1024:.0f}** (target <= 500; the paper reports 1256) |\n\n")
+        f.write(f"| {k} | {v / 1024:.0f}{' (target <= 200)' if k == 'learner' else ''} |\n")
+    f.write(f"| **total** | **{total_rss / 1024:.0f}** (target <= 300; the paper reports 1256) |\n\n")
     f.write(f"VAE pre-training (ELBO per sample, normalised units) went from {res['vae_loss_first_epoch']:.1f} in its first "
             f"epoch to {res['vae_loss_last_epoch']:.1f} in its last.\n")
     section = f.getvalue()

@@ -1,8 +1,8 @@
 // Learning tests of airs::rl. Every problem is defined here with a known
 // optimum; each trained policy must beat a uniform random policy by a stated
 // margin. Fixed seeds throughout; LibTorch runs on one thread so results are
-// the same every run. The minimal replay below stands in for learner_core's
-// ActorReplay.
+// the same every run. The minimal replay below stands in for the trainer's
+// transition rings (Trainer::Ring), which sample with the trainer's generator.
 #include <gtest/gtest.h>
 
 #include <algorithm>

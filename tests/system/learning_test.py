@@ -52,7 +52,7 @@ LAUNCH = """launcher:
 env_node: {{mode: lockstep, episodes: {episodes}, action_timeout_s: 60, start_timeout_s: 60, require_learner: true}}
 short_agent_node: {{policy: learned, phases: random}}
 long_agent_node: {{policy: {long_policy}}}
-learner: {{replay_capacity: 2000, checkpoint_every_episodes: 1, checkpoint_min_interval_s: 0}}
+learner: {{checkpoint_every_episodes: 1, checkpoint_min_interval_s: 0}}
 learning:
   learn_phases: {learn_phases}
   exploration_states: {exploration}

@@ -43,7 +43,7 @@ LAUNCH = """launcher:
 env_node: {{mode: {mode}, episodes: {episodes}, action_timeout_s: 30, start_timeout_s: 60, require_learner: true}}
 short_agent_node: {{policy: {short_policy}}}
 long_agent_node: {{policy: random}}
-learner: {{replay_capacity: 2000}}
+learner: {{}}
 """
 
 

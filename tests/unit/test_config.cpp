@@ -298,7 +298,7 @@ TEST(ConfigFile, ScenarioFromChainsWithOverrides) {
                                          "    extra_loss_db: {US: 11, UD: 6.5}\nphysics:\n  realisations: 10\n");
   const std::string local = dir.write("local_calibrated.yaml",
                                       "scenario_from: paper_calibrated.yaml\nscenario:\n  seed: 7\n"
-                                      "learner: {replay_capacity: 10}\n");
+                                      "learner: {checkpoint_every_episodes: 10}\n");
   const ScenarioConfig paper = load_scenario_file(paper_yaml(), kLaunchFileSections);
   const ScenarioConfig c = load_scenario_file(local, kLaunchFileSections);
   EXPECT_EQ(c.seed, 7U);

@@ -69,8 +69,8 @@ class LaunchTest : public ::testing::TestWithParam<BadLaunch> {
 };
 
 TEST_F(LaunchTest, TheBaseOfTheTableLoads) {
-  const airs::launch::LaunchConfig c = airs::launch::load_launch(write("learner: {replay_capacity: 100}\n"), {});
-  EXPECT_EQ(c.resolved["learner"]["replay_capacity"].as<int>(), 100);
+  const airs::launch::LaunchConfig c = airs::launch::load_launch(write("learner: {checkpoint_every_episodes: 100}\n"), {});
+  EXPECT_EQ(c.resolved["learner"]["checkpoint_every_episodes"].as<int>(), 100);
   EXPECT_EQ(c.short_per_long, 10);
 }
 
@@ -118,8 +118,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadLaunch{"LearningBadEpsilon", "learning: {dqn: {epsilon: {kind: cosine}}}\n", "learning.dqn.epsilon.kind", "linear"},
         BadLaunch{"LearningDuplicateKey", "learning: {explore: true, explore: false}\n", "learning.explore", "given twice"},
         // learner:
-        BadLaunch{"LearnerZeroReplay", "learner: {replay_capacity: 0}\n", "learner.replay_capacity", "[1,"},
-        BadLaunch{"LearnerReplayTooBig", "learner: {replay_capacity: 9000000}\n", "learner.replay_capacity", "4 GiB"},
+        BadLaunch{"LearnerNegativeCheckpoints", "learner: {checkpoint_every_episodes: -1}\n", "learner.checkpoint_every_episodes",
+                  ">= 0"},
+        BadLaunch{"LearnerRawReplayIsGone", "learner: {replay_capacity: 100}\n", "learner.replay_capacity", "unknown key"},
         BadLaunch{"LearnerBadNice", "learner: {nice_when_storing: 25}\n", "learner.nice_when_storing", "0 to 19"},
         BadLaunch{"LearnerUnknownKey", "learner: {replay: 10}\n", "learner.replay", "unknown key"},
         // launcher: nulls, duplicates, ranges
@@ -129,7 +130,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadLaunch{"LauncherHugeEpisodes", "launcher: {episodes: 2000000000, nodes: [env_node]}\n", "launcher.episodes", "[1,"},
         BadLaunch{"LauncherHugeTimeout", "launcher: {start_timeout_s: 1e300, nodes: [env_node]}\n", "launcher.start_timeout_s",
                   "1e6"},
-        BadLaunch{"DuplicateSection", "learner: {replay_capacity: 10}\nlearner: {replay_capacity: 20}\n", "learner",
+        BadLaunch{"DuplicateSection", "learner: {blas_threads: 1}\nlearner: {blas_threads: 2}\n", "learner",
                   "given twice"},
         // scenario: (inlined from paper.yaml) - the upper bounds the validators agree with
         BadLaunch{"ScenarioHugeWorkload", "scenario_from: @LAUNCH@/paper.yaml\nscenario: {task: {workload_bits: [1e300, 1e300]}}\n",

@@ -18,7 +18,7 @@
 
 #include "airs/env/config.hpp"
 #include "airs/env/metrics.hpp"
-#include "airs/learn/replay.hpp"
+#include "airs/learn/checkpoint.hpp"
 #include "airs/state/files.hpp"
 #include "airs/state/manifest.hpp"
 #include "resume.hpp"

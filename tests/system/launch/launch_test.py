@@ -163,7 +163,7 @@ def case_bad_key(c):
         ("learning: {exploration_states: -1}\n", "learning.exploration_states"),
         ("short_agent_node: {policy: clever}\n", "short_agent_node.policy"),
         ("long_agent_node: {policy: learned, sed: 3}\n", "long_agent_node.sed"),
-        ("learner: {replay_capacity: 0}\n", "learner.replay_capacity"),
+        ("learner: {checkpoint_every_episodes: -1}\n", "learner.checkpoint_every_episodes"),
         ("learning: {td3: {gamma: 2}}\n", "learning.td3.gamma"),
         ("learner: {nice_when_storing: 3, nice_when_storing: 4}\n", "learner.nice_when_storing"),
     ]

@@ -54,7 +54,7 @@ launcher:
 env_node: {{mode: lockstep, episodes: 3, action_timeout_s: 30, start_timeout_s: 60, require_learner: true}}
 short_agent_node: {{policy: random}}
 long_agent_node: {{policy: random}}
-learner: {{replay_capacity: 2000}}
+learner: {{}}
 """
 
 

@@ -17,8 +17,8 @@ CASE is one of
                    as a gap-free prefix of every topic (a state written again, or an answer sent
                    again, counted once), and --reindex writes its metadata.yaml
   replay_learner   the step and long outcomes of a recorded run replayed --fast into a fresh
-                   learner give a replay buffer (ledgers and per-actor replay in
-                   checkpoints/learner.ckpt) equal to the original learner's
+                   learner give an intake (the sequence ledgers and the per-actor content
+                   digests in checkpoints/learner.ckpt) equal to the original learner's
   monitor          against a running service: `echo` prints JSON lines of this run's samples
                    (summarised and --full), `hz` prints rates and latencies, `list` shows the
                    contract's topics with their publishers
@@ -403,9 +403,9 @@ class Reader:
         return n, bytes(v)
 
 
-def parse_replay_section(section):
-    """The learner's replay state: the step ledger, the long ledger and the per-actor replay buffers
-    (learner/src/replay.cpp); returns it and the bytes it took."""
+def parse_intake(section):
+    """The learner's intake: the step ledger, the long ledger and per actor the digests of the step
+    and long outcomes it took (learner/src/ledger.cpp); returns it and the bytes it took."""
     r = Reader(section)
     out = {}
     for name in ("step_ledger", "long_ledger"):
@@ -414,44 +414,41 @@ def parse_replay_section(section):
             actor = r.take("I")
             ledger[actor] = {"received": r.take("Q"), "duplicates": r.take("Q"), "seen": r.vec("B")}
         out[name] = ledger
-    replay = {}
+    digest = {}
     for _ in range(r.take("Q")):
         actor = r.take("I")
-        rep = {k: r.take("Q") for k in ("obs_dim", "act_dim", "capacity", "head", "size")}
-        for k, fmt in (("obs", "f"), ("act", "f"), ("reward", "f"), ("done", "B"), ("seq", "Q")):
-            rep[k] = r.vec(fmt)
-        replay[actor] = rep
-    out["replay"] = replay
+        digest[actor] = {"step_outcomes": r.take("Q"), "long_outcomes": r.take("Q")}
+    out["digest"] = digest
     return out, r.p
 
 
 def read_checkpoint(path):
-    """learner/src/replay.cpp's file: magic, u64 n, payload, crc32. The payload is either the replay
-    state itself or a u64 length, the replay state and the trainer's state (not compared)."""
+    """learner/src/checkpoint.cpp's file: magic AIRSCKP2, u64 n, payload, crc32; the payload is a u64
+    length, the intake and the trainer's state (not compared)."""
     b = open(path, "rb").read()
-    if b[:8] != b"AIRSCKP1":
+    if b[:8] != b"AIRSCKP2":
         fail(f"{path}: magic {b[:8]!r}")
     n = struct.unpack_from("<Q", b, 8)[0]
     payload = b[16:16 + n]
     if len(payload) != n or struct.unpack_from("<I", b, 16 + n)[0] != zlib.crc32(payload):
         fail(f"{path}: truncated or bad CRC")
-    m = struct.unpack_from("<Q", payload, 0)[0] if len(payload) >= 8 else 0
-    if 8 + m <= len(payload):
-        try:
-            state, used = parse_replay_section(payload[8:8 + m])
-            if used == m:
-                return state
-        except (ValueError, struct.error):
-            pass
+    m = struct.unpack_from("<Q", payload, 0)[0] if len(payload) >= 8 else len(payload)
     try:
-        state, _ = parse_replay_section(payload)
-        return state
+        state, used = parse_intake(payload[8:8 + m])
     except (ValueError, struct.error) as e:
-        fail(f"{path}: the replay state does not parse ({e})")
+        fail(f"{path}: the intake does not parse ({e})")
+    if used != m:
+        fail(f"{path}: the intake has {m - used} bytes left over")
+    return state
+
+
+def unique_steps(state, actor):
+    n, bits = state["step_ledger"].get(actor, {}).get("seen", (0, b""))
+    return sum(bits[1:])
 
 
 def case_replay_learner(args):
-    # The replay buffer is what is compared: the agents need not learn.
+    # The intake is what is compared: the agents need not learn.
     lf = write_launch(args, "replay.yaml", ["--wait-topics", WAIT_TOPICS], sections=NOT_LEARNED)
     rd = os.path.join(args.workdir, "replay_orig")
     run_launch(args, lf, rd, episodes=2)
@@ -481,9 +478,11 @@ def case_replay_learner(args):
             learner.kill()
         shm_clean()
     replayed = read_checkpoint(os.path.join(fresh, "checkpoints", "learner.ckpt"))
-    if original["replay"].get(0, {}).get("size") != steps:
-        fail(f"the original learner holds {original['replay'].get(0, {}).get('size')} steps, the env ran {steps}")
-    for part in ("step_ledger", "long_ledger", "replay"):
+    if unique_steps(original, 0) != steps:
+        fail(f"the original learner took {unique_steps(original, 0)} step outcomes, the env ran {steps}")
+    if not original["digest"].get(0, {}).get("step_outcomes"):
+        fail("the original learner's checkpoint has no digest of its step outcomes")
+    for part in ("step_ledger", "long_ledger", "digest"):
         if replayed[part] != original[part]:
             a, b = original[part], replayed[part]
             diff = [(actor, k) for actor in set(a) | set(b) for k in set(a.get(actor, {})) | set(b.get(actor, {}))
@@ -491,7 +490,7 @@ def case_replay_learner(args):
             fail(f"{part} of the replayed learner differs from the original's at {sorted(diff)}")
     checked, flipped_row = check_crcs(args, os.path.join(rd, "recording"))
     print(f"record_test: OK the replay of {steps} step outcomes into a fresh learner gives the original "
-          f"learner's ledgers and replay buffer ({res.stderr.strip().splitlines()[-1]}); the CRCs of all {checked} "
+          f"learner's ledgers and content digests ({res.stderr.strip().splitlines()[-1]}); the CRCs of all {checked} "
           f"messages match the documented formula, and one flipped bit in message {flipped_row} stops airs_replay")
 
 
@@ -546,9 +545,9 @@ def json_lines(text, what):
 
 
 def case_monitor(args):
-    # A long run: the learner keeps a small replay and checkpoints only at the end.
+    # A long run: the learner checkpoints only at the end.
     lf = write_launch(args, "monitor.yaml", sections=dict(
-        NOT_LEARNED, learner={"replay_capacity": 500, "checkpoint_every_episodes": 0}))
+        NOT_LEARNED, learner={"checkpoint_every_episodes": 0}))
     rd = os.path.join(args.workdir, "monitor_run")
     shutil.rmtree(rd, ignore_errors=True)
     launch = subprocess.Popen(launch_cmd(args, lf, rd, episodes=100000), stdout=subprocess.DEVNULL,

@@ -69,7 +69,7 @@ LAUNCH = """launcher:
 env_node: {{mode: lockstep, episodes: {episodes}, action_timeout_s: 30, start_timeout_s: 90, require_learner: true}}
 short_agent_node: {{policy: model_based}}
 long_agent_node: {{policy: random}}
-learner: {{replay_capacity: 2000, checkpoint_every_episodes: 0}}
+learner: {{checkpoint_every_episodes: 0}}
 """
 
 # The launcher's start-up deadline (its default): a secured start takes a few seconds.

@@ -40,7 +40,7 @@ LAUNCH = f"""scenario:
     initial_position_m: [0, 190, 100]
 short_agent_node: {{policy: model_based}}
 long_agent_node: {{policy: random}}
-learner: {{replay_capacity: 2000}}
+learner: {{}}
 """
 
 COLUMNS = ["episode", "long_index", "short_index", "workload_bits", "h_as", "h_ua", "prev_rate_bps", "airs_position_m",

@@ -43,7 +43,7 @@ void check_sections(const YAML::Node& resolved) {
   agent::parse_short_policy_config(config::child_or_null(resolved, "short_agent_node"), sc_cfg.seed);
   agent::parse_long_policy_config(config::child_or_null(resolved, "long_agent_node"), sc_cfg.seed);
   learn::parse_learning_config(config::child_or_null(resolved, "learning"), sc);
-  learn::parse_learner_config(config::child_or_null(resolved, "learner"), learn::short_state_dim(sc));
+  learn::parse_learner_config(config::child_or_null(resolved, "learner"));
 }
 
 NodeSpec parse_node(const YAML::Node& entry, const std::string& path, const fs::path& launch_dir) {

@@ -41,7 +41,7 @@ inline constexpr int kMaxActors = 256;                    // [4]
 
 // ---- learning -----------------------------------------------------------------
 // Capacity of any replay buffer, transitions [10 000], and the bytes of the
-// float states one may hold (raw states, the VAE's pre-training store) [150 MB].
+// float states one may hold (the VAE's pre-training store) [150 MB].
 inline constexpr int kMaxReplayCapacity = 10000000;
 inline constexpr double kMaxReplayBytes = 4.0 * 1024 * 1024 * 1024;
 

@@ -1,10 +1,8 @@
-// The `learner:` section of a launch file: how the learner node stores raw
-// transitions and checkpoints. Parsed here, in learner_core, so that the
+// The `learner:` section of a launch file: how the learner node checkpoints
+// and how it runs. Parsed here, in learner_core, so that the
 // launcher checks it before any node starts and the learner reads it the
 // same way. No DDS, no LibTorch; plain value.
 #pragma once
-
-#include <cstddef>
 
 namespace YAML {
 class Node;
@@ -13,11 +11,10 @@ class Node;
 namespace airs::learn {
 
 struct LearnerConfig {
-  int replay_capacity = 10000;        // raw steps kept per actor (paper: 10 000)
   int checkpoint_every_episodes = 1;  // 0: only at the end
   // An episode's checkpoint is skipped while the last one is younger than
   // this, seconds: a fast run (the model-based policy finishes an episode in
-  // tens of milliseconds) would otherwise spend a core copying the raw replay.
+  // tens of milliseconds) would otherwise spend a core writing checkpoints.
   double checkpoint_min_interval_s = 2.0;
   // With no learned policy the learner only stores transitions, off every
   // step's critical path: it lowers its priority by this much (0: not), so
@@ -28,10 +25,9 @@ struct LearnerConfig {
   int blas_threads = 0;
 };
 
-// Reads the learner: mapping (null: the defaults) strictly. `state_floats`
-// is the size of one raw state (learn::short_state_dim): the raw replay of
-// one actor must fit config::limits::kMaxReplayBytes. Throws ConfigError
-// naming learner.<key>.
-LearnerConfig parse_learner_config(const YAML::Node& section, std::size_t state_floats);
+// Reads the learner: mapping (null: the defaults) strictly. Throws
+// ConfigError naming learner.<key>. (learner.replay_capacity, the size of a
+// raw-state buffer the learner no longer keeps, is an unknown key.)
+LearnerConfig parse_learner_config(const YAML::Node& section);
 
 }  // namespace airs::learn

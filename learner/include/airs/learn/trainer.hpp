@@ -30,25 +30,9 @@
 #include "airs/env/scenario.hpp"
 #include "airs/learn/learning.hpp"
 #include "airs/learn/rl.hpp"
+#include "airs/learn/transition.hpp"  // ShortStepIn, LongStepIn
 
 namespace airs::learn {
-
-struct ShortStepIn {
-  std::uint32_t actor = 0;
-  std::uint64_t step = 0;     // global short-interval index of the actor
-  std::vector<float> state;   // s_t (short_state layout)
-  std::vector<float> action;  // K ratios, then N_A phases (rad)
-  float reward = 0.0f;
-  bool episode_end = false;
-};
-
-struct LongStepIn {
-  std::uint32_t actor = 0;
-  std::uint64_t step = 0;  // global long-interval index of the actor
-  int action = 0;          // grid index chosen
-  float reward = 0.0f;
-  bool episode_end = false;
-};
 
 struct Publication {
   std::string policy;  // kShortActorPolicy, kShortEncoderPolicy or kLongPolicy

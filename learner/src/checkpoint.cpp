@@ -1,0 +1,156 @@
+#include "airs/learn/checkpoint.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "airs/config/error.hpp"
+#include "bytes.hpp"
+
+namespace airs::learn {
+
+namespace fs = std::filesystem;
+using state::StateError;
+
+namespace {
+
+constexpr char kMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '2'};
+constexpr char kOldMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '1'};
+
+}  // namespace
+
+void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload) {
+  const std::uint64_t n = payload.size();
+  const std::uint32_t crc = state::crc32(payload);
+  out.write(state::ByteSpan(kMagic, sizeof kMagic));
+  out.write(state::ByteSpan(&n, sizeof n));
+  out.write(payload, crc);
+  out.write(state::ByteSpan(&crc, sizeof crc));
+}
+
+void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload) {
+  state::AtomicFile out(path);
+  write_checkpoint(out, payload);
+  out.commit();
+}
+
+std::vector<std::uint8_t> read_checkpoint(const std::string& path) {
+  const std::string file = state::read_file(path);
+  if (file.size() >= sizeof kOldMagic && std::memcmp(file.data(), kOldMagic, sizeof kOldMagic) == 0) {
+    throw StateError(path + ": a checkpoint of an older learner (AIRSCKP1, with raw states), not readable by this one");
+  }
+  if (file.size() < sizeof kMagic + 12 || std::memcmp(file.data(), kMagic, sizeof kMagic) != 0) {
+    throw StateError(path + ": not a checkpoint");
+  }
+  const auto* p = reinterpret_cast<const std::uint8_t*>(file.data()) + sizeof kMagic;
+  const auto* end = reinterpret_cast<const std::uint8_t*>(file.data()) + file.size();
+  const auto n = bytes::get<std::uint64_t>(p, end);
+  if (n + 4 != static_cast<std::uint64_t>(end - p)) throw StateError(path + ": truncated checkpoint");
+  std::vector<std::uint8_t> payload(p, p + n);
+  p += n;
+  if (bytes::get<std::uint32_t>(p, end) != state::crc32(payload)) throw StateError(path + ": checksum mismatch");
+  return payload;
+}
+
+std::vector<std::uint8_t> CheckpointPayload::to_bytes() const {
+  const std::uint64_t n = intake.size();
+  std::vector<std::uint8_t> out(sizeof n + intake.size() + trainer.size());
+  std::memcpy(out.data(), &n, sizeof n);
+  std::copy(intake.begin(), intake.end(), out.begin() + sizeof n);
+  std::copy(trainer.begin(), trainer.end(), out.begin() + static_cast<std::ptrdiff_t>(sizeof n + n));
+  return out;
+}
+
+CheckpointPayload CheckpointPayload::from_bytes(const std::vector<std::uint8_t>& in) {
+  const std::uint8_t* p = in.data();
+  const std::uint8_t* end = p + in.size();
+  const auto n = bytes::get<std::uint64_t>(p, end);
+  if (n > static_cast<std::uint64_t>(end - p)) throw StateError("checkpoint truncated");
+  CheckpointPayload c;
+  c.intake.assign(p, p + n);
+  c.trainer.assign(reinterpret_cast<const char*>(p + n), reinterpret_cast<const char*>(end));
+  return c;
+}
+
+Checkpointer::Checkpointer(const fs::path& run_dir, const LearnerConfig& cfg, state::RunIdentity run,
+                           std::uint64_t episodes_done)
+    : run_dir_(run_dir),
+      dir_(run_dir.empty() ? fs::path() : run_dir / "checkpoints"),
+      cfg_(cfg),
+      run_(std::move(run)),
+      last_due_(episodes_done),
+      seen_(episodes_done) {}
+
+bool Checkpointer::due(std::uint64_t episodes_done, Clock::time_point now) {
+  if (episodes_done == seen_) return false;
+  seen_ = episodes_done;
+  if (cfg_.checkpoint_every_episodes <= 0 ||
+      episodes_done - last_due_ < static_cast<std::uint64_t>(cfg_.checkpoint_every_episodes) ||
+      std::chrono::duration<double>(now - last_at_).count() < cfg_.checkpoint_min_interval_s) {
+    return false;
+  }
+  last_due_ = episodes_done;
+  return true;
+}
+
+void Checkpointer::write(const Intake& intake, const std::function<std::string()>& trainer_state,
+                         const std::function<std::optional<state::FileCheck>()>& synced_store) {
+  if (!enabled()) return;
+  const auto t0 = Clock::now();
+  fs::create_directories(dir_);
+  state::CheckpointManifest manifest;
+  if (const auto store = synced_store()) manifest.files.push_back(*store);
+  state::AtomicFile file(ckpt_path());
+  write_checkpoint(file, CheckpointPayload{intake.save(), trainer_state()}.to_bytes());
+  manifest.files.insert(manifest.files.begin(), {"checkpoints/learner.ckpt", file.bytes(), file.crc(), false});
+  manifest.episodes_done = intake.episodes_done();
+  manifest.episodes_per_actor = intake.episodes_per_actor();
+  manifest.steps = intake.total_steps();
+  manifest.run = run_;
+  state::AtomicFile meta(dir_ / "learner.yaml");
+  meta.write(manifest.to_text());
+  file.sync();
+  meta.sync();
+  file.commit();
+  meta.commit();
+  last_at_ = Clock::now();
+  ms_total_ += std::chrono::duration<double, std::milli>(last_at_ - t0).count();
+  ++written_;
+}
+
+ResumePoint read_resume_point(const fs::path& run_dir, const state::RunIdentity& now, const YAML::Node& now_config) {
+  if (run_dir.empty()) throw config::ConfigError("--resume: no checkpoint (no --run-dir)");
+  ResumePoint r;
+  r.manifest = *state::read_verified_manifest(run_dir);
+  r.ckpt = run_dir / "checkpoints" / "learner.ckpt";
+  if (r.manifest.source.extension() == ".tmp") {
+    // The checkpoint a kill interrupted between its two renames: finish it.
+    fs::rename(r.manifest.source, run_dir / state::CheckpointManifest::kPath);
+    r.renamed_manifest = true;
+  }
+  const std::string other = state::identity_mismatch(r.manifest.run, now, now_config, std::nullopt);
+  if (!other.empty()) throw config::ConfigError("--resume: " + other);
+  r.payload = CheckpointPayload::from_bytes(read_checkpoint(r.ckpt.string()));
+  return r;
+}
+
+void restore(const ResumePoint& point, Intake& intake, const std::function<void(const std::string&)>& load_trainer) {
+  const std::string ckpt = point.ckpt.string();
+  try {
+    intake.load(point.payload.intake);
+    if (load_trainer) {
+      load_trainer(point.payload.trainer);
+    } else if (!point.payload.trainer.empty()) {
+      throw StateError("holds a trainer but no policy of this launch file is learned");
+    }
+  } catch (const std::exception& e) {
+    throw StateError(ckpt + ": " + e.what());
+  }
+  const state::CheckpointManifest& m = point.manifest;
+  if (intake.episodes_done() != m.episodes_done || intake.total_steps() != m.steps) {
+    throw StateError(ckpt + ": holds " + std::to_string(intake.episodes_done()) + " episodes and " +
+                     std::to_string(intake.total_steps()) + " steps, its manifest " + std::to_string(m.episodes_done) +
+                     " and " + std::to_string(m.steps));
+  }
+}
+
+}  // namespace airs::learn
