@@ -14,7 +14,6 @@
 
 #include "airs/env/config.hpp"
 #include "airs/env/link.hpp"
-#include "airs/env/yaml_reader.hpp"
 #include "montecarlo.hpp"
 
 namespace airs::experiments {
@@ -24,45 +23,6 @@ using airs::env::PhaseObjective;
 using airs::env::Scenario;
 using airs::env::ScenarioConfig;
 using airs::env::State;
-
-CalibrationTargets parse_calibration(const YAML::Node& node, const std::string& path) {
-  CalibrationTargets t;
-  airs::env::YamlReader r(node, path);
-  r.read("power_dbw", t.power_dbw);
-  r.read("sinr_without_airs", t.sinr_without_airs);
-  r.read("airs_elements", t.airs_elements);
-  r.read("sinr_with_airs", t.sinr_with_airs);
-  r.read("larger_airs_elements", t.larger_airs_elements);
-  r.read("larger_airs_gain", t.larger_airs_gain);
-  std::vector<double> powers{t.power_lo_w, t.power_hi_w};
-  r.read("dirs_growth_power_w", powers);
-  r.read("dirs_elements", t.dirs_elements);
-  r.read("dirs_growth", t.dirs_growth);
-  r.read("aj_growth", t.aj_growth);
-  r.read("realisations", t.realisations);
-  r.read("family_dirs_growth", t.family_dirs_growth);
-  std::string objective = airs::env::phase_objective_name(t.objective);
-  r.read("phase_optimizer", objective);
-  r.finish();
-  t.objective = airs::env::parse_phase_objective(objective, r.key_path("phase_optimizer"));
-  if (powers.size() != 2 || !(powers[0] > 0.0) || !(powers[1] > powers[0])) {
-    r.fail("dirs_growth_power_w", "expected [low, high] powers in W with 0 < low < high");
-  }
-  t.power_lo_w = powers[0];
-  t.power_hi_w = powers[1];
-  const double ratio = t.power_hi_w / t.power_lo_w;
-  if (!(t.sinr_without_airs > 0.0)) r.fail("sinr_without_airs", "must be > 0");
-  if (!(t.sinr_with_airs > t.sinr_without_airs)) r.fail("sinr_with_airs", "must exceed sinr_without_airs");
-  if (t.airs_elements < 1 || t.airs_elements > 4096) r.fail("airs_elements", "expected 1 to 4096");
-  if (t.larger_airs_elements < 1 || t.larger_airs_elements > 4096) r.fail("larger_airs_elements", "expected 1 to 4096");
-  if (t.dirs_elements < 1 || t.dirs_elements > 16384) r.fail("dirs_elements", "expected 1 to 16384");
-  if (!(t.dirs_growth > 1.0 && t.dirs_growth < ratio)) r.fail("dirs_growth", "must lie strictly between 1 and the power ratio");
-  for (double g : t.family_dirs_growth) {
-    if (!(g > 1.0 && g < ratio)) r.fail("family_dirs_growth", "each must lie strictly between 1 and the power ratio");
-  }
-  if (t.realisations < 4 || t.realisations > 100000) r.fail("realisations", "expected 4 to 100000");
-  return t;
-}
 
 ScenarioConfig apply_knobs(const ScenarioConfig& base, const Knobs& k) {
   ScenarioConfig c = base;

@@ -37,32 +37,9 @@
 
 #include "airs/env/optimizer.hpp"
 #include "airs/env/scenario.hpp"
-
-namespace YAML {
-class Node;
-}
+#include "physics_config.hpp"
 
 namespace airs::experiments {
-
-// The paper's points and how they are evaluated (physics.calibration).
-struct CalibrationTargets {
-  double power_dbw = -2.0;                    // [paper, Fig. 5] P = -2 dB, read as dBW
-  double sinr_without_airs = 4.3933 / 3.589;  // [paper, Fig. 5] 4.3933 is 258.90 % above it
-  int airs_elements = 72;                     // [paper, Fig. 5]
-  double sinr_with_airs = 4.3933;             // [paper, Fig. 5]
-  int larger_airs_elements = 200;             // [paper, Fig. 5]
-  double larger_airs_gain = 1.3961;           // [paper, Fig. 5] +39.61 % (checked, not fitted)
-  double power_lo_w = 4.0, power_hi_w = 20.0; // [paper, Fig. 4]
-  int dirs_elements = 1024;                   // [paper, Fig. 4]
-  double dirs_growth = 2.79;                  // [paper, Fig. 4]
-  double aj_growth = 4.56;                    // [paper, Fig. 4] (checked, not fitted)
-  int realisations = 400;                     // per evaluation, the same draws everywhere
-  std::vector<double> family_dirs_growth{1.5, 2.0, 3.5, 4.5};  // other Fig. 4 growths for the family table
-  airs::env::PhaseObjective objective = airs::env::PhaseObjective::kZfSumRate;
-};
-
-// Reads physics.calibration (every key optional). Throws env::ConfigError.
-CalibrationTargets parse_calibration(const YAML::Node& node, const std::string& path);
 
 struct Knobs {
   double extra_loss_us_db = 0.0;

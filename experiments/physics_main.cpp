@@ -26,95 +26,26 @@
 #include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/launch_file.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/link.hpp"
 #include "airs/env/optimizer.hpp"
 #include "airs/env/random.hpp"
 #include "airs/env/scenario.hpp"
-#include "airs/env/yaml_reader.hpp"
 #include "calibrate.hpp"
 #include "montecarlo.hpp"
+#include "physics_config.hpp"
 
 namespace fs = std::filesystem;
 using namespace airs::env;
 using airs::experiments::Estimate;
+using airs::experiments::PhysicsConfig;
 using airs::experiments::Progress;
 using airs::experiments::estimate;
 using airs::experiments::ratio_of_means;
 using airs::experiments::run_realisations;
 
 namespace {
-
-struct PhysicsConfig {
-  int realisations = 1000;
-  std::vector<double> fig4_power_w{4, 6, 8, 10, 12, 14, 16, 18, 20};
-  std::vector<Vec3> fig4_aj_positions{{200, 200, 0}, {20, 100, 0}};
-  std::vector<double> fig4_dirs_elements{512, 1024};
-  std::vector<double> fig5_power_dbw{-10, -8, -6, -4, -2, 0, 2, 4, 6, 8, 10};
-  std::vector<double> fig5_airs_elements{72, 200};
-  std::vector<double> fig5_gain_airs_elements{16, 32, 64, 128, 256, 512, 1024};
-  std::vector<double> fig5_gain_blockage_db{0, 10, 20, 30};
-  double fig6_xy_altitude_m = 100.0;
-  double fig6_yz_x_m = 0.0;
-  std::vector<double> fig6_blockage_db{0, 20};
-  PhaseObjective phase_optimizer = PhaseObjective::kZfSumRate;  // Figs. 5-6
-  airs::experiments::CalibrationTargets calibration;
-  YAML::Node section;  // the physics: mapping as read (copied into a calibrated file)
-};
-
-PhysicsConfig parse_physics(const std::string& file) {
-  PhysicsConfig c;
-  YAML::Node root = YAML::LoadFile(file);
-  c.section = root["physics"];
-  YamlReader r(root["physics"], "physics");
-  r.read("realisations", c.realisations);
-  std::string optimizer = phase_objective_name(c.phase_optimizer);
-  r.read("phase_optimizer", optimizer);
-  c.phase_optimizer = parse_phase_objective(optimizer, "physics.phase_optimizer");
-  if (r.has("calibration")) c.calibration = airs::experiments::parse_calibration(r.raw("calibration"), "physics.calibration");
-  {
-    YamlReader f = r.child("fig4");
-    f.read("power_w", c.fig4_power_w);
-    f.read("active_jammer_positions_m", c.fig4_aj_positions);
-    if (c.fig4_aj_positions.empty()) f.fail("active_jammer_positions_m", "expected a list of [x, y, z]");
-    f.read("dirs_elements", c.fig4_dirs_elements);
-    f.finish();
-  }
-  {
-    YamlReader f = r.child("fig5");
-    f.read("power_dbw", c.fig5_power_dbw);
-    f.read("airs_elements", c.fig5_airs_elements);
-    f.read("gain_airs_elements", c.fig5_gain_airs_elements);
-    f.read("gain_blockage_db", c.fig5_gain_blockage_db);
-    f.finish();
-  }
-  {
-    YamlReader f = r.child("fig6");
-    f.read("xy_altitude_m", c.fig6_xy_altitude_m);
-    f.read("yz_x_m", c.fig6_yz_x_m);
-    f.read("blockage_db", c.fig6_blockage_db);
-    f.finish();
-  }
-  r.finish();
-  if (c.realisations < 2) throw ConfigError("physics.realisations: must be >= 2 (got " + std::to_string(c.realisations) + ")");
-  for (double p : c.fig4_power_w) {
-    if (!(p > 0.0)) throw ConfigError("physics.fig4.power_w: powers must be > 0 W");
-  }
-  for (double n : c.fig4_dirs_elements) {
-    if (!(n >= 1.0)) throw ConfigError("physics.fig4.dirs_elements: must be >= 1");
-  }
-  for (const auto* v : {&c.fig5_airs_elements, &c.fig5_gain_airs_elements}) {
-    for (double n : *v) {
-      if (!(n >= 1.0)) throw ConfigError("physics.fig5: AIRS sizes must be >= 1");
-    }
-  }
-  for (const auto* v : {&c.fig5_gain_blockage_db, &c.fig6_blockage_db}) {
-    for (double b : *v) {
-      if (!(b >= 0.0)) throw ConfigError("physics: blockage must be >= 0 dB");
-    }
-  }
-  return c;
-}
 
 struct Context {
   ScenarioConfig base;
@@ -633,7 +564,8 @@ int main(int argc, char** argv) {
   try {
     Context ctx;
     ctx.base = load_scenario_file(config, kLaunchFileSections);
-    ctx.phys = parse_physics(config);
+    ctx.phys = airs::experiments::parse_physics_config(
+        airs::config::child_or_null(airs::config::resolve_launch_file(config), "physics"), ctx.base);
     if (realisations > 0) ctx.phys.realisations = realisations;
     ctx.out = out;
     ctx.plots = plots.empty() ? fs::path(AIRS_PLOTS_DIR) : fs::path(plots);

@@ -63,3 +63,8 @@ endif()
 if(TARGET airs_calibration)
   airs_add_gtest(unit_calibrate unit SOURCES test_calibrate.cpp LIBS airs::calibration airs::env_core yaml-cpp)
 endif()
+# The physics: section's parser (airs_physics and airs_launch): every key's check.
+if(TARGET airs_physics_config)
+  airs_add_gtest(unit_physics_config unit SOURCES test_physics_config.cpp LIBS airs::physics_config airs::config airs::env_core yaml-cpp)
+  target_compile_definitions(unit_physics_config PRIVATE ${AIRS_UNIT_DEFS})
+endif()

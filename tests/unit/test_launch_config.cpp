@@ -1,5 +1,5 @@
-// Every section of a launch file is parsed by its node's own parser in the
-// launcher, before any node starts (issue 17): one table of bad launch files,
+// Every section of a launch file is parsed by its node's (or tool's) own
+// parser in the launcher, before any node starts (issue 17): one table of bad launch files,
 // each a set of sections replacing launch/local.yaml's, with the key path the
 // launcher's error must name. airs_launch turns any of these ConfigErrors into
 // exit code 2 with no run directory (tests/system/launch: bad_key). No process
@@ -123,6 +123,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadLaunch{"LearnerRawReplayIsGone", "learner: {replay_capacity: 100}\n", "learner.replay_capacity", "unknown key"},
         BadLaunch{"LearnerBadNice", "learner: {nice_when_storing: 25}\n", "learner.nice_when_storing", "0 to 19"},
         BadLaunch{"LearnerUnknownKey", "learner: {replay: 10}\n", "learner.replay", "unknown key"},
+        // physics: (airs_physics's section, experiments/physics_config.hpp)
+        BadLaunch{"PhysicsUnknownKey", "physics: {realisation: 10}\n", "physics.realisation", "unknown key"},
+        BadLaunch{"PhysicsNullKey", "physics: {realisations: ~}\n", "physics.realisations", "null"},
+        BadLaunch{"PhysicsDuplicateKey", "physics: {realisations: 10, realisations: 20}\n", "physics.realisations",
+                  "given twice"},
+        BadLaunch{"PhysicsTooFewRealisations", "physics: {realisations: 1}\n", "physics.realisations", "2 to"},
+        BadLaunch{"PhysicsHugeDirs", "physics: {fig4: {dirs_elements: [1e8]}}\n", "physics.fig4.dirs_elements", "integer"},
+        BadLaunch{"PhysicsBadOptimizer", "physics: {phase_optimizer: mm}\n", "physics.phase_optimizer"},
+        BadLaunch{"PhysicsCalibration", "physics: {calibration: {realisations: 1}}\n", "physics.calibration.realisations",
+                  "4 to"},
         // launcher: nulls, duplicates, ranges
         BadLaunch{"LauncherNullEpisodes", "launcher: {episodes: ~, nodes: [env_node]}\n", "launcher.episodes", "null"},
         BadLaunch{"LauncherDuplicateKey", "launcher: {episodes: 3, episodes: 4, nodes: [env_node]}\n", "launcher.episodes",

@@ -16,7 +16,7 @@ target_include_directories(airs_launch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/s
 # Every section is parsed by its node's own parser before anything starts:
 # the parsers' cores (none of them DDS or LibTorch).
 target_link_libraries(airs_launch_core PUBLIC airs::config airs::env_core airs::state yaml-cpp
-  PRIVATE airs::short_agent_core airs::long_agent_core airs::learning airs::learner_core)
+  PRIVATE airs::short_agent_core airs::long_agent_core airs::learning airs::learner_core airs::physics_config)
 airs_set_warnings(airs_launch_core)
 
 add_executable(airs_launch src/main.cpp)

@@ -157,13 +157,15 @@ def case_bad_key(c):
     launch = c.launch_file([c.fake("env_node", "env")], clock=(0, 5))
     p, _ = c.run(launch, "--run-dir", os.path.join(c.tmp, "run4"))
     check(p.returncode == 2 and "scenario.clock.short_per_long" in p.stderr, "bad scenario value not named")
-    # Every node section is parsed by its node's parser before anything starts:
+    # Every section is parsed by its node's (or airs_physics's) parser before anything starts:
     # exit 2 naming the key, at once, and nothing left behind (no run directory).
     table = [  # (sections appended to the launch file, key path in the message)
         ("learning: {exploration_states: -1}\n", "learning.exploration_states"),
         ("short_agent_node: {policy: clever}\n", "short_agent_node.policy"),
         ("long_agent_node: {policy: learned, sed: 3}\n", "long_agent_node.sed"),
         ("learner: {checkpoint_every_episodes: -1}\n", "learner.checkpoint_every_episodes"),
+        ("physics: {fig4: {dirs_elements: [1e8]}}\n", "physics.fig4.dirs_elements"),
+        ("physics: {realisations: 1, realisations: 2}\n", "physics.realisations"),
         ("learning: {td3: {gamma: 2}}\n", "learning.td3.gamma"),
         ("learner: {nice_when_storing: 3, nice_when_storing: 4}\n", "learner.nice_when_storing"),
     ]

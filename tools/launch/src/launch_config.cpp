@@ -15,6 +15,7 @@
 #include "airs/env/scenario.hpp"
 #include "airs/learn/learner_config.hpp"
 #include "airs/learn/learning.hpp"
+#include "physics_config.hpp"
 
 namespace airs::launch {
 
@@ -44,6 +45,7 @@ void check_sections(const YAML::Node& resolved) {
   agent::parse_long_policy_config(config::child_or_null(resolved, "long_agent_node"), sc_cfg.seed);
   learn::parse_learning_config(config::child_or_null(resolved, "learning"), sc);
   learn::parse_learner_config(config::child_or_null(resolved, "learner"));
+  if (resolved["physics"]) experiments::parse_physics_config(resolved["physics"], sc_cfg);  // airs_physics's section
 }
 
 NodeSpec parse_node(const YAML::Node& entry, const std::string& path, const fs::path& launch_dir) {

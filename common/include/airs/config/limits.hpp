@@ -1,5 +1,5 @@
 // Upper bounds on configuration values: one table, used by the config parsers
-// (scenario, launcher, learning, learner, sweep) and by the sample validators
+// (scenario, launcher, learning, learner, sweep, physics) and by the sample validators
 // (common/src/validate.cpp), so that whatever a launch file may say is a
 // sample every receiver accepts, fits an int where the code keeps it in one,
 // and allocates what this kind of machine has (a few GB, not terabytes).
@@ -44,5 +44,16 @@ inline constexpr int kMaxActors = 256;                    // [4]
 // float states one may hold (the VAE's pre-training store) [150 MB].
 inline constexpr int kMaxReplayCapacity = 10000000;
 inline constexpr double kMaxReplayBytes = 4.0 * 1024 * 1024 * 1024;
+
+// ---- the physics figures (physics:, airs_physics) ----------------------------
+// Monte-Carlo realisations per point [1000; calibration 400].
+inline constexpr int kMaxRealisations = 100000;
+// Entries of one list of figure points (powers, array sizes, blockages) [11].
+inline constexpr int kMaxFigurePoints = 64;
+// Channel entries N x (M + K) summed over the scenarios one figure builds
+// [122 000]: 256 MB of complex doubles.
+inline constexpr std::int64_t kMaxFigureChannelEntries = std::int64_t{1} << 24;
+// One figure's realisations x points matrix of doubles, bytes [0.4 MB].
+inline constexpr double kMaxMonteCarloBytes = 512.0 * 1024 * 1024;
 
 }  // namespace airs::config::limits
