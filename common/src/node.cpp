@@ -6,11 +6,15 @@
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 
+#include <cerrno>
 #include <cstdio>
-#include <fstream>
+#include <sstream>
+#include <system_error>
 
+#include "airs/config/exit_codes.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
+#include "airs/state/files.hpp"
 
 namespace airs::dds {
 
@@ -152,13 +156,14 @@ Expected expected_for(const env::Scenario& sc, std::uint64_t run_id) {
 
 void write_summary(const std::string& path, const std::vector<std::pair<std::string, std::string>>& fields,
                    const RejectCounter& rejects) {
-  std::ofstream f(path);
+  std::ostringstream f;
   for (const auto& [k, v] : fields) f << k << ": " << v << "\n";
   f << "rejected: " << rejects.total() << "\nrejected_by_kind: {";
   for (int k = 1; k < static_cast<int>(Reject::kCount); ++k) {
     f << (k > 1 ? ", " : "") << reject_name(static_cast<Reject>(k)) << ": " << rejects.of(static_cast<Reject>(k));
   }
   f << "}\npeak_rss_kb: " << peak_rss_kb() << "\n";
+  state::write_file_atomic(path, f.str());
 }
 
 void serve_until_stopped(NodeCounters& counters, const RunControlListener& control, const std::function<bool()>& matched) {
@@ -168,22 +173,30 @@ void serve_until_stopped(NodeCounters& counters, const RunControlListener& contr
   counters.state.store(kDone);
 }
 
+int exit_code_for(const std::exception& e) {
+  if (dynamic_cast<const config::ConfigError*>(&e) != nullptr) return config::kExitUsage;
+  if (dynamic_cast<const state::StateError*>(&e) != nullptr) return config::kExitNoRestart;
+  if (const auto* se = dynamic_cast<const std::system_error*>(&e)) {
+    const std::error_code c = se->code();
+    const bool errno_code = c.category() == std::generic_category() || c.category() == std::system_category();
+    if (errno_code && (c.value() == ENOSPC || c.value() == EDQUOT)) return config::kExitNoRestart;
+  }
+  return config::kExitFailed;
+}
+
 int node_main(CLI::App& app, int argc, char** argv, const char* node, const std::function<int()>& run) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    return rc == 0 ? 0 : config::kExitUsage;
   }
   install_shutdown_handlers();
   try {
     return run();
-  } catch (const env::ConfigError& e) {
-    std::fprintf(stderr, "%s: %s\n", node, e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", node, e.what());
-    return 1;
+    return exit_code_for(e);
   }
 }
 

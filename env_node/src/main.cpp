@@ -15,6 +15,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "airs/dds/node.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/dump.hpp"
 #include "airs/env/optimizer.hpp"
@@ -135,12 +136,9 @@ int main(int argc, char** argv) {
       airs::dds::install_shutdown_handlers();
       return airs::env_node::run_serve(serve);
     }
-  } catch (const ConfigError& e) {
-    log->error("{}", e.what());
-    return 2;
   } catch (const std::exception& e) {
     log->error("{}", e.what());
-    return 1;
+    return airs::dds::exit_code_for(e);  // 2 a bad configuration, 3 unusable run state (not restarted)
   }
   return 0;
 }

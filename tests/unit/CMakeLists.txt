@@ -20,7 +20,7 @@ airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::con
 if(TARGET airs_launch_core)
   find_package(ZLIB REQUIRED)  # the test's CRC reference (crc32_combine64)
   airs_add_gtest(unit_run_state unit SOURCES test_run_state.cpp
-                 LIBS airs::state airs::launch_core airs::learner_core airs::env_core yaml-cpp)
+                 LIBS airs::state airs::launch_core airs::learner_core airs::env_core airs::dds yaml-cpp)
   airs_add_gtest(slow_crc32_4gib slow SOURCES test_crc32_4gib.cpp LIBS airs::state ZLIB::ZLIB)
 endif()
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.

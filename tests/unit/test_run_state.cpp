@@ -2,7 +2,8 @@
 // metrics and checkpoint writers): CRC-32 of any length, whole-or-nothing
 // writes on a full disk, the checkpoint manifest and what it vouches for, the
 // run's fingerprint, the metrics files against a checkpoint, the run
-// directory lock. No DDS, no process is started.
+// directory lock, and the exit codes that keep the launcher from restarting
+// a node into the same deterministic failure. No process is started.
 #include <fcntl.h>
 #include <sys/mount.h>
 #include <unistd.h>
@@ -13,9 +14,12 @@
 #include <functional>
 #include <map>
 #include <random>
+#include <system_error>
 
 #include <gtest/gtest.h>
 
+#include "airs/config/exit_codes.hpp"
+#include "airs/dds/node.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/metrics.hpp"
 #include "airs/learn/checkpoint.hpp"
@@ -171,6 +175,10 @@ TEST_F(FullDisk, AtomicWritersLeaveThePreviousFile) {
       {"config.yaml", [&] { airs::state::write_file_atomic(dir_ / "config.yaml", std::string(50000, 'c')); }},
       {"learner.ckpt", [&] { airs::learn::write_checkpoint((dir_ / "learner.ckpt").string(), payload); }},
       {"run.yaml", [&] { airs::launch::write_run_yaml(dir_ / "run.yaml", report, {}); }},
+      {"learner_summary.yaml", [&] {
+         airs::dds::write_summary((dir_ / "learner_summary.yaml").string(), {{"filler", std::string(300000, 's')}},
+                                  airs::dds::RejectCounter());
+       }},
   };
   for (const auto& [file, write] : writers) put(dir_ / file, "previous " + file);
   fill();
@@ -220,6 +228,60 @@ TEST_F(FullDisk, CheckpointPairKeepsThePreviousPair) {
   EXPECT_EQ(slurp(dir_ / "learner.ckpt"), "old ckpt");
   EXPECT_EQ(slurp(dir_ / "learner.yaml"), "old manifest");
   EXPECT_FALSE(has_tmp_files(dir_));
+}
+
+TEST(Writers, NodeSummaryIsWholeAndLeavesNoTmp) {
+  TempDir t;
+  const fs::path p = t.path() / "env_node_0_summary.yaml";
+  airs::dds::write_summary(p.string(), {{"steps", "10"}, {"wall_s", "1.5"}}, airs::dds::RejectCounter());
+  const std::string text = slurp(p);
+  EXPECT_EQ(text.rfind("steps: 10\nwall_s: 1.5\nrejected: 0\nrejected_by_kind: {", 0), 0u) << text;
+  EXPECT_NE(text.find("\npeak_rss_kb: "), std::string::npos) << text;
+  EXPECT_FALSE(has_tmp_files(t.path()));
+  // A directory that does not exist: one line naming the file.
+  try {
+    airs::dds::write_summary((t.path() / "nope" / "s.yaml").string(), {}, airs::dds::RejectCounter());
+    ADD_FAILURE() << "no error";
+  } catch (const StateError& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot write " + (t.path() / "nope" / "s.yaml").string() + ": No such file or directory");
+  }
+}
+
+// ---- exit codes: what the launcher restarts -----------------------------------
+
+TEST(ExitCodes, DeterministicFailuresAreNotRestartable) {
+  namespace cfg = airs::config;
+  const auto fs_error = [](int err) {
+    return fs::filesystem_error("create_directories", "RUN/metrics", std::error_code(err, std::generic_category()));
+  };
+  struct Case {
+    const char* what;
+    std::function<void()> raise;
+    int code;
+  };
+  const std::vector<Case> cases = {
+      {"ConfigError", [] { throw airs::config::ConfigError("learning.exploration_states: must be >= 1"); }, cfg::kExitUsage},
+      {"StateError (ENOSPC)", [] { throw StateError("cannot write RUN/run.yaml: No space left on device"); }, cfg::kExitNoRestart},
+      {"StateError (corrupt)", [] { throw StateError("RUN/checkpoints/learner.yaml: checksum mismatch"); }, cfg::kExitNoRestart},
+      {"filesystem_error ENOSPC", [&] { throw fs_error(ENOSPC); }, cfg::kExitNoRestart},
+      {"filesystem_error EDQUOT", [&] { throw fs_error(EDQUOT); }, cfg::kExitNoRestart},
+      {"system_error ENOSPC", [] { throw std::system_error(ENOSPC, std::system_category(), "write"); }, cfg::kExitNoRestart},
+      {"filesystem_error EIO", [&] { throw fs_error(EIO); }, cfg::kExitFailed},
+      {"filesystem_error ENOENT", [&] { throw fs_error(ENOENT); }, cfg::kExitFailed},
+      {"runtime_error", [] { throw std::runtime_error("no short action within 30 s"); }, cfg::kExitFailed},
+      {"bad_alloc", [] { throw std::bad_alloc(); }, cfg::kExitFailed},
+  };
+  for (const Case& c : cases) {
+    try {
+      c.raise();
+      ADD_FAILURE() << c.what << ": nothing thrown";
+    } catch (const std::exception& e) {
+      EXPECT_EQ(airs::dds::exit_code_for(e), c.code) << c.what;
+    }
+  }
+  // The codes the launcher does not restart are exactly these two.
+  EXPECT_EQ(cfg::kExitUsage, 2);
+  EXPECT_EQ(cfg::kExitNoRestart, 3);
 }
 
 // ---- the checkpoint manifest -------------------------------------------------

@@ -33,6 +33,7 @@
 #include <spdlog/spdlog.h>
 
 #include "aggregate.hpp"
+#include "airs/config/exit_codes.hpp"
 #include "airs/env/config.hpp"
 #include "launch_config.hpp"
 #include "plan.hpp"
@@ -47,7 +48,10 @@ namespace fs = std::filesystem;
 using namespace airs::sweep;
 using Clock = std::chrono::steady_clock;
 
-constexpr int kExitOk = 0, kExitFailed = 1, kExitUsage = 2, kExitInterrupted = 130;
+using airs::config::kExitFailed;
+using airs::config::kExitInterrupted;
+using airs::config::kExitOk;
+using airs::config::kExitUsage;
 constexpr auto kPoll = std::chrono::milliseconds(200);
 constexpr double kKillAfterS = 90.0;  // after the first Ctrl-C, launchers still running get SIGKILL
 

@@ -8,7 +8,7 @@ if(NOT TARGET airs_launch)
 endif()
 
 add_executable(airs_fake_node fake_node.cpp)
-target_link_libraries(airs_fake_node PRIVATE airs::dds yaml-cpp CLI11::CLI11)
+target_link_libraries(airs_fake_node PRIVATE airs::dds airs::state yaml-cpp CLI11::CLI11)
 airs_set_warnings(airs_fake_node)
 
 find_program(AIRS_LAUNCH_TEST_PYTHON NAMES python3 PATHS /usr/bin /usr/local/bin NO_DEFAULT_PATH)
@@ -37,7 +37,8 @@ endmacro()
 airs_launch_test(help 30)             # --help explains the launch file, the sequence and exit codes
 airs_launch_test(bad_key 30)          # unknown launcher / node-entry keys and sections: exit 2, key named
 airs_launch_test(dry_run_local 60)    # launch/local.yaml resolves (scenario_from, overrides) and env_node reads it
-airs_launch_test(node_fails 60)       # /bin/false, and a node exiting 3 after RUN_START: exit 1, named, log tail
+airs_launch_test(node_fails 90)       # /bin/false, a node exiting 4 after RUN_START: exit 1, named, log tail;
+                                      # exits 2 and 3 (ENOSPC) are not restarted under restart: on-failure
 airs_launch_test(fake_run 60)         # 2 actors on fake nodes: exit 0, run.yaml, RUN_STOP ends the peers
 airs_launch_test(start_timeout 60)    # a node never ready: exit 1 naming it, bounded by start_timeout_s
 airs_launch_test(stop_escalation 60)  # a node ignoring RUN_STOP and SIGTERM gets SIGKILL

@@ -6,11 +6,13 @@
 //
 //   fake_node [serve] --config C --run-dir R --domain D --run-id I [--actor A] [--actors N]
 //             [--profiles X] [--wait-start] --name env_node --role env|peer
-//             [--step-ms 2] [--fail-after-start CODE] [--ignore-stop] [--ignore-term] [--never-ready]
+//             [--step-ms 2] [--fail-after-start CODE] [--full-disk-after-start] [--ignore-stop]
+//             [--ignore-term] [--never-ready]
 //
 // role env: publishes one StepOutcome per short interval (episodes from
 // env_node.episodes, I and J from scenario.clock of the config), then exits 0.
 // role peer: waits for RUN_STOP, then exits 0.
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -25,6 +27,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "airs/dds/node.hpp"
+#include "airs/state/files.hpp"
 
 namespace {
 
@@ -40,7 +43,7 @@ int main(int argc, char** argv) {
   dds::NodeCli cli;
   std::string name = "env_node", role = "peer", subcommand;
   int actors = 1, step_ms = 2, fail_after_start = -1;
-  bool ignore_stop = false, ignore_term = false, never_ready = false;
+  bool ignore_stop = false, ignore_term = false, never_ready = false, full_disk = false;
   CLI::App app{"fake_node: a scriptable stand-in for an AIRS node (launcher tests)"};
   app.add_option("subcommand", subcommand, "Ignored (env_node takes 'serve')");
   dds::add_node_options(app, cli);
@@ -50,6 +53,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"env", "peer"}));
   app.add_option("--step-ms", step_ms, "Milliseconds per short interval (role env)");
   app.add_option("--fail-after-start", fail_after_start, "Exit with this code right after RUN_START");
+  app.add_flag("--full-disk-after-start", full_disk,
+               "Right after RUN_START write run state to /dev/full and exit as a node does on that error");
   app.add_flag("--ignore-stop", ignore_stop, "Ignore RUN_STOP");
   app.add_flag("--ignore-term", ignore_term, "Ignore SIGTERM and SIGINT");
   app.add_flag("--never-ready", never_ready, "Stay in state 'starting'");
@@ -99,6 +104,16 @@ int main(int argc, char** argv) {
   if (fail_after_start >= 0) {
     for (int i = 1; i <= 12; ++i) std::fprintf(stderr, "fake failure line %d\n", i);
     return fail_after_start;
+  }
+  if (full_disk) {  // what a node's writer of run state meets on a full disk (ENOSPC)
+    const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
+    try {
+      airs::state::write_all(fd, std::string(4096, 'x'), "/dev/full");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+      return dds::exit_code_for(e);
+    }
+    return 0;
   }
   if (role == "env") {
     std::uint64_t seq = 0;

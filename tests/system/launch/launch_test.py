@@ -227,13 +227,13 @@ def case_node_fails(c):
     assert_no_leftovers(run)
     top, nodes = read_run_yaml(os.path.join(run, "run.yaml"))
     check(top.get("status") == "failed" and top.get("exit_code") == "1", "run.yaml status")
-    # A node that fails after RUN_START with exit code 3: the tail of its log is shown.
+    # A node that fails after RUN_START with exit code 4: the tail of its log is shown.
     launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "50"]),
-                            c.fake("short_agent_node", extra=["--fail-after-start", "3"])])
+                            c.fake("short_agent_node", extra=["--fail-after-start", "4"])])
     run = os.path.join(c.tmp, "run2")
     p, dt = c.run(launch, "--run-dir", run)
     check(p.returncode == 1, "exit 1 when a node fails after start")
-    check("airs_launch: short_agent_node (actor 0) failed: exit code 3; see " in p.stderr, "failure line (exit 3)")
+    check("airs_launch: short_agent_node (actor 0) failed: exit code 4; see " in p.stderr, "failure line (exit 4)")
     check("| fake failure line 12" in p.stderr and "| fake failure line 2\n" not in p.stderr,
           "the last ~10 lines of the log must follow")
     assert_no_leftovers(run)
@@ -251,6 +251,27 @@ def case_node_fails(c):
     top, _ = read_run_yaml(os.path.join(run, "run.yaml"))
     check(top.get("total.restarts") == "0", f"no restart expected, run.yaml says {top.get('total.restarts')}")
     assert_no_leftovers(run)
+    # A node whose run state cannot be written (ENOSPC, here /dev/full) exits 3, a deterministic
+    # failure: not restarted either. A node exiting 4 under the same policy is (the control).
+    for name, extra, restarted in (("run4", ["--full-disk-after-start"], False),
+                                   ("run5", ["--fail-after-start", "4"], True)):
+        launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "50"]),
+                                c.fake("short_agent_node", extra=extra)],
+                               launcher_extra="  restart: on-failure\n  max_restarts: 1\n")
+        run = os.path.join(c.tmp, name)
+        p, dt = c.run(launch, "--run-dir", run)
+        check(p.returncode == 1, f"{name}: exit 1 expected")
+        top, _ = read_run_yaml(os.path.join(run, "run.yaml"))
+        if restarted:
+            check(top.get("total.restarts") == "1", f"{name}: exit 4 must be restarted once, run.yaml says "
+                  f"{top.get('total.restarts')}")
+        else:
+            check("No space left on device" in p.stderr and
+                  "exit code 3 is run state it cannot use or write (a corrupt file, a full disk): not restarted"
+                  in p.stderr, "a node failing with ENOSPC must exit 3 and fail the run without a restart")
+            check(top.get("total.restarts") == "0", f"{name}: no restart expected, run.yaml says "
+                  f"{top.get('total.restarts')}")
+        assert_no_leftovers(run)
 
 
 def case_fake_run(c):

@@ -31,6 +31,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/exit_codes.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/env/config.hpp"
 #include "launch_config.hpp"
@@ -47,7 +48,11 @@ using namespace airs::launch;
 using Clock = std::chrono::steady_clock;
 using airs::dds::Channel;
 
-constexpr int kExitOk = 0, kExitFailed = 1, kExitUsage = 2, kExitInterrupted = 130;
+using airs::config::kExitFailed;
+using airs::config::kExitInterrupted;
+using airs::config::kExitNoRestart;
+using airs::config::kExitOk;
+using airs::config::kExitUsage;
 constexpr auto kPoll = std::chrono::milliseconds(50);
 constexpr double kResendS = 2.0;          // RUN_START / RUN_STOP re-sent this often while unanswered
 constexpr std::size_t kTailLines = 10;
@@ -421,9 +426,11 @@ class Launcher {
       for (Child& c : children_) {
         if (!reap_child(c)) continue;
         if (!c.status.ok()) {
-          // Exit code 2 is a node rejecting its configuration: a restart would too.
-          const bool config_error = c.status.exited && c.status.code == kExitUsage;
-          if (config_error) return fail(c, "exit code 2 is a configuration error: not restarted");
+          // Exit codes 2 and 3 are deterministic failures: a restart would fail the same way.
+          if (c.status.exited && c.status.code == kExitUsage) return fail(c, "exit code 2 is a configuration error: not restarted");
+          if (c.status.exited && c.status.code == kExitNoRestart) {
+            return fail(c, "exit code 3 is run state it cannot use or write (a corrupt file, a full disk): not restarted");
+          }
           if (config_.restart != "on-failure" || restarts_ >= config_.max_restarts) return fail(c, "");
           const int rc = restart(c);
           if (rc != kExitOk) return rc;
@@ -764,8 +771,8 @@ LAUNCH FILE
     start_timeout_s: 60      every node must report "ready" within this
     stop_timeout_s: 30       after RUN_STOP, nodes must exit within this, else SIGTERM
     kill_timeout_s: 5        after SIGTERM, before SIGKILL
-    restart: never           on-failure: a node that dies (non-zero exit, signal) after RUN_START is started
-                             again. An agent alone; for env_node or the learner every node stops and the
+    restart: never           on-failure: a node that dies (non-zero exit but 2 or 3, signal) after RUN_START
+                             is started again. An agent alone; for env_node or the learner every node stops and the
                              run resumes from the learner's last checkpoint (checkpoints/learner.yaml),
                              or from the start without one (see RESTARTS below)
     max_restarts: 3          on-failure: restarts allowed over the whole run; one more death fails it
@@ -847,7 +854,8 @@ RESUME (--resume --run-dir RUN --episodes TOTAL)
 EXIT STATUS
   0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file,
   missing executable, a run directory in use, or a resume refused; 130 interrupted. A node
-  exiting 2 rejected its configuration: never restarted.
+  exiting 2 rejected its configuration, one exiting 3 found run state it cannot use or write (a
+  corrupt or truncated file, a full disk): neither is restarted.
 Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
 )";
 

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <new>
+#include <sstream>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -25,6 +26,7 @@
 #include "airs/dds/node.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/scenario.hpp"
+#include "airs/state/files.hpp"
 #include "airs/telemetry/telemetry.hpp"
 
 namespace {
@@ -96,8 +98,9 @@ struct Report {
   }
 };
 
+// Whole or not at all (PATH.tmp, fsync, rename), like every summary.
 void write_report(const std::string& path, const Options& o, const tel::TelemetryParser& parser, const Report& r) {
-  std::ofstream f(path);
+  std::ostringstream f;
   f << "file: " << o.file << "\nformat: " << tel::format_name(parser.format()) << "\nlines: " << r.lines << "\nrows: " << r.rows
     << "\naccepted: " << r.accepted << "\nrejected: " << r.rejected() << "\nrejected_by_kind: {";
   for (int k = 1; k < static_cast<int>(tel::RowError::kCount); ++k) {
@@ -116,6 +119,7 @@ void write_report(const std::string& path, const Options& o, const tel::Telemetr
   f << (any ? "" : " {}") << "\nhas_long: " << (parser.has_long() ? "true" : "false") << "\nlong_incomplete: " << r.long_incomplete
     << "\npublished: {short_state: " << r.short_states << ", step_outcome: " << r.step_outcomes << ", long_state: " << r.long_states
     << ", long_outcome: " << r.long_outcomes << "}\nfailed_contract_check: " << r.contract_rejects << "\n";
+  airs::state::write_file_atomic(path, f.str());
 }
 
 tel::Format parse_format(const std::string& s) {

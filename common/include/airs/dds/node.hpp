@@ -137,13 +137,21 @@ Expected expected_for(const env::Scenario& sc, std::uint64_t run_id);
 extern const std::vector<std::string>& kLaunchSections;  // = env::kLaunchFileSections
 
 // Writes <path> as YAML: the given `key: value` lines, the rejection counts
-// by kind and the peak RSS.
+// by kind and the peak RSS. Whole or not at all (state::write_file_atomic:
+// PATH.tmp, fsync, rename); a failure (a full disk) throws state::StateError
+// naming the file and leaves the previous file.
 void write_summary(const std::string& path, const std::vector<std::pair<std::string, std::string>>& fields,
                    const RejectCounter& rejects);
 
+// The exit code for an exception that ends a node (config/exit_codes.hpp):
+// ConfigError kExitUsage; state::StateError, and a std::system_error (a
+// std::filesystem error, say) of a full disk or quota, kExitNoRestart; any
+// other kExitFailed.
+int exit_code_for(const std::exception& e);
+
 // A node's main(): parses `app` (usage errors exit 2), installs the
-// shutdown handlers and runs `run`; a ConfigError exits 2 and any other
-// exception 1, each with one line naming the node.
+// shutdown handlers and runs `run`; an exception ends it with one line
+// naming the node and exit_code_for(e).
 int node_main(CLI::App& app, int argc, char** argv, const char* node, const std::function<int()>& run);
 
 }  // namespace airs::dds
