@@ -1,6 +1,5 @@
 #include "airs/learn/checkpoint.hpp"
 
-#include <algorithm>
 #include <cstring>
 
 #include "airs/config/error.hpp"
@@ -16,15 +15,31 @@ namespace {
 constexpr char kMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '2'};
 constexpr char kOldMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '1'};
 
-}  // namespace
-
-void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload) {
-  const std::uint64_t n = payload.size();
-  const std::uint32_t crc = state::crc32(payload);
+// Magic, the length of the payload's pieces together, the pieces, their CRC-32.
+void write_framed(state::AtomicFile& out, const std::vector<state::ByteSpan>& pieces) {
+  std::uint64_t n = 0;
+  std::uint32_t crc = 0;
+  std::vector<std::uint32_t> crcs;
+  for (const state::ByteSpan& p : pieces) {
+    n += p.size;
+    crcs.push_back(state::crc32(p));
+    crc = state::crc32(p, crc);
+  }
   out.write(state::ByteSpan(kMagic, sizeof kMagic));
   out.write(state::ByteSpan(&n, sizeof n));
-  out.write(payload, crc);
+  for (std::size_t i = 0; i < pieces.size(); ++i) out.write(pieces[i], crcs[i]);
   out.write(state::ByteSpan(&crc, sizeof crc));
+}
+
+}  // namespace
+
+void write_checkpoint(state::AtomicFile& out, const CheckpointPayload& payload) {
+  const std::uint64_t n = payload.intake.size();
+  write_framed(out, {state::ByteSpan(&n, sizeof n), state::ByteSpan(payload.intake), state::ByteSpan(payload.trainer)});
+}
+
+void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload) {
+  write_framed(out, {state::ByteSpan(payload)});
 }
 
 void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload) {
@@ -49,15 +64,6 @@ std::vector<std::uint8_t> read_checkpoint(const std::string& path) {
   p += n;
   if (bytes::get<std::uint32_t>(p, end) != state::crc32(payload)) throw StateError(path + ": checksum mismatch");
   return payload;
-}
-
-std::vector<std::uint8_t> CheckpointPayload::to_bytes() const {
-  const std::uint64_t n = intake.size();
-  std::vector<std::uint8_t> out(sizeof n + intake.size() + trainer.size());
-  std::memcpy(out.data(), &n, sizeof n);
-  std::copy(intake.begin(), intake.end(), out.begin() + sizeof n);
-  std::copy(trainer.begin(), trainer.end(), out.begin() + static_cast<std::ptrdiff_t>(sizeof n + n));
-  return out;
 }
 
 CheckpointPayload CheckpointPayload::from_bytes(const std::vector<std::uint8_t>& in) {
@@ -100,7 +106,7 @@ void Checkpointer::write(const Intake& intake, const std::function<std::string()
   state::CheckpointManifest manifest;
   if (const auto store = synced_store()) manifest.files.push_back(*store);
   state::AtomicFile file(ckpt_path());
-  write_checkpoint(file, CheckpointPayload{intake.save(), trainer_state()}.to_bytes());
+  write_checkpoint(file, CheckpointPayload{intake.save(), trainer_state()});
   manifest.files.insert(manifest.files.begin(), {"checkpoints/learner.ckpt", file.bytes(), file.crc(), false});
   manifest.episodes_done = intake.episodes_done();
   manifest.episodes_per_actor = intake.episodes_per_actor();

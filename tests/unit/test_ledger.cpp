@@ -245,8 +245,18 @@ class CheckpointTest : public ::testing::Test {
 TEST_F(CheckpointTest, FramingAndPayload) {
   const CheckpointPayload p{{1, 2, 3}, std::string("trainer\0state", 13)};
   const std::string path = (dir_ / "c.ckpt").string();
-  write_checkpoint(path, p.to_bytes());
+  {
+    airs::state::AtomicFile out(path);
+    write_checkpoint(out, p);
+    out.commit();
+  }
   const CheckpointPayload q = CheckpointPayload::from_bytes(read_checkpoint(path));
+  // The pieces are written as one payload: its length, the intake, the trainer's state.
+  const std::vector<std::uint8_t> joined = {3, 0, 0, 0, 0, 0, 0, 0, 1, 2, 3, 't', 'r', 'a', 'i', 'n', 'e', 'r', 0,
+                                            's', 't', 'a', 't', 'e'};
+  EXPECT_EQ(read_checkpoint(path), joined);
+  write_checkpoint((dir_ / "joined.ckpt").string(), joined);
+  EXPECT_EQ(airs::state::read_file(dir_ / "joined.ckpt"), airs::state::read_file(path));
   EXPECT_EQ(q.intake, p.intake);
   EXPECT_EQ(q.trainer, p.trainer);
   std::string file = airs::state::read_file(path);

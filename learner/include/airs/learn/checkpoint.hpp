@@ -34,22 +34,24 @@
 
 namespace airs::learn {
 
+struct CheckpointPayload {
+  std::vector<std::uint8_t> intake;  // Intake::save()
+  std::string trainer;               // Trainer::save(), or empty
+  // Throws state::StateError for bytes that are not a payload.
+  static CheckpointPayload from_bytes(const std::vector<std::uint8_t>& bytes);
+};
+
 // The checkpoint file around `payload`, written to `out` (committed by the
-// caller, e.g. together with the manifest).
+// caller, e.g. together with the manifest). The payload's pieces are written
+// as they are, not joined first (the trainer's state is tens of MB).
+void write_checkpoint(state::AtomicFile& out, const CheckpointPayload& payload);
+// The file around raw payload bytes, to `out` or atomically to `path`
+// (PATH.tmp, fsync, rename; no PATH.tmp left on failure).
 void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload);
-// The same to `path`, atomically (PATH.tmp, fsync, rename; no PATH.tmp left
-// on failure).
 void write_checkpoint(const std::string& path, const std::vector<std::uint8_t>& payload);
 // Reads and verifies a checkpoint file; its payload. A file of an older
 // format (AIRSCKP1, which held raw states) is refused as such.
 std::vector<std::uint8_t> read_checkpoint(const std::string& path);
-
-struct CheckpointPayload {
-  std::vector<std::uint8_t> intake;  // Intake::save()
-  std::string trainer;               // Trainer::save(), or empty
-  std::vector<std::uint8_t> to_bytes() const;
-  static CheckpointPayload from_bytes(const std::vector<std::uint8_t>& bytes);
-};
 
 // When the learner checkpoints, and the writing of the pair. Without a run
 // directory it never does.
