@@ -19,8 +19,15 @@ t1=$(date +%s.%N)
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -q . && echo " (with uncommitted changes)" || true)
 python3 - "$run_dir" "$episodes" "$t0" "$t1" "$commit$dirty" <<'PY'
-import json, re, sys
+import json, re, resource, subprocess, sys
 run_dir, episodes, t0, t1, commit = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), sys.argv[5]
+# The learner's floor: the executable with LibTorch and every library it needs loaded and
+# initialised (`learner --help` exits before any participant, file or tensor). The first child
+# of this script, so RUSAGE_CHILDREN's ru_maxrss is its peak RSS.
+subprocess.run(["build/learner/learner", "--help"], stdout=subprocess.DEVNULL, check=True)
+floor_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+libraries = len([l for l in subprocess.run(["ldd", "build/learner/learner"], capture_output=True, text=True).stdout.splitlines()
+                 if "=>" in l])
 
 def scalars(path):
     out = {}
@@ -69,11 +76,11 @@ res = {
     "td3_update_ms_median": float(learner["td3_update_ms_median"]),
     "dqn_update_ms_median": float(learner["dqn_update_ms_median"]),
     "policy_selection_us": sel, "weights_wait_us": wait, "decision_latency_us": lat,
-    "peak_rss_kb": rss, "peak_rss_total_kb": total_rss,
+    "peak_rss_kb": rss, "peak_rss_total_kb": total_rss, "learner_floor_rss_kb": floor_kb, "learner_libraries": libraries,
     "vae_loss_first_epoch": float(learner["vae_loss_first_epoch"]), "vae_loss_last_epoch": float(learner["vae_loss_last_epoch"]),
 }
 json.dump(res, open("results/training_speed.json", "w"), indent=2)
-import io, subprocess
+import io
 with io.StringIO() as f:
     f.write("## Speed and size of DDADSO training over DDS\n\n")
     f.write(f"`bash scripts/measure_training.sh {episodes}` on commit {commit}: launch/local.yaml (paper scenario, K = 3, "
@@ -96,6 +103,10 @@ with io.StringIO() as f:
     for k, v in rss.items():
         f.write(f"| {k} | {v / 1024:.0f}{' (target <= 200)' if k == 'learner' else ''} |\n")
     f.write(f"| **total** | **{total_rss / 1024:.0f}** (target <= 300; the paper reports 1256) |\n\n")
+    f.write(f"The learner's floor: `learner --help`, which loads the executable with LibTorch and the {libraries} shared "
+            f"libraries it needs and runs their initialisers, then exits before any participant, file or tensor, peaks "
+            f"at {floor_kb / 1024:.0f} MB. What the learner adds to that in this run is {(rss.get('learner', 0) - floor_kb) / 1024:.0f} MB "
+            f"(DDS participant, networks, the trainer's rings, VAE pre-training, checkpoints).\n\n")
     f.write(f"VAE pre-training (ELBO per sample, normalised units) went from {res['vae_loss_first_epoch']:.1f} in its first "
             f"epoch to {res['vae_loss_last_epoch']:.1f} in its last.\n")
     section = f.getvalue()
