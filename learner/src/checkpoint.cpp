@@ -123,6 +123,10 @@ void Checkpointer::write(const Intake& intake, const std::function<std::string()
   ++written_;
 }
 
+state::RunIdentity run_identity(const std::string& config_file, int actors, const YAML::Node& resolved) {
+  return {state::config_fingerprint_of_text(state::read_file(config_file), config_file), actors, state::mode_of(resolved)};
+}
+
 ResumePoint read_resume_point(const fs::path& run_dir, const state::RunIdentity& now, const YAML::Node& now_config) {
   if (run_dir.empty()) throw config::ConfigError("--resume: no checkpoint (no --run-dir)");
   ResumePoint r;

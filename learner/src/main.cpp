@@ -28,7 +28,7 @@
 #include "airs/learn/learning.hpp"
 #include "airs/learn/ledger.hpp"
 #include "airs/learn/trainer.hpp"
-#include "airs/learn/trainer_summary.hpp"
+#include "airs/learn/trainer_node.hpp"
 #include "airs/state/manifest.hpp"
 
 namespace {
@@ -90,11 +90,8 @@ int run(const Options& o) {
                                                : fs::path(cli.run_dir) / "learner";
     trainer = std::make_unique<learn::Trainer>(lcfg, sc, train_short, train_long, store.string(), o.resume);
   }
-  // The run this learner's checkpoints belong to (airs_launch --resume and a
-  // resumed learner compare it).
-  const airs::state::RunIdentity identity{
-      airs::state::config_fingerprint_of_text(airs::state::read_file(cli.config), cli.config), o.actors,
-      airs::state::mode_of(root)};
+  // The run this learner's checkpoints belong to (airs_launch --resume and a resumed learner compare it).
+  const airs::state::RunIdentity identity = learn::run_identity(cli.config, o.actors, root);
   if (o.resume) {
     const learn::ResumePoint point = learn::read_resume_point(cli.run_dir, identity, root);
     if (point.renamed_manifest) log->warn("{}: the manifest of learner.ckpt, renamed into place", point.manifest.source.string());
@@ -105,13 +102,7 @@ int run(const Options& o) {
   learn::Checkpointer checkpoints(cli.run_dir, cfg, identity, intake.episodes_done());
   auto checkpoint = [&] {
     checkpoints.write(intake, [&] { return trainer ? trainer->save() : std::string(); },
-                      [&]() -> std::optional<airs::state::FileCheck> {
-                        learn::StateStore* store = trainer ? trainer->store() : nullptr;
-                        if (store == nullptr) return std::nullopt;
-                        store->sync();
-                        return airs::state::FileCheck{fs::path(store->path()).lexically_relative(cli.run_dir).string(),
-                                                      store->bytes(), store->crc(), /*prefix=*/true};
-                      });
+                      [&] { return learn::synced_store_check(trainer.get(), cli.run_dir); });
   };
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
@@ -193,10 +184,8 @@ int run(const Options& o) {
                                : nullptr;
   if (trainer) publish(trainer->current_publications());  // a restarted learner's newest weights
 
-  log->info("waiting for {} actor(s){}", o.actors,
-            training ? fmt::format(" (training{}{})", train_short ? " short " + lcfg.short_algorithm + "-vae" : "",
-                                   train_long ? " long dqn" : "")
-                     : "");
+  log->info("waiting for {} actor(s){}", o.actors, !training ? "" : fmt::format(" (training{}{})",
+            train_short ? " short " + lcfg.short_algorithm + "-vae" : "", train_long ? " long dqn" : ""));
   airs::dds::wait_until([&] { return r_out->matched() >= o.actors && r_long->matched() >= o.actors &&
                                      (!training || (r_short_state->matched() >= o.actors && r_long_state->matched() >= o.actors)) &&
                                      (!cli.wait_start || control.matched() >= 1); },
@@ -218,11 +207,8 @@ int run(const Options& o) {
     const auto now = std::chrono::steady_clock::now();
     if (trainer && now - last_log > std::chrono::seconds(10)) {
       last_log = now;
-      const auto& st = trainer->stats();
-      counters.steps.store(st.short_transitions);
-      log->info("{} short / {} long transitions, {} / {} updates, critic loss {:.4g}, q {:.4g}, dqn loss {:.4g}",
-                st.short_transitions, st.long_transitions, st.short_updates, st.long_updates, st.last_critic_loss,
-                st.last_q, st.last_dqn_loss);
+      counters.steps.store(trainer->stats().short_transitions);
+      log->info("{}", learn::progress_line(trainer->stats()));
     }
   }
   // What is queued already arrived: take it in before the final checkpoint.

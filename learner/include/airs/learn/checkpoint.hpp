@@ -96,6 +96,11 @@ class Checkpointer {
   double ms_total_ = 0.0;
 };
 
+// The run a learner's checkpoints belong to: the fingerprint of its
+// configuration file's text, `actors` and the mode of `resolved` (that file,
+// resolved). Throws state::StateError when the file cannot be read.
+state::RunIdentity run_identity(const std::string& config_file, int actors, const YAML::Node& resolved);
+
 // A checkpoint to resume from, verified.
 struct ResumePoint {
   state::CheckpointManifest manifest;

@@ -1,4 +1,4 @@
-#include "airs/learn/trainer_summary.hpp"
+#include "airs/learn/trainer_node.hpp"
 
 #include <algorithm>
 #include <vector>
@@ -36,6 +36,20 @@ std::string training_summary_yaml(const TrainerStats& st, double wall_s, double 
       num(median(st.long_update_ms)), percent(st.update_ms_total / 1000.0, wall_s), num(st.publish_ms_total),
       num(checkpoint_ms), num(wall_s), num(st.last_critic_loss), num(st.last_actor_loss), num(st.last_dqn_loss),
       num(st.reward_shift), num(st.reward_scale), num(st.long_reward_shift), num(st.long_reward_scale));
+}
+
+std::string progress_line(const TrainerStats& st) {
+  return fmt::format("{} short / {} long transitions, {} / {} updates, critic loss {:.4g}, q {:.4g}, dqn loss {:.4g}",
+                     st.short_transitions, st.long_transitions, st.short_updates, st.long_updates, st.last_critic_loss,
+                     st.last_q, st.last_dqn_loss);
+}
+
+std::optional<state::FileCheck> synced_store_check(Trainer* trainer, const std::filesystem::path& run_dir) {
+  StateStore* store = trainer != nullptr ? trainer->store() : nullptr;
+  if (store == nullptr) return std::nullopt;
+  store->sync();
+  return state::FileCheck{std::filesystem::path(store->path()).lexically_relative(run_dir).string(), store->bytes(),
+                          store->crc(), /*prefix=*/true};
 }
 
 }  // namespace airs::learn
