@@ -1,7 +1,15 @@
 #!/usr/bin/env bash
 # Figs. 7-10 of the paper, the overhead table and the claims table.
 #
-#   bash scripts/run_experiments.sh [quick|paper]
+#   bash scripts/run_experiments.sh [quick|paper] [--scenario literal|calibrated] [--report-only]
+#
+# --scenario literal (default): launch/local.yaml as it is (launch/paper.yaml's
+#   scenario); runs in runs/experiments_<profile>/, results in results/.
+# --scenario calibrated: the same service on launch/paper_calibrated.yaml (a
+#   copy of local.yaml with that scenario_from, in the runs directory); runs in
+#   runs/experiments_calibrated_<profile>/, results in results/calibrated/, and
+#   the Oracle searches with the ZF sum-rate phases (there the channel-power
+#   phases leave most of the AIRS gain unused, results/calibration.md).
 #
 # 1. airs_oracle: every AIRS grid position with the model-based optimiser over
 #    the plan's seeds -> runs/experiments_<profile>/oracle.yaml (best position,
@@ -23,11 +31,22 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
-profile=${1:-quick}
+usage() { echo "usage: $0 [quick|paper] [--scenario literal|calibrated] [--report-only]" >&2; exit 2; }
+profile=quick scenario=literal report_only=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    quick|paper) profile=$1 ;;
+    --scenario) [ $# -ge 2 ] || usage; scenario=$2; shift ;;
+    --scenario=*) scenario=${1#--scenario=} ;;
+    --report-only) report_only=1 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed -e '$d' -e 's/^# \{0,1\}//'; exit 0 ;;
+    *) usage ;;
+  esac
+  shift
+done
 case "$profile" in
   quick) seeds=1,2; realisations=40 ;;
   paper) seeds=1,2,3,4,5; realisations=500 ;;
-  *) echo "usage: $0 [quick|paper]" >&2; exit 2 ;;
 esac
 build=${AIRS_BUILD_DIR:-build}
 domain=${AIRS_EXP_DOMAIN:-195}
@@ -37,14 +56,28 @@ oracle=$build/experiments/oracle/airs_oracle
 for b in "$sweep" "$oracle" "$build/tools/launch/airs_launch"; do
   if [ ! -x "$b" ]; then bash scripts/build.sh; build=build; sweep=$build/experiments/sweep/airs_sweep; oracle=$build/experiments/oracle/airs_oracle; break; fi
 done
-runs=runs/experiments_$profile
-mkdir -p "$runs" results
+case "$scenario" in
+  literal) runs=runs/experiments_$profile; res=results; base=$root/launch/local.yaml; phases=channel_power ;;
+  calibrated)
+    runs=runs/experiments_calibrated_$profile; res=results/calibrated; base=$root/$runs/local.yaml; phases=zf_sum_rate
+    mkdir -p "$runs"
+    # Files the launch file names relative to itself stay those of launch/.
+    sed -e "s|^scenario_from: paper.yaml|scenario_from: $root/launch/paper_calibrated.yaml|" \
+        -e "s|^launcher:\$|launcher:\n  profiles: $root/launch/dds_profiles.xml|" launch/local.yaml > "$runs/local.yaml.part"
+    grep -q "^  profiles: $root/launch/dds_profiles.xml" "$runs/local.yaml.part" || { echo "run_experiments: could not set launcher.profiles" >&2; exit 1; }
+    grep -q "^scenario_from: $root/launch/paper_calibrated.yaml" "$runs/local.yaml.part" || { echo "run_experiments: could not derive the calibrated base from launch/local.yaml" >&2; exit 1; }
+    mv "$runs/local.yaml.part" "$runs/local.yaml" ;;
+  *) usage ;;
+esac
+mkdir -p "$runs" "$res"
 
 # The fragments from the runs (per-seed values straight from the run directories).
+cmd="bash scripts/run_experiments.sh $profile"
+[ "$scenario" = literal ] || cmd="$cmd --scenario $scenario"
 report() {
-  python3 experiments/report/report.py "$profile" "$runs" results experiments/plots "bash scripts/run_experiments.sh $profile"
+  python3 experiments/report/report.py "$profile" "$runs" "$res" experiments/plots "$cmd"
 }
-if [ "${2:-}" = --report-only ]; then report; bash scripts/assemble_report.sh; exit 0; fi
+if [ "$report_only" = 1 ]; then report; bash scripts/assemble_report.sh; exit 0; fi
 start=$(date +%s)
 timing=$runs/timing.txt
 : > "$timing"
@@ -54,11 +87,12 @@ t0=$(date +%s)
 if [ -s "$runs/oracle.yaml" ] && [ -s "$runs/oracle_positions.csv" ]; then
   echo "run_experiments: Oracle from $runs/oracle.yaml (searched by an earlier call)"
 else
-  # The search keeps the channel-power phases: 847 positions x seeds x draws
-  # with the ZF-rate optimiser (2.1 ms an action at N_A = 128 against 0.37 ms,
-  # BM_Phases) would take about 40 min on the paper profile, not 13 min.
-  "$oracle" --config launch/local.yaml --seeds "$seeds" --realisations "$realisations" --threads 2 \
-    --phases channel_power --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
+  # The literal search keeps the channel-power phases: there the two optimisers
+  # differ by < 0.2 % in SINR, and 847 positions x seeds x draws with the
+  # ZF-rate optimiser (2.1 ms an action at N_A = 128 against 0.37 ms,
+  # BM_Phases) take about 40 min on the paper profile, not 13 min.
+  "$oracle" --config "$base" --seeds "$seeds" --realisations "$realisations" --threads 2 \
+    --phases "$phases" --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
   mv "$runs/oracle_positions.part.csv" "$runs/oracle_positions.csv"
   mv "$runs/oracle.part.yaml" "$runs/oracle.yaml"
   echo "$(( $(date +%s) - t0 ))" > "$runs/oracle_wall_s.txt"  # kept for the report of a later, resumed call
@@ -67,13 +101,17 @@ echo "oracle $(( $(date +%s) - t0 ))" >> "$timing"
 pos=$(python3 -c "import sys, yaml; p = yaml.safe_load(open(sys.argv[1]))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))" "$runs/oracle.yaml")
 
 # 2. The plans; fig7's derived copy has an absolute base and the Oracle position.
-sed -e "s|^base: \.\./\.\./launch/local.yaml|base: $root/launch/local.yaml|" \
-    -e "s|\[[^]]*\]\( *# ORACLE_POSITION\)|$pos\1|" experiments/plans/fig7.yaml > "$runs/fig7.plan.yaml"
+# Every plan's derived copy has the absolute base (local.yaml or its
+# calibrated copy); fig7's also the Oracle position.
+for fig in fig7 fig8 fig9 fig10; do
+  sed -e "s|^base: \.\./\.\./launch/local.yaml|base: $base|" \
+      -e "s|\[[^]]*\]\( *# ORACLE_POSITION\)|$pos\1|" experiments/plans/$fig.yaml > "$runs/$fig.plan.yaml"
+  grep -q "^base: $base" "$runs/$fig.plan.yaml" || { echo "run_experiments: could not set the base of $fig" >&2; exit 1; }
+done
 grep -q "$pos *# ORACLE_POSITION" "$runs/fig7.plan.yaml" || { echo "run_experiments: could not set the Oracle position" >&2; exit 1; }
 status=0
 for fig in fig7 fig8 fig9 fig10; do
-  plan=experiments/plans/$fig.yaml
-  [ "$fig" = fig7 ] && plan=$runs/fig7.plan.yaml
+  plan=$runs/$fig.plan.yaml
   t0=$(date +%s)
   "$sweep" run "$plan" --profile "$profile" --out "$runs/$fig" --jobs "$jobs" --domain "$domain" --progress-s 30 || status=$?
   echo "$fig $(( $(date +%s) - t0 ))" >> "$timing"
@@ -90,13 +128,13 @@ done
 for fig in fig7 fig8 fig9 fig10; do
   metrics=mean_sum_energy_j,mean_sum_utility
   [ "$fig" = fig9 ] && metrics=mean_sinr,mean_sum_utility
-  rm -rf "results/$fig.new"
-  "$sweep" aggregate "$runs/$fig" --out "results/$fig.new" --plot-metrics "$metrics"
-  rm -rf "results/$fig"
-  mv "results/$fig.new" "results/$fig"
+  rm -rf "$res/$fig.new"
+  "$sweep" aggregate "$runs/$fig" --out "$res/$fig.new" --plot-metrics "$metrics"
+  rm -rf "$res/$fig"
+  mv "$res/$fig.new" "$res/$fig"
 done
-cp "$runs/oracle.yaml" results/oracle.yaml
-cp "$runs/oracle_positions.csv" results/oracle_positions.csv
+cp "$runs/oracle.yaml" "$res/oracle.yaml"
+cp "$runs/oracle_positions.csv" "$res/oracle_positions.csv"
 echo "total $(( $(date +%s) - start ))" >> "$timing"
 report
 bash scripts/assemble_report.sh
