@@ -3,6 +3,19 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=results/REPORT.md
+# The calibrated scenario's fragments, their headings marked and their links
+# (relative to results/calibrated/) made relative to results/.
+calibrated() {
+  local f
+  for f in "$@"; do
+    if [ -f "results/calibrated/$f.md" ]; then
+      sed -e 's|^## \(Fig\. [0-9]*\):|## \1 (calibrated scenario):|' -e 's|^## \(Overhead per scheme\)|## \1 (calibrated scenario)|' \
+        -e 's|](\(fig[0-9][^)]*\))|](calibrated/\1)|g' \
+        -e 's|`\(fig[0-9][a-z0-9_]*\(/[a-z0-9_*]*\)\{0,1\}\.csv\)`|`calibrated/\1`|g' "results/calibrated/$f.md"
+      echo
+    fi
+  done
+}
 {
   cat <<'HEAD'
 # Results: AIRS-aided secure offloading against DISCO jamming
@@ -35,17 +48,17 @@ path-loss laws and the geometry are the paper's. Regenerate:
 
 CAL
     if [ -f results/calibration.md ]; then cat results/calibration.md; echo; fi
-    for f in fig4 fig5 fig6; do
-      if [ -f "results/calibrated/$f.md" ]; then
-        # The fragment's links are relative to results/calibrated/.
-        sed -e 's|^## \(Fig\. [0-9]*\):|## \1 (calibrated scenario):|' -e 's|](\(fig[0-9][^)]*\))|](calibrated/\1)|g' \
-          -e 's|`\(fig[0-9][a-z0-9_]*\.csv\)`|`calibrated/\1`|g' "results/calibrated/$f.md"
-        echo
-      fi
-    done
+    calibrated fig4 fig5 fig6
     echo "# Learning results (literal scenario)"; echo
   fi
-  for f in fig7 fig8 fig9 fig10 overhead claims training_speed bench_env service_speed; do
+  for f in fig7 fig8 fig9 fig10 overhead; do
+    if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
+  done
+  if [ -f results/calibrated/fig7.md ]; then
+    echo "# Learning results (calibrated scenario)"; echo
+    calibrated fig7 fig8 fig9 fig10 overhead
+  fi
+  for f in claims training_speed bench_env service_speed; do
     if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
   done
   if [ -f results/provenance.txt ]; then

@@ -1,20 +1,27 @@
 """Figs. 7-10, the overhead table and the claims table from an experiment profile's runs.
 
-  python3 experiments/report/report.py PROFILE RUNS_DIR RESULTS_DIR PLOTS_DIR COMMAND
+  python3 experiments/report/report.py PROFILE RUNS_DIR RESULTS_DIR PLOTS_DIR COMMAND [SCENARIO]
 
 RUNS_DIR holds fig7..fig10 (airs_sweep run directories), oracle.yaml's
 oracle_wall_s.txt and timing.txt; RESULTS_DIR must already hold the aggregates
 (airs_sweep aggregate: figN/) and oracle.yaml. Writes RESULTS_DIR/fig7.md ..
-fig10.md, overhead.md, claims.md and fig7.png. scripts/run_experiments.sh calls
-it; its statistical rules are in rules.py.
+fig10.md, overhead.md, claims.md, claims.json (the claims' rows, for
+claims.py's side-by-side table) and fig7.png. SCENARIO (literal, the default,
+or calibrated) only names the scenario in the text; what the text says about
+the AIRS follows the measurements (the Oracle's spread over positions, the
+SINR of the sweeps). scripts/run_experiments.sh calls it; its statistical
+rules are in rules.py.
 """
-import csv, glob, math, os, subprocess, sys, datetime
+import csv, glob, json, math, os, subprocess, sys, datetime
 import yaml
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rules import WINDOW, TOL, SETTLED_FRACTION, POOR_ENERGY_FACTOR, est, final_value, convergence_episode, verdict, poor_runs, relapse_fraction  # noqa: E402
 
 profile, runs, res, plots, command = sys.argv[1:6]
+scenario = sys.argv[6] if len(sys.argv) > 6 else 'literal'
+SCENARIO_TXT = {'literal': 'the paper scenario (`launch/local.yaml`)',
+                'calibrated': 'the calibrated scenario (`launch/paper_calibrated.yaml` through a copy of `launch/local.yaml`)'}[scenario]
 def g(v, p=4):
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return 'n/a'
@@ -87,6 +94,8 @@ def load_fig(fig):
 figs = {f: load_fig(f) for f in ['fig7', 'fig8', 'fig9', 'fig10'] if os.path.isdir(os.path.join(runs, f))}
 oracle = yaml.safe_load(open(os.path.join(res, 'oracle.yaml')))
 genie = oracle['genie_utility_mean']
+# Whether the AIRS's position matters in this scenario (the literal one: 0.39 %; the calibrated one: several times).
+AIRS_MATTERS = oracle['spread_best_over_worst'] >= 0.05
 
 def per_seed(fig, scheme, value, key):
     d = figs[fig][0].get(scheme, {}).get(value, {})
@@ -117,7 +126,7 @@ fig7, order7, miss7 = figs['fig7']
 subprocess.run(['gnuplot', '-e', "dir='%s/fig7'; out='%s/fig7.png'; genie=%r; title='Fig. 7: convergence (%s profile, mean and 95%% CI over seeds)'"
                 % (res, res, genie, profile), os.path.join(plots, 'fig7.gp')], check=False)
 L = ['## Fig. 7: convergence of the schemes (%s profile)' % profile, '']
-L.append('Training on the paper scenario (`launch/local.yaml`), %d seeds per scheme, %d episodes of 100 steps. '
+L.append('Training on ' + SCENARIO_TXT + ', %d seeds per scheme, %d episodes of 100 steps. '
          'Lines: per-episode mean over seeds, bands: Student-t 95%% CI over seeds. The dashed line is the Oracle\'s genie '
          'value: `airs_oracle` mean sum utility at its best grid position with per-slot optimal ratios that know the '
          'realised rate (%d realisations per seed, seeds %s). CSVs: `fig7/curves_*.csv`, `fig7/final_*.csv`, `fig7/summary.csv`.'
@@ -138,10 +147,12 @@ for s in order7:
     L.append('| %s | %d | %s | %s | %s | %s | %s |' % (s, len(d), fe(U), fe(est([r['E'] for r in d.values()])),
              fe(est([r['conv'] for r in d.values()]), 3), g(U[0] / genie, 3), fe(est([r['conv_last'] for r in d.values()]), 3)))
 b = oracle['best']
-L += ['', 'Oracle: best of %d grid positions (%s) m, genie utility %s ± %s bit/J; the best position beats the worst by '
-      '%s%% ± %s%% (paired draws), so the AIRS position is worth little in this model (Figs. 5 and 6). '
+L += ['', ('Oracle: best of %d grid positions (%s) m, genie utility %s ± %s bit/J; the best position beats the worst by '
+      '%s%% ± %s%% (paired draws), ' + ('so where the AIRS flies decides much of the utility in this scenario. '
+      if AIRS_MATTERS else 'so the AIRS position is worth little in this model (Figs. 5 and 6). ') +
       'The Oracle scheme runs the service with the AIRS fixed there and the model-based short policy, which sets the '
-      'ratio from the last measured rate (not the genie\'s).' % (oracle['positions_evaluated'],
+      'ratio from the last measured rate (not the genie\'s) and the phases coherent for the UE with the strongest '
+      'cascaded channel (the short state carries no direct UE-AP channel, which the genie\'s ZF-rate phases use).') % (oracle['positions_evaluated'],
       ', '.join('%g' % v for v in oracle['best_position_m']), g(genie, 5), g(oracle['genie_utility_ci95'], 2),
       g(100 * oracle['spread_best_over_worst'], 3), g(100 * oracle['spread_ci95'], 2))]
 L += ['', 'DADCO is an approximation: the service has no single joint agent, so both agents act every interval '
@@ -276,10 +287,17 @@ def claim(text, paper_txt, e, paper, reason, pct=True):
 learned = [x for x in ['DDADSO', 'DDPG-DDADSO', 'DICO-WO-AD', 'DADCO'] if x in fig7]
 finals = [est([r['U'] for r in fig7[x][None].values()])[0] for x in learned]
 learned_spread = (max(finals) / min(finals) - 1) if finals else float('nan')
-AIRS_WEAK = ('the AIRS path is ~30 dB below the direct link with the paper\'s path-loss laws (Fig. 5) and the Oracle\'s best '
-             'position beats its worst by only %s%%: placement and phases barely change the rates, so every learned scheme '
-             'ends with the same offloading ratios (final utilities within %s%% of each other)'
-             % (g(100 * oracle['spread_best_over_worst'], 2), g(100 * learned_spread, 2)))
+if AIRS_MATTERS:
+    gaps = ', '.join('%s %s%%' % (x, g(100 * f / mean_at('fig7', 'Oracle', None), 3)) for x, f in zip(learned, finals)) \
+        if 'Oracle' in fig7 else ''
+    AIRS_WEAK = ('here the AIRS matters (the Oracle\'s best position beats its worst by %s%%); the learned schemes\' final '
+                 'utilities differ by %s%%%s' % (g(100 * oracle['spread_best_over_worst'], 3), g(100 * learned_spread, 2),
+                                                 ' (of the Oracle scheme\'s: %s)' % gaps if gaps else ''))
+else:
+    AIRS_WEAK = ('the AIRS path is ~30 dB below the direct link with the paper\'s path-loss laws (Fig. 5) and the Oracle\'s best '
+                 'position beats its worst by only %s%%: placement and phases barely change the rates, so every learned scheme '
+                 'ends with the same offloading ratios (final utilities within %s%% of each other)'
+                 % (g(100 * oracle['spread_best_over_worst'], 2), g(100 * learned_spread, 2)))
 claim('DDADSO uses less energy than DICO W/O AD (Fig. 7)', '25.27% lower', paired_rel('fig7', 'DDADSO', 'DICO-WO-AD', None, 'E', 'lower'), 0.2527, AIRS_WEAK)
 claim('DDADSO uses less energy than DADCO (Fig. 7)', '15.25% lower', paired_rel('fig7', 'DDADSO', 'DADCO', None, 'E', 'lower'), 0.1525,
       'DADCO here is two networks acting every interval (an approximation); ' + AIRS_WEAK)
@@ -328,8 +346,8 @@ if 'DDADSO' in fig7:
         else:
             v = 'does not hold (DDADSO converges later)'
         why = {'DDPG-DDADSO': 'the same networks with one critic, no target smoothing and no delayed actor',
-               'DICO-WO-AD': 'the same TD3-VAE agent with the AIRS held at its start; the AIRS position barely changes the '
-                             'rates, so the two learn alike',
+               'DICO-WO-AD': 'the same TD3-VAE agent with the AIRS held at its start' +
+                             ('' if AIRS_MATTERS else '; the AIRS position barely changes the rates, so the two learn alike'),
                'DADCO': 'both agents act every interval (our approximation of one joint agent), so the DQN explores '
                         '10x fewer episodes and the TD3 agent sees the AIRS move every interval'}[s]
         rel_s = relapses(s)
@@ -348,6 +366,8 @@ if v8:
     n_runs8 = len(energy8)
     ratio8 = est(list(poor8.values()))
     clean8 = {s: sweep_gain('fig8', s, lo, hi, 'U', poor8) for s in figs['fig8'][1]}   # without the poor-optimum runs
+    sinr8 = {s: sweep_gain('fig8', s, lo, hi, 'S') for s in figs['fig8'][1]}            # the SINR the AIRS adds
+    airs_sinr_small = all(e[2] and abs(e[0]) < 0.01 for e in sinr8.values())
     for s, pc in [('DDADSO', 0.47), ('DICO-WO-AD', 0.3889), ('DADCO', 0.33), ('Fixed-AIRS', 0.3056), ('Random-AIRS', 0.0455)]:
         mine = sorted((v, sd) for (sc, v, sd) in poor8 if sc == s)
         clean = clean8.get(s, (float('nan'), float('nan'), 0))
@@ -355,7 +375,9 @@ if v8:
                'runs; flagged above %gx), at no particular N_A' % (len(poor8), n_runs8, fe(ratio8, 2), POOR_ENERGY_FACTOR) +
                ('; of this scheme\'s: %s' % ', '.join('N_A = %g seed %d' % x for x in mine) if mine else '; none of this scheme\'s') +
                ('; without them the gain is %s' % fe(clean, 2, True) if clean[2] else '') +
-               '. These runs, not the AIRS, set the gains: the AIRS adds < 1%% SINR even at N_A = %g (Fig. 5)' % hi)
+               ('. These runs, not the AIRS, set the gains: the AIRS adds < 1%% SINR even at N_A = %g (Fig. 5)' % hi
+                if airs_sinr_small else '. The mean SINR of this scheme\'s runs grows %s from N_A = %g to %g'
+                % (fe(sinr8[s], 2, True), lo, hi) if s in sinr8 and sinr8[s][2] else ''))
         claim('Utility gain of %s from N_A = %g to %g (Fig. 8)' % (s, lo, hi), '%.2f%%' % (100 * pc), sweep_gain('fig8', s, lo, hi, 'U'), pc, why)
 if v10:
     lo, hi = min(v10), max(v10)
@@ -400,10 +422,11 @@ if v9:
         v9b = 'holds'
     rows.append(('DDADSO has the largest utility at large N_D (Fig. 9)', 'DDADSO best',
                  'best at N_D = %g: %s; DDADSO over ' % (hi, best_hi) + ', '.join('%s %s' % (s, fe(e, 2, True)) for s, e in margins.items()),
-                 v9b, '%s, paired by seed; the schemes\' mean SINRs at N_D = %g differ by at most %s%% (the AIRS hardly '
-                 'changes it), so the ranking is that of the learned ratios'
-                 % ('one seed' if nseeds('fig9') == 1 else '%d seeds' % nseeds('fig9'), hi,
-                    g(100 * (max(sinr_hi) / min(sinr_hi) - 1), 2))))
+                 v9b, ('%s, paired by seed; the schemes\' mean SINRs at N_D = %g differ by at most %s%%'
+                       % ('one seed' if nseeds('fig9') == 1 else '%d seeds' % nseeds('fig9'), hi,
+                          g(100 * (max(sinr_hi) / min(sinr_hi) - 1), 2))) +
+                 (' (the AIRS hardly changes it), so the ranking is that of the learned ratios'
+                  if max(sinr_hi) / min(sinr_hi) - 1 < 0.01 else '')))
 L = ['## Claims of the paper against this repository (%s profile)' % profile, '',
      ('These are **quick-profile numbers** (%d seed(s) for Fig. 7, one seed per sweep point, 30-50 episodes instead of 600, the end points of each sweep): '
       'the intervals are wide and the convergence episodes are bounded by the short runs. ' % nseeds('fig7')) if profile == 'quick' else
@@ -424,10 +447,15 @@ try:
 except Exception:
     commit, dirty = '?', ''
 L += ['', 'Provenance: `%s` at commit %s%s, %s UTC; plans `experiments/plans/fig7..fig10.yaml` (profile `%s`), '
-      'runs in `%s/`, Oracle `results/oracle.yaml` (`airs_oracle --config launch/local.yaml --seeds %s --realisations %d`).'
+      'runs in `%s/`, Oracle `%s/oracle.yaml` (`airs_oracle --config %s --seeds %s --realisations %d --phases %s`).'
       % (command, commit, ' (with local changes)' if dirty else '', datetime.datetime.utcnow().strftime('%Y-%m-%d %H:%M'),
-         profile, runs, ','.join(str(s) for s in oracle['seeds']), oracle['realisations_per_seed'])]
+         profile, runs, res, os.path.relpath(oracle['scenario_file']) if os.path.isabs(oracle['scenario_file'])
+         else oracle['scenario_file'], ','.join(str(s) for s in oracle['seeds']), oracle['realisations_per_seed'],
+         oracle.get('phase_objective', 'channel_power'))]
 open(os.path.join(res, 'claims.md'), 'w').write('\n'.join(L) + '\n')
+json.dump({'scenario': scenario, 'profile': profile, 'intro': L[2], 'provenance': L[-1],
+           'rows': [dict(zip(['claim', 'paper', 'measured', 'verdict', 'reason'], r)) for r in rows]},
+          open(os.path.join(res, 'claims.json'), 'w'), indent=1, ensure_ascii=False)
 print('run_experiments: wrote %s/fig7.md fig8.md fig9.md fig10.md overhead.md claims.md' % res)
 
 # ------------------------------------------------------------ what each figure shows
@@ -442,7 +470,10 @@ if learned:
     ddadso_u = mean_at('fig7', 'DDADSO', None) if 'DDADSO' in fig7 else float('nan')
     shows('fig7', (('The four learned schemes end within %s%% of each other in utility (DDADSO at %s%% of the genie value%s), '
            'because the AIRS barely changes the rates here (the Oracle\'s best position beats its worst by %s%%). '
-           if learned_spread < 0.05 else
+           if learned_spread < 0.05 and not AIRS_MATTERS else
+           'The learned schemes\' final utilities differ by %s%% (DDADSO at %s%% of the genie value%s); the Oracle\'s best '
+           'position beats its worst by %s%%, so placement and phases matter here. '
+           if AIRS_MATTERS else
            'The learned schemes\' final utilities differ by %s%% (DDADSO at %s%% of the genie value%s): in runs this short '
            'not all of them have settled (the Oracle\'s best position beats its worst by only %s%%). ') +
           'They differ in how they get there: convergence episodes %s. %s%s') % (
@@ -454,10 +485,10 @@ if learned:
                % (fe(relapses('DDPG-DDADSO'), 2, True), fe(relapses('DDADSO'), 2, True)))
               if 'DDPG-DDADSO' in fig7 and relapses('DDPG-DDADSO')[2] and relapses('DDADSO')[2] else '',
               (' What they learn is mostly one decision: %d of the %d learned runs end offloading (nearly) every bit '
-               '(mean offloading ratio >= 0.99 over the last %d episodes%s), a corner of the action space that does not '
-               'depend on the AIRS.' % (sum(1 for x in lr7 if x >= 0.99), len(lr7), WINDOW,
+               '(mean offloading ratio >= 0.99 over the last %d episodes%s)' % (sum(1 for x in lr7 if x >= 0.99), len(lr7), WINDOW,
                                         '; the others: ' + ', '.join('%.2f' % x for x in sorted(x for x in lr7 if x < 0.99))
                                         if any(x < 0.99 for x in lr7) else '') +
+               (', a corner of the action space that does not depend on the AIRS.' if not AIRS_MATTERS else '.') +
                (' The Oracle scheme\'s model-based ratios average %s and reach %s%% more utility than DDADSO (means over seeds): the '
                 'learned corner is near the optimum but not at it.'
                 % (fe(est(or7), 3), g(100 * (mean_at('fig7', 'Oracle', None) / ddadso_u - 1), 2)) if or7 and 'DDADSO' in fig7 else ''))
@@ -480,9 +511,12 @@ if v8:
                                % int(round(1.0 / (1.0 - pm[0]))))
     clean_gains = ['%s %s' % (s, fe(e, 2, True)) for s, e in clean8.items() if e[2]]
     clean_flat = all(e[2] and abs(e[0]) <= max(e[1], 0.05) for e in clean8.values())
+    sinr_txt = '; '.join('%s %s' % (s, fe(e, 2, True)) for s, e in sinr8.items() if e[2])
     shows('fig8', (('Utility is flat in N_A once the runs below are left out (every paired gain within 5%% or its interval), '
-                   'the AIRS adding < 1%% SINR (Fig. 5). ' if clean_flat else
-                   'The AIRS adds < 1%% SINR (Fig. 5); the utility\'s changes with N_A here are learning\'s, not the AIRS\'s. ') +
+                   'the AIRS adding < 1%% SINR (Fig. 5). ' if clean_flat and airs_sinr_small else
+                   'The AIRS adds < 1%% SINR (Fig. 5); the utility\'s changes with N_A here are learning\'s, not the AIRS\'s. '
+                   if airs_sinr_small else
+                   ('The mean SINR grows with N_A (paired, from N_A = %g to %g: ' % (lo, hi)) + sinr_txt.replace('%', '%%') + '). ') +
           '%d of the %d runs end in a poor optimum (energy %s times their seed\'s median) at scattered points, and '
           'they make the wide intervals%s. Leaving those out, the paired utility gain from N_A = %g to %g is %s.')
           % (len(poor8), n_runs8, fe(ratio8, 2), poor_ratio_txt, lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
@@ -490,7 +524,7 @@ if v9:
     lo, hi = min(v9), max(v9)
     ref = figs['fig9'][1][0]
     txt = ('The SINR falls from %s at N_D = %g to %s at %g, the same for every scheme (the jamming IRS reflects more of the '
-           'UEs\' own signals as it grows; the AIRS cannot offset it), and the utility with it: %s. '
+           'UEs\' own signals as it grows), and the utility with it: %s. '
            % (g(mean_at('fig9', ref, lo, 'S'), 3), lo, g(mean_at('fig9', ref, hi, 'S'), 3), hi,
               '; '.join('%s %s' % (s, fe(e, 2, True)) for s, e in drops.items())))
     if 'DDPG-DDADSO' in figs['fig9'][0] and 'DDADSO' in figs['fig9'][0]:

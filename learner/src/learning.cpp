@@ -1,6 +1,7 @@
 #include "airs/learn/learning.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
 
@@ -10,6 +11,15 @@
 namespace airs::learn {
 
 namespace {
+
+// Angle in [0, 2 pi).
+double wrap_angle(double a) {
+  constexpr double kTwoPi = 6.283185307179586476925286766559;
+  double w = std::fmod(a, kTwoPi);
+  if (w < 0.0) w += kTwoPi;
+  if (w >= kTwoPi) w = 0.0;
+  return w;
+}
 
 void read_widths(config::YamlReader& r, const std::string& key, std::vector<int>& out) {
   if (!r.has(key)) return;
@@ -67,6 +77,7 @@ void parse_td3(config::YamlReader r, Td3Config& c) {
   r.read("explore_noise_ratio", c.explore_noise_ratio);
   r.read("explore_noise_phase", c.explore_noise_phase);
   r.read("phase_norm_penalty", c.phase_norm_penalty);
+  r.read("phase_start_bias", c.phase_start_bias);
   r.read("max_grad_norm", c.max_grad_norm);
   r.finish();
   positive(r, "actor_lr", c.actor_lr);
@@ -77,6 +88,7 @@ void parse_td3(config::YamlReader r, Td3Config& c) {
   unit_interval(r, "gamma", c.gamma);
   unit_interval(r, "tau", c.tau);
   at_least(r, "policy_delay", c.policy_delay, 1);
+  if (!(std::isfinite(c.phase_start_bias) && c.phase_start_bias >= 0.0)) r.fail("phase_start_bias", "must be finite and >= 0");
 }
 
 void parse_dqn(config::YamlReader r, DqnConfig& c) {
@@ -141,6 +153,8 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   config::YamlReader r(section, "learning");
   r.read("short_algorithm", c.short_algorithm);
   r.read("learn_phases", c.learn_phases);
+  std::string phase_reference = "none";
+  r.read("phase_reference", phase_reference);
   r.read("exploration_states", c.exploration_states);
   r.read("updates_per_transition", c.updates_per_transition);
   r.read("long_updates_per_transition", c.long_updates_per_transition);
@@ -172,6 +186,12 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
                                      std::to_string(short_state_dim(sc)) + " floats each)");
   }
   if (c.short_algorithm == "ddpg") c.td3 = ddpg(c.td3);
+  if (phase_reference == "coherent") {
+    if (!c.learn_phases) r.fail("phase_reference", "coherent needs learn_phases: true (the actor picks no phases)");
+    c.phase_reference = LearningConfig::PhaseReference::kCoherent;
+  } else if (phase_reference != "none") {
+    r.fail("phase_reference", "expected none or coherent (got " + phase_reference + ")");
+  }
   if (update_impl != "flat" && update_impl != "reference") {
     r.fail("update_impl", "expected flat or reference (got " + update_impl + ")");
   }
@@ -214,6 +234,50 @@ void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::ve
   for (std::size_t i = 0; i < k; ++i) out.push_back(static_cast<float>(state[rate0 + i] / cfg.rate_scale_bps));
   const std::size_t p0 = state.size() - 3;
   push_grid_position(sc.config().grid, state[p0], state[p0 + 1], state[p0 + 2], out);
+}
+
+void coherent_reference_phases(const env::Scenario& sc, const std::vector<float>& state, std::vector<double>& out) {
+  const auto k = static_cast<std::size_t>(sc.num_ues());
+  const auto m = static_cast<std::size_t>(sc.ap_antennas());
+  const auto na = static_cast<std::size_t>(sc.airs_elements());
+  if (state.size() != short_state_dim(sc)) throw std::invalid_argument("coherent_reference_phases: not a short state");
+  const float* h_as = state.data() + k;       // N_A x M, column-major, (re, im) pairs
+  const float* h_ua = h_as + 2 * na * m;      // N_A x K
+  std::size_t best = 0;
+  double best_norm = -1.0;
+  for (std::size_t u = 0; u < k; ++u) {
+    double s = 0.0;
+    for (std::size_t n = 0; n < na; ++n) {
+      const double re = h_ua[2 * (u * na + n)], im = h_ua[2 * (u * na + n) + 1];
+      s += re * re + im * im;
+    }
+    if (s > best_norm) best_norm = s, best = u;
+  }
+  out.resize(na);
+  for (std::size_t n = 0; n < na; ++n) {
+    const double a = std::atan2(static_cast<double>(h_as[2 * n + 1]), static_cast<double>(h_as[2 * n]));
+    const std::size_t i = 2 * (best * na + n);
+    const double b = std::atan2(static_cast<double>(h_ua[i + 1]), static_cast<double>(h_ua[i]));
+    out[n] = wrap_angle(a - b);
+  }
+}
+
+void phases_to_actor(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, float* phases,
+                     std::size_t n) {
+  if (cfg.phase_reference == LearningConfig::PhaseReference::kNone || n == 0) return;
+  thread_local std::vector<double> ref;
+  coherent_reference_phases(sc, state, ref);
+  if (ref.size() != n) throw std::invalid_argument("phases_to_actor: " + std::to_string(n) + " phases for N_A = " + std::to_string(ref.size()));
+  for (std::size_t i = 0; i < n; ++i) phases[i] = static_cast<float>(wrap_angle(static_cast<double>(phases[i]) - ref[i]));
+}
+
+void actor_to_phases(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, double* phases,
+                     std::size_t n) {
+  if (cfg.phase_reference == LearningConfig::PhaseReference::kNone || n == 0) return;
+  thread_local std::vector<double> ref;
+  coherent_reference_phases(sc, state, ref);
+  if (ref.size() != n) throw std::invalid_argument("actor_to_phases: " + std::to_string(n) + " phases for N_A = " + std::to_string(ref.size()));
+  for (std::size_t i = 0; i < n; ++i) phases[i] = wrap_angle(phases[i] + ref[i]);
 }
 
 std::size_t long_obs_dim(const env::Scenario& sc) {

@@ -445,6 +445,7 @@ void validate(const Td3Config& c) {
   require(finite_nonneg(c.explore_noise_ratio), "td3.explore_noise_ratio", ">= 0", c.explore_noise_ratio);
   require(finite_nonneg(c.explore_noise_phase), "td3.explore_noise_phase", ">= 0", c.explore_noise_phase);
   require(finite_nonneg(c.phase_norm_penalty), "td3.phase_norm_penalty", ">= 0", c.phase_norm_penalty);
+  require(finite_nonneg(c.phase_start_bias), "td3.phase_start_bias", ">= 0", c.phase_start_bias);
   require(finite_nonneg(c.max_grad_norm), "td3.max_grad_norm", ">= 0", c.max_grad_norm);
 }
 
@@ -473,6 +474,10 @@ struct Td3::Impl {
     {
       SeededInit init(c.seed);
       actor = make_mlp(c.obs_dim, act_out, c.actor_hidden, c.activation, c.leaky_slope);
+      if (c.phase_start_bias != 0.0 && N > 0) {
+        torch::NoGradGuard ng;
+        actor->layers().back()->bias.narrow(0, K + N, N).fill_(c.phase_start_bias);
+      }
       critic1 = make_mlp(critic_in, 1, c.critic_hidden, c.activation, c.leaky_slope);
       if (c.twin_critics) critic2 = make_mlp(critic_in, 1, c.critic_hidden, c.activation, c.leaky_slope);
       actor_target = frozen_copy(actor);

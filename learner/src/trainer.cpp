@@ -268,10 +268,12 @@ void Trainer::drain_long(std::uint32_t actor) {
   }
 }
 
-std::vector<float> Trainer::td3_action(const std::vector<float>& action) const {
+std::vector<float> Trainer::td3_action(const std::vector<float>& state, const std::vector<float>& action) const {
   const auto k = static_cast<std::size_t>(cfg_.td3.num_ratios);
   const auto n = static_cast<std::size_t>(cfg_.td3.num_phases);
-  return std::vector<float>(action.begin(), action.begin() + static_cast<std::ptrdiff_t>(std::min(action.size(), k + n)));
+  std::vector<float> a(action.begin(), action.begin() + static_cast<std::ptrdiff_t>(std::min(action.size(), k + n)));
+  if (a.size() == k + n) phases_to_actor(cfg_, sc_, state, a.data() + k, n);
+  return a;
 }
 
 void Trainer::features(const std::vector<float>& state, std::vector<float>& out) const {
@@ -291,7 +293,7 @@ void Trainer::complete_short(const ShortStepIn& o, const std::vector<float>* nex
       x.next_row = store_->rows();
       store_->append(*next_state);
     }
-    x.action = td3_action(o.action);
+    x.action = td3_action(o.state, o.action);
     x.reward = o.reward;
     x.done = next_state == nullptr;
     explored_.push_back(std::move(x));
@@ -309,7 +311,7 @@ void Trainer::complete_short(const ShortStepIn& o, const std::vector<float>* nex
   } else {
     nf_ = f_;
   }
-  const std::vector<float> a = td3_action(o.action);
+  const std::vector<float> a = td3_action(o.state, o.action);
   short_ring_.push(f_.data(), a.data(), o.reward, nf_.data(), next_state == nullptr);
   short_updates();
   publish_short_actor();

@@ -86,6 +86,7 @@ void LearnedShortPolicy::act(const ShortObservation& obs, ShortDecision& out) {
   out.offload_ratio = Eigen::Map<const Eigen::VectorXd>(a.ratios.data(), k);
   if (cfg_.learn_phases) {
     out.airs_phase = Eigen::Map<const Eigen::VectorXd>(a.phases.data(), na);
+    learn::actor_to_phases(cfg_, sc_, state_, out.airs_phase.data(), static_cast<std::size_t>(na));
   } else if (phases_ == "random") {
     uniform_phases(rng, na, out.airs_phase);
   } else if (phases_ == "zero") {

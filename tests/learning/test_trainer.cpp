@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <cstring>
 #include <iostream>
 #include <limits>
@@ -467,6 +468,97 @@ TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   EXPECT_TRUE(d.normalize_rewards);
   EXPECT_FALSE(parse_learning_config(YAML::Load("{normalize_rewards: false}"), f.sc).normalize_rewards);
   bad("{normalize_rewards: 3}", "learning.normalize_rewards");
+  bad("{phase_reference: zf}", "learning.phase_reference");
+  bad("{learn_phases: false, phase_reference: coherent}", "learning.phase_reference");
+  bad("{td3: {phase_start_bias: -1}}", "learning.td3.phase_start_bias");
+  EXPECT_EQ(parse_learning_config(YAML::Load("{}"), f.sc).phase_reference, LearningConfig::PhaseReference::kNone);
+}
+
+// The reference against an independent computation with std::complex, and
+// offsets that map back to the executed phases.
+TEST(Learning, CoherentReferenceAlignsTheStrongestUesCascade) {
+  Fixture f;
+  const int k = f.sc.num_ues(), m = f.sc.ap_antennas(), na = f.sc.airs_elements();
+  std::mt19937 g(11);
+  std::normal_distribution<float> n01(0.0f, 1.0f);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<float> state;
+    for (int i = 0; i < k; ++i) state.push_back(3e4f);
+    std::vector<std::complex<double>> h_as(static_cast<std::size_t>(na * m)), h_ua(static_cast<std::size_t>(na * k));
+    for (auto* h : {&h_as, &h_ua}) {
+      for (auto& c : *h) {
+        const float re = n01(g), im = n01(g);
+        c = {re, im};
+        state.push_back(re);
+        state.push_back(im);
+      }
+    }
+    // UE 1's channel made the strongest in half the trials.
+    if (trial % 2 == 1) {
+      for (int n = 0; n < na; ++n) {
+        auto& c = h_ua[static_cast<std::size_t>(na + n)];
+        c *= 4.0;
+        state[static_cast<std::size_t>(k + 2 * na * m + 2 * (na + n))] = static_cast<float>(c.real());
+        state[static_cast<std::size_t>(k + 2 * na * m + 2 * (na + n) + 1)] = static_cast<float>(c.imag());
+      }
+    }
+    for (int i = 0; i < k + 3; ++i) state.push_back(1.0f);
+    ASSERT_EQ(state.size(), short_state_dim(f.sc));
+    int best = 0;
+    double best_norm = -1.0;
+    for (int u = 0; u < k; ++u) {
+      double s = 0.0;
+      for (int n = 0; n < na; ++n) s += std::norm(h_ua[static_cast<std::size_t>(u * na + n)]);
+      if (s > best_norm) best_norm = s, best = u;
+    }
+    if (trial % 2 == 1) EXPECT_EQ(best, 1);
+    std::vector<double> ref;
+    coherent_reference_phases(f.sc, state, ref);
+    ASSERT_EQ(ref.size(), static_cast<std::size_t>(na));
+    // Aligned: arg H_AS(n, 0) - arg H_UA(n, best) - theta_n = 0 (mod 2 pi) for every element.
+    for (int n = 0; n < na; ++n) {
+      const std::complex<double> c = h_as[static_cast<std::size_t>(n)] * std::conj(h_ua[static_cast<std::size_t>(best * na + n)]) *
+                                     std::polar(1.0, -ref[static_cast<std::size_t>(n)]);
+      EXPECT_NEAR(std::arg(c), 0.0, 1e-9) << "trial " << trial << " element " << n;
+      EXPECT_GE(ref[static_cast<std::size_t>(n)], 0.0);
+      EXPECT_LT(ref[static_cast<std::size_t>(n)], 2.0 * M_PI);
+    }
+    LearningConfig coherent = f.cfg, none = f.cfg;
+    coherent.phase_reference = LearningConfig::PhaseReference::kCoherent;
+    std::vector<float> executed(static_cast<std::size_t>(na)), offsets;
+    for (auto& x : executed) x = static_cast<float>(2.0 * M_PI * std::uniform_real_distribution<double>(0.0, 1.0)(g));
+    offsets = executed;
+    phases_to_actor(none, f.sc, state, offsets.data(), offsets.size());
+    EXPECT_EQ(offsets, executed);
+    phases_to_actor(coherent, f.sc, state, offsets.data(), offsets.size());
+    std::vector<double> back(offsets.begin(), offsets.end());
+    actor_to_phases(coherent, f.sc, state, back.data(), back.size());
+    for (int n = 0; n < na; ++n) {
+      const double d = std::remainder(back[static_cast<std::size_t>(n)] - executed[static_cast<std::size_t>(n)], 2.0 * M_PI);
+      EXPECT_NEAR(d, 0.0, 1e-5);
+      EXPECT_NEAR(std::remainder(offsets[static_cast<std::size_t>(n)] + ref[static_cast<std::size_t>(n)] -
+                                     executed[static_cast<std::size_t>(n)], 2.0 * M_PI), 0.0, 1e-5);
+    }
+  }
+}
+
+// phase_start_bias starts the actor's phases near 0 rad; without it they spread.
+TEST(Learning, PhaseStartBiasStartsThePhasesNearZero) {
+  Fixture f;
+  auto spread = [&](double bias) {
+    Td3Config c = f.cfg.td3;
+    c.phase_start_bias = bias;
+    Td3 td3(c);
+    std::mt19937 g(3);
+    double worst = 0.0;
+    for (int i = 0; i < 20; ++i) {
+      const ContinuousAction a = td3.act(random_vec(g, static_cast<std::size_t>(c.obs_dim)));
+      for (double p : a.phases) worst = std::max(worst, std::abs(std::remainder(p, 2.0 * M_PI)));
+    }
+    return worst;
+  };
+  EXPECT_LT(spread(20.0), 0.1);
+  EXPECT_GT(spread(0.0), 0.5);
 }
 
 }  // namespace

@@ -29,6 +29,13 @@ struct LearningConfig {
   // true: the actor picks ratios and AIRS phases; false: ratios only, and
   // the phases come from short_agent_node.phases (Fixed / Random AIRS).
   bool learn_phases = true;
+  // What the actor's phase outputs are (with learn_phases): none, the AIRS
+  // phases themselves (the paper's DDADSO); coherent, offsets from the
+  // phases that align the cascaded channel of the UE with the strongest
+  // UE-AIRS channel (coherent_reference_phases, computed from the state by
+  // the agent and the learner alike). TD3 then corrects a model-based start
+  // instead of finding N_A phases from nothing; the replay stores offsets.
+  enum class PhaseReference { kNone, kCoherent } phase_reference = PhaseReference::kNone;
   // States explored with uniform random actions before the VAE is
   // pre-trained on them and TD3 starts (paper: about 80 000).
   int exploration_states = kDefaultExplorationStates;
@@ -87,6 +94,20 @@ void short_state(const SeqD& workload, const SeqF& h_as, const SeqF& h_ua, const
 std::size_t short_obs_dim(const LearningConfig& cfg, const env::Scenario& sc);
 void short_obs(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& latent,
                const std::vector<float>& state, std::vector<float>& out);
+
+// The coherent phases of a short state (short_state's layout):
+// theta_n = arg H_AS(n, 0) - arg H_UA(n, k*), k* the UE with the largest
+// ||H_UA(:, k)|| (the first on ties), each wrapped to [0, 2 pi).
+void coherent_reference_phases(const env::Scenario& sc, const std::vector<float>& state, std::vector<double>& out);
+
+// The executed AIRS phases of a transition as the actor's phase outputs:
+// `phases` (N_A, rad) less the reference of `state` under
+// cfg.phase_reference, wrapped; unchanged with none. And the inverse: the
+// AIRS phases of actor outputs `phases`.
+void phases_to_actor(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, float* phases,
+                     std::size_t n);
+void actor_to_phases(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, double* phases,
+                     std::size_t n);
 
 // The DQN's observation s_long = [AIRS position, G of the last interval]
 // (paper): the position mapped to [-1, 1]^3 over the grid box, G divided by

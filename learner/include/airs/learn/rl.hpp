@@ -119,6 +119,11 @@ struct Td3Config {
   // Weight of mean (|(sin, cos) pair|^2 - 1)^2 in the actor loss: keeps the
   // pre-atan2 pairs away from 0 where the angle is ill-conditioned. Assumed.
   double phase_norm_penalty = 1e-3;
+  // Initial bias of the actor's cos outputs (sin's stay at their random
+  // init): > 0 starts every phase output near 0 rad, with
+  // learning.phase_reference coherent near the reference. 0 = the plain
+  // initialisation (the default, and the paper's).
+  double phase_start_bias = 0.0;
   double max_grad_norm = 0.0;  // gradient-norm clip per optimiser step; 0 = off
   std::uint64_t seed = 1;      // initial weights and target-smoothing noise
   UpdateImpl update_impl = UpdateImpl::kFlat;

@@ -165,7 +165,9 @@ class Trainer {
   void complete_long(const LongStepIn& o, const std::vector<float>& obs, const std::vector<float>* next_obs);
   void pretrain_encoder();
   void features(const std::vector<float>& state, std::vector<float>& out) const;
-  std::vector<float> td3_action(const std::vector<float>& action) const;
+  // The replay's action of a transition: ratios and the actor's phase
+  // outputs (the executed phases less the state's reference, if any).
+  std::vector<float> td3_action(const std::vector<float>& state, const std::vector<float>& action) const;
   void fit_short_rewards();
   void fit_long_rewards();
   void short_updates();
