@@ -75,7 +75,8 @@ mkdir -p "$runs" "$res"
 cmd="bash scripts/run_experiments.sh $profile"
 [ "$scenario" = literal ] || cmd="$cmd --scenario $scenario"
 report() {
-  python3 experiments/report/report.py "$profile" "$runs" "$res" experiments/plots "$cmd"
+  python3 experiments/report/report.py "$profile" "$runs" "$res" experiments/plots "$cmd" "$scenario"
+  python3 experiments/report/claims.py results   # both scenarios' claims side by side
 }
 if [ "$report_only" = 1 ]; then report; bash scripts/assemble_report.sh; exit 0; fi
 start=$(date +%s)
