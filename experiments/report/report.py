@@ -384,7 +384,7 @@ if v10:
     e = sweep_gain('fig10', 'DDADSO', lo, hi, 'U')
     u0, uf = first_last('fig10', 'DDADSO', hi)
     why = ('DDADSO ends at %s bit/J at K = %g against %s in its uniform-exploration episode 1 (%sx)'
-           % (g(uf, 3), hi, g(u0, 3), g(uf / u0, 3)))
+           % (g(uf, 3), hi, g(u0, 3), g(uf / u0, 3) if u0 > 0 else 'n/a'))
     if 'Model-based' in figs['fig10'][0]:
         em = sweep_gain('fig10', 'Model-based', lo, hi, 'U')
         m_lo, m_hi = mean_at('fig10', 'Model-based', lo), mean_at('fig10', 'Model-based', hi)
@@ -394,7 +394,7 @@ if v10:
                'degrees of freedom instead of %g, and the mean SINR falls from %s to %s, so most deadlines are missed '
                'whatever the ratios. ' % (g(m_lo, 3), g(m_hi, 3), g(em[0] + 1, 3), hi, 16 - hi + 1, 16 - lo + 1,
                                           g(s_lo, 3), g(s_hi, 3)) + why +
-               ' (%s%% of the model-based value)' % g(100 * uf / m_hi, 2))
+               ' (%s%% of the model-based value)' % (g(100 * uf / m_hi, 2) if m_hi > 0 else 'n/a'))
     rows.append(('Utility of DDADSO at K = %g over K = %g (Fig. 10)' % (hi, lo), '2.45x', fe((e[0] + 1, e[1], e[2]), 3) + ' (ratio)',
                  verdict(e, 1.45), why))
 if v9:
@@ -484,14 +484,16 @@ if learned:
                'blocks, against %s for DDADSO: one critic without target smoothing is the least stable learner.'
                % (fe(relapses('DDPG-DDADSO'), 2, True), fe(relapses('DDADSO'), 2, True)))
               if 'DDPG-DDADSO' in fig7 and relapses('DDPG-DDADSO')[2] and relapses('DDADSO')[2] else '',
-              (' What they learn is mostly one decision: %d of the %d learned runs end offloading (nearly) every bit '
+              ((' What they learn is mostly one decision: ' if 2 * sum(1 for x in lr7 if x >= 0.99) >= len(lr7) else ' ') +
+               '%d of the %d learned runs end offloading (nearly) every bit '
                '(mean offloading ratio >= 0.99 over the last %d episodes%s)' % (sum(1 for x in lr7 if x >= 0.99), len(lr7), WINDOW,
                                         '; the others: ' + ', '.join('%.2f' % x for x in sorted(x for x in lr7 if x < 0.99))
                                         if any(x < 0.99 for x in lr7) else '') +
                (', a corner of the action space that does not depend on the AIRS.' if not AIRS_MATTERS else '.') +
-               (' The Oracle scheme\'s model-based ratios average %s and reach %s%% more utility than DDADSO (means over seeds): the '
-                'learned corner is near the optimum but not at it.'
-                % (fe(est(or7), 3), g(100 * (mean_at('fig7', 'Oracle', None) / ddadso_u - 1), 2)) if or7 and 'DDADSO' in fig7 else ''))
+               (' The Oracle scheme\'s model-based ratios average %s and reach %s%% more utility than DDADSO (means over seeds): %s'
+                % (fe(est(or7), 3), g(100 * (mean_at('fig7', 'Oracle', None) / ddadso_u - 1), 2),
+                   'the learned corner is near the optimum but not at it.' if mean_at('fig7', 'Oracle', None) < 1.1 * ddadso_u
+                   else 'the learned policies are far from it.') if or7 and 'DDADSO' in fig7 and ddadso_u > 0 else ''))
               if lr7 else ''))
 if v8:
     lo, hi = min(v8), max(v8)

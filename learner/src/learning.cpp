@@ -78,6 +78,7 @@ void parse_td3(config::YamlReader r, Td3Config& c) {
   r.read("explore_noise_phase", c.explore_noise_phase);
   r.read("phase_norm_penalty", c.phase_norm_penalty);
   r.read("phase_start_bias", c.phase_start_bias);
+  r.read("phase_offset_penalty", c.phase_offset_penalty);
   r.read("max_grad_norm", c.max_grad_norm);
   r.finish();
   positive(r, "actor_lr", c.actor_lr);
@@ -89,6 +90,9 @@ void parse_td3(config::YamlReader r, Td3Config& c) {
   unit_interval(r, "tau", c.tau);
   at_least(r, "policy_delay", c.policy_delay, 1);
   if (!(std::isfinite(c.phase_start_bias) && c.phase_start_bias >= 0.0)) r.fail("phase_start_bias", "must be finite and >= 0");
+  if (!(std::isfinite(c.phase_offset_penalty) && c.phase_offset_penalty >= 0.0)) {
+    r.fail("phase_offset_penalty", "must be finite and >= 0");
+  }
 }
 
 void parse_dqn(config::YamlReader r, DqnConfig& c) {

@@ -446,6 +446,7 @@ void validate(const Td3Config& c) {
   require(finite_nonneg(c.explore_noise_phase), "td3.explore_noise_phase", ">= 0", c.explore_noise_phase);
   require(finite_nonneg(c.phase_norm_penalty), "td3.phase_norm_penalty", ">= 0", c.phase_norm_penalty);
   require(finite_nonneg(c.phase_start_bias), "td3.phase_start_bias", ">= 0", c.phase_start_bias);
+  require(finite_nonneg(c.phase_offset_penalty), "td3.phase_offset_penalty", ">= 0", c.phase_offset_penalty);
   require(finite_nonneg(c.max_grad_norm), "td3.max_grad_norm", ">= 0", c.max_grad_norm);
 }
 
@@ -586,6 +587,8 @@ struct Td3::Impl {
       Tensor actor_loss = -critic1->forward(torch::cat({s, f}, 1)).mean();
       if (cfg.phase_norm_penalty > 0.0 && N > 0)
         actor_loss = actor_loss + cfg.phase_norm_penalty * (norm2 - 1.0).pow(2).mean();
+      if (cfg.phase_offset_penalty > 0.0 && N > 0)
+        actor_loss = actor_loss + cfg.phase_offset_penalty * (1.0 - cs * inv).mean();
       actor_opt->zero_grad();
       actor_loss.backward();
       actor_opt->clip(cfg.max_grad_norm);

@@ -471,6 +471,7 @@ TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   bad("{phase_reference: zf}", "learning.phase_reference");
   bad("{learn_phases: false, phase_reference: coherent}", "learning.phase_reference");
   bad("{td3: {phase_start_bias: -1}}", "learning.td3.phase_start_bias");
+  bad("{td3: {phase_offset_penalty: .nan}}", "learning.td3.phase_offset_penalty");
   EXPECT_EQ(parse_learning_config(YAML::Load("{}"), f.sc).phase_reference, LearningConfig::PhaseReference::kNone);
 }
 
@@ -559,6 +560,38 @@ TEST(Learning, PhaseStartBiasStartsThePhasesNearZero) {
   };
   EXPECT_LT(spread(20.0), 0.1);
   EXPECT_GT(spread(0.0), 0.5);
+}
+
+// phase_offset_penalty pulls the actor's phases towards 0 rad where the
+// critic has nothing to say (zero rewards): the mean 1 - cos(phase) falls.
+TEST(Learning, PhaseOffsetPenaltyPullsThePhasesTowardsZero) {
+  Fixture f;
+  auto mean_one_minus_cos = [&](double penalty) {
+    Td3Config c = f.cfg.td3;
+    c.phase_offset_penalty = penalty;
+    c.actor_lr = 1e-2;
+    Td3 td3(c);
+    std::mt19937 g(5);
+    const std::size_t B = 16, D = static_cast<std::size_t>(c.obs_dim), A = static_cast<std::size_t>(c.num_ratios + c.num_phases);
+    ContinuousBatch b;
+    b.size = B;
+    b.obs = random_vec(g, B * D);
+    b.next_obs = random_vec(g, B * D);
+    b.action = random_vec(g, B * A);
+    b.reward.assign(B, 0.0f);
+    b.done.assign(B, 1.0f);
+    for (int i = 0; i < 200; ++i) td3.update(b);
+    double s = 0.0;
+    std::size_t n = 0;
+    for (std::size_t r = 0; r < B; ++r) {
+      const std::vector<float> o(b.obs.begin() + static_cast<std::ptrdiff_t>(r * D), b.obs.begin() + static_cast<std::ptrdiff_t>((r + 1) * D));
+      for (double p : td3.act(o).phases) s += 1.0 - std::cos(p), ++n;
+    }
+    return s / static_cast<double>(n);
+  };
+  const double off = mean_one_minus_cos(0.0), on = mean_one_minus_cos(10.0);
+  EXPECT_LT(on, 0.05) << "without the penalty: " << off;
+  EXPECT_GT(off, 4.0 * on);
 }
 
 }  // namespace
