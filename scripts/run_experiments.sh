@@ -60,13 +60,7 @@ case "$scenario" in
   literal) runs=runs/experiments_$profile; res=results; base=$root/launch/local.yaml; phases=channel_power ;;
   calibrated)
     runs=runs/experiments_calibrated_$profile; res=results/calibrated; base=$root/$runs/local.yaml; phases=zf_sum_rate
-    mkdir -p "$runs"
-    # Files the launch file names relative to itself stay those of launch/.
-    sed -e "s|^scenario_from: paper.yaml|scenario_from: $root/launch/paper_calibrated.yaml|" \
-        -e "s|^launcher:\$|launcher:\n  profiles: $root/launch/dds_profiles.xml|" launch/local.yaml > "$runs/local.yaml.part"
-    grep -q "^  profiles: $root/launch/dds_profiles.xml" "$runs/local.yaml.part" || { echo "run_experiments: could not set launcher.profiles" >&2; exit 1; }
-    grep -q "^scenario_from: $root/launch/paper_calibrated.yaml" "$runs/local.yaml.part" || { echo "run_experiments: could not derive the calibrated base from launch/local.yaml" >&2; exit 1; }
-    mv "$runs/local.yaml.part" "$runs/local.yaml" ;;
+    bash scripts/calibrated_base.sh "$runs" ;;
   *) usage ;;
 esac
 mkdir -p "$runs" "$res"

@@ -588,7 +588,7 @@ struct Td3::Impl {
       if (cfg.phase_norm_penalty > 0.0 && N > 0)
         actor_loss = actor_loss + cfg.phase_norm_penalty * (norm2 - 1.0).pow(2).mean();
       if (cfg.phase_offset_penalty > 0.0 && N > 0)
-        actor_loss = actor_loss + cfg.phase_offset_penalty * (1.0 - cs * inv).mean();
+        actor_loss = actor_loss + cfg.phase_offset_penalty * (1.0 - cs * inv).sum(1).mean();
       actor_opt->zero_grad();
       actor_loss.backward();
       actor_opt->clip(cfg.max_grad_norm);

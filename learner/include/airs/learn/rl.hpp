@@ -124,10 +124,12 @@ struct Td3Config {
   // learning.phase_reference coherent near the reference. 0 = the plain
   // initialisation (the default, and the paper's).
   double phase_start_bias = 0.0;
-  // Weight of mean(1 - cos(phase output)) in the actor loss: pulls the phase
-  // outputs towards 0 rad, with learning.phase_reference coherent towards
-  // the reference, so that the actor departs from it only where the critic
-  // keeps pointing away. 0 = off (the default, and the paper's).
+  // Weight of sum_n (1 - cos(phase output n)), averaged over the batch, in
+  // the actor loss: pulls every phase output towards 0 rad (with
+  // learning.phase_reference coherent, towards the reference) with a force
+  // that does not shrink as N_A grows, so that the actor departs from it
+  // only where the critic keeps pointing away. 0 = off (the default, and
+  // the paper's).
   double phase_offset_penalty = 0.0;
   double max_grad_norm = 0.0;  // gradient-norm clip per optimiser step; 0 = off
   std::uint64_t seed = 1;      // initial weights and target-smoothing noise

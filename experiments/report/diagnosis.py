@@ -1,0 +1,59 @@
+"""The calibrated scenario's learning diagnosis as a table.
+
+  python3 experiments/report/diagnosis.py SWEEP_DIR ORACLE_YAML RESULTS_DIR COMMAND
+
+SWEEP_DIR is the airs_sweep run directory of experiments/plans/diagnose_calibrated.yaml.
+Writes RESULTS_DIR/diagnosis.md: per scheme the final utility, SINR and
+deadline-met fraction (mean of a run's last episodes, then mean and
+Student-t 95% CI over seeds) and the utility relative to MB-oracle, the
+Oracle scheme, paired by seed.
+"""
+import csv, glob, os, subprocess, sys
+import yaml
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rules import WINDOW, est, final_value  # noqa: E402
+
+sweep, oracle_path, res, command = sys.argv[1:5]
+oracle = yaml.safe_load(open(oracle_path))
+plan = yaml.safe_load(open(os.path.join(sweep, 'plan.yaml')))
+order = [s['name'] for s in plan['schemes']]
+runs = {}
+for ry in sorted(glob.glob(os.path.join(sweep, '*', 'seed*', 'run.yaml'))):
+    d = os.path.dirname(ry)
+    meta = yaml.safe_load(open(ry))
+    if meta.get('exit_code') != 0:
+        continue
+    rows = list(csv.DictReader(open(os.path.join(d, 'metrics', 'episodes_actor0.csv'))))
+    col = lambda k: [float(r[k]) for r in rows]
+    scheme, seed = os.path.relpath(d, sweep).split(os.sep)
+    runs.setdefault(scheme, {})[int(seed.replace('seed', ''))] = dict(
+        U=final_value(col('mean_sum_utility')), S=final_value(col('mean_sinr')),
+        M=final_value(col('deadline_met_fraction')), episodes=len(rows), u1=col('mean_sum_utility')[0])
+g = lambda v, p=3: 'n/a' if v != v else '%.*g' % (p, v)
+fe = lambda e, k=1.0, u='': 'n/a' if e[2] == 0 else ('%s%s' % (g(k * e[0]), u) if e[2] == 1 else '%s%s ± %s%s' % (g(k * e[0]), u, g(k * e[1], 2), u))
+ref = runs.get('MB-oracle', {})
+L = ['## Learning in the calibrated scenario: where the learned schemes lose', '',
+     'Each factor of the Oracle scheme (placement, phases, ratios) learned or model-based in turn, on '
+     '`launch/paper_calibrated.yaml`; the Oracle\'s position (%s) m is `airs_oracle`\'s best (ZF-rate phases). '
+     'Final value = mean of a run\'s last %d episodes; mean and Student-t 95%% CI over seeds; "of MB-oracle" '
+     'is the utility over the same seed\'s MB-oracle run (the Oracle scheme of Fig. 7). Plan: '
+     '`experiments/plans/diagnose_calibrated.yaml`.' % (', '.join('%g' % v for v in oracle['best_position_m']), WINDOW), '',
+     '| scheme | runs | episodes | final utility (bit/J) | final SINR | deadlines met | of MB-oracle |',
+     '|---|---|---|---|---|---|---|']
+for s in order:
+    d = runs.get(s, {})
+    if not d:
+        L.append('| %s | 0 | | not run | | | |' % s)
+        continue
+    rel = est([r['U'] / ref[k]['U'] for k, r in d.items() if k in ref and ref[k]['U'] > 0])
+    L.append('| %s | %d | %d | %s | %s | %s | %s |' % (s, len(d), max(r['episodes'] for r in d.values()),
+             fe(est([r['U'] for r in d.values()])), fe(est([r['S'] for r in d.values()])),
+             fe(est([r['M'] for r in d.values()]), 100, '%'), fe(rel, 100, '%')))
+try:
+    commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
+except Exception:
+    commit = '?'
+L += ['', 'Command: `%s` at commit %s; runs in `%s/`.' % (command, commit, sweep), '']
+open(os.path.join(res, 'diagnosis.md'), 'w').write('\n'.join(L))
+print('diagnosis: wrote %s' % os.path.join(res, 'diagnosis.md'))
