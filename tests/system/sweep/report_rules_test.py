@@ -112,5 +112,39 @@ class Relapses(unittest.TestCase):
         self.assertEqual(rules.relapse_fraction([1.0] * 100), 0.0)
 
 
+
+class ClaimsSideBySide(unittest.TestCase):
+    """experiments/report/claims.py: each scenario's rows in its own columns, a claim one scenario lacks 'not run'."""
+    def test_two_scenarios(self):
+        import json, subprocess, tempfile
+        here = os.path.dirname(os.path.abspath(__file__))
+        script = os.path.join(here, '..', '..', '..', 'experiments', 'report', 'claims.py')
+        with tempfile.TemporaryDirectory() as d:
+            os.makedirs(os.path.join(d, 'calibrated'))
+            row = lambda c, m, v, r: {'claim': c, 'paper': 'P ' + c, 'measured': m, 'verdict': v, 'reason': r}
+            json.dump({'scenario': 'literal', 'profile': 'paper', 'intro': 'lit intro', 'provenance': 'lit prov',
+                       'rows': [row('A', '1%', 'holds', 'ra'), row('B', '2%', 'does not hold', 'rb')]},
+                      open(os.path.join(d, 'claims.json'), 'w'))
+            json.dump({'scenario': 'calibrated', 'profile': 'quick', 'intro': 'cal intro', 'provenance': 'cal prov',
+                       'rows': [row('B', '20%', 'holds', 'rb2'), row('C', '3%', 'holds', 'rc')]},
+                      open(os.path.join(d, 'calibrated', 'claims.json'), 'w'))
+            subprocess.run([sys.executable, script, d], check=True, capture_output=True)
+            md = open(os.path.join(d, 'claims.md')).read()
+        self.assertIn('| claim | paper | literal: measured | literal: verdict | calibrated: measured | calibrated: verdict |', md)
+        self.assertIn('| A | P A | 1% | holds | not run | - |', md)
+        self.assertIn('| B | P B | 2% | does not hold | 20% | holds |', md)
+        self.assertIn('| C | P C | not run | - | 3% | holds |', md)
+        for text in ['lit intro', 'cal intro', 'lit prov', 'cal prov', '   - literal: rb', '   - calibrated: rb2']:
+            self.assertIn(text, md)
+
+    def test_nothing_to_combine_is_an_error(self):
+        import subprocess, tempfile
+        here = os.path.dirname(os.path.abspath(__file__))
+        script = os.path.join(here, '..', '..', '..', 'experiments', 'report', 'claims.py')
+        with tempfile.TemporaryDirectory() as d:
+            r = subprocess.run([sys.executable, script, d], capture_output=True, text=True)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn('no claims.json', r.stderr)
+
 if __name__ == '__main__':
     unittest.main()
