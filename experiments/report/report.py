@@ -519,15 +519,21 @@ if v8:
                    'The AIRS adds < 1%% SINR (Fig. 5); the utility\'s changes with N_A here are learning\'s, not the AIRS\'s. '
                    if airs_sinr_small else
                    ('The mean SINR grows with N_A (paired, from N_A = %g to %g: ' % (lo, hi)) + sinr_txt.replace('%', '%%') + '). ') +
-          '%d of the %d runs end in a poor optimum (energy %s times their seed\'s median) at scattered points, and '
-          'they make the wide intervals%s. Leaving those out, the paired utility gain from N_A = %g to %g is %s.')
-          % (len(poor8), n_runs8, fe(ratio8, 2), poor_ratio_txt, lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
+          ('%d of the %d runs end in a poor optimum (energy %s times their seed\'s median) at scattered points, and '
+           'they make the wide intervals%s. Leaving those out, the paired utility gain' % (len(poor8), n_runs8, fe(ratio8, 2), poor_ratio_txt)
+           if poor8 else 'None of the %d runs ends in a poor optimum (energy above %gx its seed\'s median). The paired utility gain'
+           % (n_runs8, POOR_ENERGY_FACTOR)).replace('%', '%%') +
+          ' from N_A = %g to %g is %s.') % (lo, hi, '; '.join(clean_gains) if clean_gains else 'not measurable'))
 if v9:
     lo, hi = min(v9), max(v9)
     ref = figs['fig9'][1][0]
-    txt = ('The SINR falls from %s at N_D = %g to %s at %g, the same for every scheme (the jamming IRS reflects more of the '
+    s9 = {v: [mean_at('fig9', x, v, 'S') for x in figs['fig9'][1]] for v in (lo, hi)}
+    same9 = all(max(xs) / min(xs) - 1 < 0.01 for xs in s9.values() if min(xs) > 0)
+    txt = ('The SINR falls from %s at N_D = %g to %s at %g (%s), %s (the jamming IRS reflects more of the '
            'UEs\' own signals as it grows), and the utility with it: %s. '
-           % (g(mean_at('fig9', ref, lo, 'S'), 3), lo, g(mean_at('fig9', ref, hi, 'S'), 3), hi,
+           % (g(mean_at('fig9', ref, lo, 'S'), 3), lo, g(mean_at('fig9', ref, hi, 'S'), 3), hi, ref,
+              'the same for every scheme' if same9 else
+              'the schemes\' SINRs differ by up to %s%% at N_D = %g' % (g(100 * (max(s9[hi]) / min(s9[hi]) - 1), 2), hi),
               '; '.join('%s %s' % (s, fe(e, 2, True)) for s, e in drops.items())))
     if 'DDPG-DDADSO' in figs['fig9'][0] and 'DDADSO' in figs['fig9'][0]:
         txt += ('DDPG-DDADSO reaches %s%% of DDADSO\'s utility at N_D = %g in these %d-episode runs (it learns slowest, Fig. 7).'
