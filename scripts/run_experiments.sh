@@ -8,8 +8,9 @@
 # --scenario calibrated: the same service on launch/paper_calibrated.yaml (a
 #   copy of local.yaml with that scenario_from, in the runs directory); runs in
 #   runs/experiments_calibrated_<profile>/, results in results/calibrated/, and
-#   the Oracle searches with the ZF sum-rate phases (there the channel-power
-#   phases leave most of the AIRS gain unused, results/calibration.md).
+#   the Oracle ranks with the ZF sum-rate phases (there the channel-power
+#   phases leave most of the AIRS gain unused, results/calibration.md), after
+#   a channel-power screen of every position (airs_oracle --screen-keep 20).
 #
 # 1. airs_oracle: every AIRS grid position with the model-based optimiser over
 #    the plan's seeds -> runs/experiments_<profile>/oracle.yaml (best position,
@@ -57,9 +58,9 @@ for b in "$sweep" "$oracle" "$build/tools/launch/airs_launch"; do
   if [ ! -x "$b" ]; then bash scripts/build.sh; build=build; sweep=$build/experiments/sweep/airs_sweep; oracle=$build/experiments/oracle/airs_oracle; break; fi
 done
 case "$scenario" in
-  literal) runs=runs/experiments_$profile; res=results; base=$root/launch/local.yaml; phases=channel_power ;;
+  literal) runs=runs/experiments_$profile; res=results; base=$root/launch/local.yaml; phases=(--phases channel_power) ;;
   calibrated)
-    runs=runs/experiments_calibrated_$profile; res=results/calibrated; base=$root/$runs/local.yaml; phases=zf_sum_rate
+    runs=runs/experiments_calibrated_$profile; res=results/calibrated; base=$root/$runs/local.yaml; phases=(--phases zf_sum_rate --screen-keep 20)
     bash scripts/calibrated_base.sh "$runs" ;;
   *) usage ;;
 esac
@@ -85,9 +86,12 @@ else
   # The literal search keeps the channel-power phases: there the two optimisers
   # differ by < 0.2 % in SINR, and 847 positions x seeds x draws with the
   # ZF-rate optimiser (2.1 ms an action at N_A = 128 against 0.37 ms,
-  # BM_Phases) take about 40 min on the paper profile, not 13 min.
+  # BM_Phases) take about 40 min on the paper profile, not 13 min. The
+  # calibrated search screens every position with those phases and evaluates
+  # the 20 best (and the worst) with the ZF-rate ones: on the quick profile it
+  # finds the full search's best position and genie value.
   "$oracle" --config "$base" --seeds "$seeds" --realisations "$realisations" --threads 2 \
-    --phases "$phases" --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
+    "${phases[@]}" --out "$runs/oracle.part.yaml" --csv "$runs/oracle_positions.part.csv"
   mv "$runs/oracle_positions.part.csv" "$runs/oracle_positions.csv"
   mv "$runs/oracle.part.yaml" "$runs/oracle.yaml"
   echo "$(( $(date +%s) - t0 ))" > "$runs/oracle_wall_s.txt"  # kept for the report of a later, resumed call

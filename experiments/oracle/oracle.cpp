@@ -1,5 +1,6 @@
 #include "oracle.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
@@ -58,6 +59,26 @@ OracleResult oracle_search(const std::vector<Scenario>& scenarios, int realisati
   return res;
 }
 
+OracleResult oracle_search_screened(const std::vector<Scenario>& scenarios, int realisations, int keep, int threads,
+                                    airs::env::PhaseObjective objective) {
+  if (keep < 1) throw std::invalid_argument("oracle_search_screened: keep must be >= 1");
+  const OracleResult screen =
+      oracle_search(scenarios, realisations, {}, threads, airs::env::PhaseObjective::kChannelPower);
+  std::vector<int> order(screen.positions.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  // Largest mean first; ties by grid order, so the kept set is deterministic.
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return screen.positions[static_cast<std::size_t>(a)].mean > screen.positions[static_cast<std::size_t>(b)].mean;
+  });
+  std::vector<Vec3> kept;
+  for (int i = 0; i < keep && i < static_cast<int>(order.size()); ++i) kept.push_back(screen.positions[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])].position);
+  if (keep < static_cast<int>(order.size())) kept.push_back(screen.positions[static_cast<std::size_t>(screen.worst)].position);
+  OracleResult res = oracle_search(scenarios, realisations, kept, threads, objective);
+  res.screened = static_cast<int>(screen.positions.size());
+  res.screen = screen.positions;
+  return res;
+}
+
 namespace {
 
 std::string num(double v) {
@@ -87,8 +108,13 @@ void write_oracle_yaml(const OracleResult& res, const std::string& scenario_file
   for (std::size_t i = 0; i < res.seeds.size(); ++i) f << (i ? ", " : "") << res.seeds[i];
   f << "]\n"
     << "realisations_per_seed: " << res.realisations << "\n"
-    << "positions_evaluated: " << res.positions.size() << "\n"
-    << "best: " << entry(b) << "\n"
+    << "positions_evaluated: " << res.positions.size() << "\n";
+  if (res.screened > 0) {
+    f << "screen: {phase_objective: channel_power, positions: " << res.screened << ", kept: " << res.positions.size()
+      << "}   # every position with MM phases, then the best kept and the worst with " << airs::env::phase_objective_name(res.objective)
+      << "\n";
+  }
+  f << "best: " << entry(b) << "\n"
     << "worst: " << entry(res.positions[static_cast<std::size_t>(res.worst)]) << "\n"
     << "best_position_m: " << point(b.position) << "\n"
     << "genie_utility_mean: " << num(b.mean) << "          # bit/J, the upper reference line\n"
@@ -101,7 +127,8 @@ void write_oracle_csv(const OracleResult& res, const std::string& csv_path) {
   std::ofstream f(csv_path);
   if (!f) throw std::runtime_error("cannot write " + csv_path);
   f << "grid_index,x_m,y_m,z_m,utility_mean,utility_ci95\n";
-  for (const PositionValue& v : res.positions) {
+  // A screened search: every position's screen value (MM phases); the YAML has the kept ones'.
+  for (const PositionValue& v : res.screened > 0 ? res.screen : res.positions) {
     f << v.grid_index << "," << num(v.position.x()) << "," << num(v.position.y()) << "," << num(v.position.z()) << ","
       << num(v.mean) << "," << num(v.ci95) << "\n";
   }

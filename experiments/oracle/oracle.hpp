@@ -42,6 +42,11 @@ struct OracleResult {
   int realisations = 0;                  // per seed
   std::vector<std::uint64_t> seeds;
   airs::env::PhaseObjective objective = airs::env::PhaseObjective::kZfSumRate;
+  // A two-stage search (oracle_search_screened): how many grid positions the
+  // channel-power screen evaluated (0: none, every position was evaluated
+  // with `objective`), and its result over all of them.
+  int screened = 0;
+  std::vector<PositionValue> screen;
 };
 
 // Evaluates `positions` (every grid point when empty) for each scenario (one
@@ -50,6 +55,14 @@ struct OracleResult {
 OracleResult oracle_search(const std::vector<airs::env::Scenario>& scenarios, int realisations,
                            std::vector<airs::env::Vec3> positions = {}, int threads = 1,
                            airs::env::PhaseObjective objective = airs::env::PhaseObjective::kZfSumRate);
+
+// Two stages: every grid position with the channel-power (MM) phases, then
+// the `keep` best of them and the screen's worst again with `objective`
+// (the same draws); best, worst and spread are those of the second stage.
+// The MM screen costs about a sixth of the ZF-rate optimiser per action and
+// ranks positions by the same path losses; `screen` keeps its values.
+OracleResult oracle_search_screened(const std::vector<airs::env::Scenario>& scenarios, int realisations, int keep,
+                                    int threads, airs::env::PhaseObjective objective);
 
 // The result as YAML (best, worst, genie value, settings), and every
 // position's mean and interval as CSV.

@@ -34,6 +34,12 @@ int main(int argc, char** argv) {
   app.add_option("--phases", phases, "AIRS phase optimiser: zf_sum_rate (zero-forcing sum rate) or channel_power (total channel power, MM)")
       ->check(CLI::IsMember({"zf_sum_rate", "channel_power"}))
       ->capture_default_str();
+  int screen_keep = 0;
+  app.add_option("--screen-keep", screen_keep,
+                 "Two stages: every position with channel_power phases, then this many best (and the worst) with --phases; "
+                 "0: every position with --phases")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--out", out, "Output YAML")->capture_default_str();
   app.add_option("--csv", csv, "Per-position CSV (default: the YAML's name with _positions.csv)");
   try {
@@ -51,8 +57,10 @@ int main(int argc, char** argv) {
       c.seed = s;
       scenarios.emplace_back(c);
     }
-    const airs::experiments::OracleResult res = airs::experiments::oracle_search(
-        scenarios, realisations, {}, threads, airs::env::parse_phase_objective(phases, "--phases"));
+    const airs::env::PhaseObjective objective = airs::env::parse_phase_objective(phases, "--phases");
+    const airs::experiments::OracleResult res =
+        screen_keep > 0 ? airs::experiments::oracle_search_screened(scenarios, realisations, screen_keep, threads, objective)
+                        : airs::experiments::oracle_search(scenarios, realisations, {}, threads, objective);
     const fs::path yaml(out);
     if (yaml.has_parent_path()) fs::create_directories(yaml.parent_path());
     if (csv.empty()) csv = (yaml.parent_path() / (yaml.stem().string() + "_positions.csv")).string();

@@ -5,6 +5,7 @@
 // evaluate(), to 1e-5 relative (and never exceed the search's exact optimum
 // by more than 1e-9).
 #include <algorithm>
+#include <functional>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -128,6 +129,35 @@ TEST(Oracle, ResultDoesNotDependOnThreadsOrPositionOrder) {
   EXPECT_EQ(sub.positions[0].mean, one.positions[5].mean);
   EXPECT_EQ(sub.positions[1].mean, one.positions[static_cast<std::size_t>(one.best)].mean);
   EXPECT_EQ(sub.positions[1].grid_index, one.best);
+}
+
+// The two-stage search: its second stage is exactly the full search's values
+// at the kept positions (the same draws), the kept ones are the screen's best
+// and its worst, and with every position kept its best is the full search's.
+TEST(Oracle, ScreenedSearchKeepsTheScreensBestAndAgreesWithTheFullSearch) {
+  const std::vector<Scenario> scs = tiny_scenarios();
+  const OracleResult full = oracle_search(scs, kRealisations, {}, 2, airs::env::PhaseObjective::kZfSumRate);
+  const OracleResult mm = oracle_search(scs, kRealisations, {}, 2, airs::env::PhaseObjective::kChannelPower);
+  const OracleResult two = oracle_search_screened(scs, kRealisations, 5, 2, airs::env::PhaseObjective::kZfSumRate);
+  ASSERT_EQ(two.screened, 27);
+  ASSERT_EQ(two.screen.size(), 27u);
+  ASSERT_EQ(two.positions.size(), 6u);  // five best and the worst of the screen
+  std::vector<double> mm_means;
+  for (const PositionValue& v : mm.positions) mm_means.push_back(v.mean);
+  std::vector<double> sorted = mm_means;
+  std::sort(sorted.begin(), sorted.end(), std::greater<double>());
+  for (std::size_t i = 0; i < two.positions.size(); ++i) {
+    const PositionValue& v = two.positions[i];
+    ASSERT_GE(v.grid_index, 0);
+    EXPECT_EQ(v.mean, full.positions[static_cast<std::size_t>(v.grid_index)].mean) << "kept position " << i;
+    EXPECT_EQ(two.screen[static_cast<std::size_t>(v.grid_index)].mean, mm_means[static_cast<std::size_t>(v.grid_index)]);
+    if (i < 5) EXPECT_GE(mm_means[static_cast<std::size_t>(v.grid_index)], sorted[4]) << "kept position " << i;
+  }
+  EXPECT_EQ(two.positions.back().grid_index, mm.worst);
+  const OracleResult all = oracle_search_screened(scs, kRealisations, 27, 2, airs::env::PhaseObjective::kZfSumRate);
+  EXPECT_EQ(all.positions[static_cast<std::size_t>(all.best)].grid_index, full.best);
+  EXPECT_EQ(all.positions[static_cast<std::size_t>(all.best)].mean, full.positions[static_cast<std::size_t>(full.best)].mean);
+  EXPECT_THROW(oracle_search_screened(scs, kRealisations, 0, 1, airs::env::PhaseObjective::kZfSumRate), std::invalid_argument);
 }
 
 TEST(Oracle, YamlNamesTheBestPositionAndItsGenieValue) {
