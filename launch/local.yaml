@@ -50,6 +50,9 @@ long_agent_node:
 learning:
   short_algorithm: td3             # td3 (DDADSO) | ddpg (DDPG-based DDADSO)
   learn_phases: true               # the actor picks AIRS phases and ratios; false: ratios only (Fixed/Random AIRS)
+  phase_reference: none            # none: the actor's phases are the AIRS phases (the paper) | coherent: offsets from the
+                                   # phases that align the strongest UE's cascade, from the state's CSI (agent and learner alike);
+                                   # with td3.phase_start_bias and phase_offset_penalty, see results/calibrated/diagnosis.md
   exploration_states: 2000         # uniform random short actions that the VAE is pre-trained on before TD3 starts [paper: ~80 000; 2000 = 20 episodes keeps the main job within minutes]
   updates_per_transition: 1        # TD3 updates per short transition (DESIGN §2.2 lockstep: a fixed number)
   long_updates_per_transition: 1   # DQN updates per long transition
@@ -83,6 +86,8 @@ learning:
     target_noise_clip: 0.5         # TD3 paper
     explore_noise_ratio: 0.3       # std of the noise on the ratio logits while training
     explore_noise_phase: 0.3       # std of the noise on the phases (rad) while training
+    phase_start_bias: 0.0          # > 0: the actor's phases start near 0 rad (its cos outputs' initial bias); 0: plain init
+    phase_offset_penalty: 0.0      # weight of sum over elements of 1 - cos(phase output) in the actor loss; 0: off
   dqn:
     hidden: [128, 128]             # two hidden layers [paper]; width assumed
     lr: 1.0e-4                     # [paper]
