@@ -13,6 +13,11 @@
 #                (J = 1, I = 100: an episode is still 100 steps); two networks
 #                at one timescale, not one network. The DQN's epsilon schedule
 #                counts its decisions, so it decays 10x faster in episodes.
+#   DDADSO-CSI   DDADSO with the TD3 phases as offsets from the coherent phases of the
+#                state's CSI (learning.phase_reference), started at 0 and pulled
+#                towards it (td3.phase_offset_penalty): not the paper's; in the
+#                calibrated scenario the paper's free phases are not learned
+#                (results/calibrated/diagnosis.md)
 #   Oracle       the AIRS fixed at airs_oracle's best grid position (exhaustive
 #                search with the model-based optimiser), model-based short
 #                policy (coherent phases, optimal ratio given the last rate).
@@ -34,6 +39,9 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.clock.short_per_long: 10
       scenario.clock.long_per_episode: 10
       scenario.airs.initial_position_m: [0, 190, 100]
+      learning.phase_reference: none
+      learning.td3.phase_start_bias: 0.0
+      learning.td3.phase_offset_penalty: 0.0
   - name: DDPG-DDADSO
     overrides:
       learning.short_algorithm: ddpg
@@ -44,6 +52,9 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.clock.short_per_long: 10
       scenario.clock.long_per_episode: 10
       scenario.airs.initial_position_m: [0, 190, 100]
+      learning.phase_reference: none
+      learning.td3.phase_start_bias: 0.0
+      learning.td3.phase_offset_penalty: 0.0
   - name: DICO-WO-AD
     overrides:
       learning.short_algorithm: td3
@@ -54,6 +65,9 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.clock.short_per_long: 10
       scenario.clock.long_per_episode: 10
       scenario.airs.initial_position_m: [0, 190, 100]
+      learning.phase_reference: none
+      learning.td3.phase_start_bias: 0.0
+      learning.td3.phase_offset_penalty: 0.0
   - name: DADCO
     overrides:
       learning.short_algorithm: td3
@@ -64,6 +78,22 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.clock.short_per_long: 1
       scenario.clock.long_per_episode: 100
       scenario.airs.initial_position_m: [0, 190, 100]
+      learning.phase_reference: none
+      learning.td3.phase_start_bias: 0.0
+      learning.td3.phase_offset_penalty: 0.0
+  - name: DDADSO-CSI
+    overrides:
+      learning.short_algorithm: td3
+      learning.learn_phases: true
+      long_agent_node.policy: learned
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      scenario.clock.short_per_long: 10
+      scenario.clock.long_per_episode: 10
+      scenario.airs.initial_position_m: [0, 190, 100]
+      learning.phase_reference: coherent
+      learning.td3.phase_start_bias: 3.0
+      learning.td3.phase_offset_penalty: 1.0
   - name: Oracle
     overrides:
       learning.short_algorithm: td3
@@ -74,6 +104,9 @@ schemes:                          # every scheme sets every key any scheme chang
       scenario.clock.short_per_long: 10
       scenario.clock.long_per_episode: 10
       scenario.airs.initial_position_m: [0, 190, 100]   # ORACLE_POSITION (airs_oracle's best_position_m)
+      learning.phase_reference: none
+      learning.td3.phase_start_bias: 0.0
+      learning.td3.phase_offset_penalty: 0.0
 
 profiles:
   quick:                          # 2 seeds x 50 episodes; exploration and epsilon scaled to the shorter run

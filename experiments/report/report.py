@@ -495,6 +495,13 @@ if learned:
                    'the learned corner is near the optimum but not at it.' if mean_at('fig7', 'Oracle', None) < 1.1 * ddadso_u
                    else 'the learned policies are far from it.') if or7 and 'DDADSO' in fig7 and ddadso_u > 0 else ''))
               if lr7 else ''))
+if 'Oracle' in fig7:
+    # every scheme's final utility over the Oracle scheme's, paired by seed
+    of_oracle = [(x, paired_rel('fig7', x, 'Oracle', None, 'U', 'higher')) for x in order7 if x != 'Oracle']
+    of_oracle = [(x, (e[0] + 1.0, e[1], e[2])) for x, e in of_oracle if e[2]]
+    if of_oracle:
+        shows('fig7', 'Final utility over the Oracle scheme\'s, paired by seed: %s.'
+              % '; '.join('%s %s' % (x, fe(e, 3, True)) for x, e in of_oracle))
 if v8:
     lo, hi = min(v8), max(v8)
     pr = [data8[sc][v][sd] for (sc, v, sd) in poor8 if data8[sc][v][sd]['ratio'] is not None]
