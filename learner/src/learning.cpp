@@ -266,22 +266,31 @@ void coherent_reference_phases(const env::Scenario& sc, const std::vector<float>
   }
 }
 
-void phases_to_actor(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, float* phases,
-                     std::size_t n) {
+namespace {
+
+// phases += sign * reference (wrapped), for the two directions below.
+template <typename T>
+void shift_by_reference(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, T* phases,
+                        std::size_t n, double sign, const char* what) {
   if (cfg.phase_reference == LearningConfig::PhaseReference::kNone || n == 0) return;
   thread_local std::vector<double> ref;
   coherent_reference_phases(sc, state, ref);
-  if (ref.size() != n) throw std::invalid_argument("phases_to_actor: " + std::to_string(n) + " phases for N_A = " + std::to_string(ref.size()));
-  for (std::size_t i = 0; i < n; ++i) phases[i] = static_cast<float>(wrap_angle(static_cast<double>(phases[i]) - ref[i]));
+  if (ref.size() != n) {
+    throw std::invalid_argument(std::string(what) + ": " + std::to_string(n) + " phases for N_A = " + std::to_string(ref.size()));
+  }
+  for (std::size_t i = 0; i < n; ++i) phases[i] = static_cast<T>(wrap_angle(static_cast<double>(phases[i]) + sign * ref[i]));
+}
+
+}  // namespace
+
+void phases_to_actor(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, float* phases,
+                     std::size_t n) {
+  shift_by_reference(cfg, sc, state, phases, n, -1.0, "phases_to_actor");
 }
 
 void actor_to_phases(const LearningConfig& cfg, const env::Scenario& sc, const std::vector<float>& state, double* phases,
                      std::size_t n) {
-  if (cfg.phase_reference == LearningConfig::PhaseReference::kNone || n == 0) return;
-  thread_local std::vector<double> ref;
-  coherent_reference_phases(sc, state, ref);
-  if (ref.size() != n) throw std::invalid_argument("actor_to_phases: " + std::to_string(n) + " phases for N_A = " + std::to_string(ref.size()));
-  for (std::size_t i = 0; i < n; ++i) phases[i] = wrap_angle(phases[i] + ref[i]);
+  shift_by_reference(cfg, sc, state, phases, n, 1.0, "actor_to_phases");
 }
 
 std::size_t long_obs_dim(const env::Scenario& sc) {
