@@ -50,6 +50,26 @@ for s in order:
     L.append('| %s | %d | %d | %s | %s | %s | %s |' % (s, len(d), max(r['episodes'] for r in d.values()),
              fe(est([r['U'] for r in d.values()])), fe(est([r['S'] for r in d.values()])),
              fe(est([r['M'] for r in d.values()]), 100, '%'), fe(rel, 100, '%')))
+
+def paired(a, b, key):
+    # a over b per seed, then mean and CI over seeds
+    ra, rb = runs.get(a, {}), runs.get(b, {})
+    return est([ra[k][key] / rb[k][key] for k in sorted(set(ra) & set(rb)) if rb[k][key] > 0])
+
+steps = [('placement, model-based short policy: the start position over the Oracle\'s', 'MB-start', 'MB-oracle', 'U'),
+         ('phases at the Oracle\'s position: TD3\'s own (the paper\'s) over coherent ones, in SINR', 'TD3-oracle', 'TD3ratios-oracle', 'S'),
+         ('the same in utility', 'TD3-oracle', 'TD3ratios-oracle', 'U'),
+         ('TD3 offsets from the coherent phases over coherent phases, in SINR', 'TD3offset-oracle', 'TD3ratios-oracle', 'S'),
+         ('the same with the offset penalty (1), in SINR', 'TD3offsetpen-oracle', 'TD3ratios-oracle', 'S'),
+         ('ratios: TD3\'s over the model-based ones (both with coherent phases at the Oracle\'s position)', 'TD3ratios-oracle', 'MB-oracle', 'U'),
+         ('placement: the DQN\'s over the Oracle\'s (coherent phases, TD3 ratios)', 'DDADSO-ratios', 'TD3ratios-oracle', 'U'),
+         ('the paper\'s DDADSO over the Oracle scheme', 'DDADSO', 'MB-oracle', 'U'),
+         ('DDADSO with penalised offsets over the Oracle scheme', 'DDADSO-offsetpen', 'MB-oracle', 'U')]
+L += ['', 'Paired by seed, one factor at a time:', '']
+for text, a, b, key in steps:
+    e = paired(a, b, key)
+    if e[2]:
+        L.append('- %s (%s / %s): %s' % (text, a, b, fe(e, 100, '%')))
 try:
     commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
 except Exception:
