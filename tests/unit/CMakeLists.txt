@@ -44,6 +44,8 @@ endif()
 if(TARGET airs_sweep_core)
   airs_add_gtest(unit_sweep unit SOURCES test_sweep.cpp LIBS airs::sweep_core airs::launch_core yaml-cpp)
   target_compile_definitions(unit_sweep PRIVATE ${AIRS_UNIT_DEFS})
+  # The Slurm job array's batch script, run by bash with a stand-in launcher.
+  airs_add_gtest(unit_sweep_slurm unit SOURCES test_sweep_slurm.cpp LIBS airs::sweep_core airs::launch_core yaml-cpp)
 endif()
 
 # The launcher's checks of every section before anything starts: no process is started.

@@ -100,6 +100,12 @@ void clean(const fs::path& out_dir, const RunSpec& run) {
   }
 }
 
+std::vector<std::string> launch_command(const fs::path& launcher, const fs::path& out_dir, const RunSpec& run,
+                                        const std::string& domain) {
+  return {launcher.string(), (out_dir / run.rel_launch()).string(), "--run-dir", (out_dir / run.rel_dir).string(),
+          "--domain", domain, "--quiet", "--episodes", std::to_string(run.episodes)};
+}
+
 double eta_s(const std::vector<double>& finished_s, const std::vector<RunningRun>& running, int pending, int jobs) {
   jobs = std::max(jobs, 1);
   if (running.empty() && pending == 0) return 0.0;
@@ -176,6 +182,8 @@ std::string sweep_yaml(const ExpandedPlan& plan, const std::vector<RunRecord>& r
     e << YAML::Key << "wall_s" << YAML::Value << r.wall_s;
     if (r.exit_code >= 0) e << YAML::Key << "exit_code" << YAML::Value << r.exit_code;
     if (r.domain >= 0) e << YAML::Key << "domain" << YAML::Value << r.domain;
+    if (!r.node.empty()) e << YAML::Key << "node" << YAML::Value << r.node;
+    if (!r.job.empty()) e << YAML::Key << "job" << YAML::Value << r.job;
     if (!r.note.empty()) e << YAML::Key << "note" << YAML::Value << r.note;
     e << YAML::EndMap;
   }

@@ -41,6 +41,12 @@ void clean(const std::filesystem::path& out_dir, const RunSpec& run);
 // (data lines after the header; 0 when the file is missing).
 int episodes_written(const std::filesystem::path& run_dir, int actor = 0);
 
+// The airs_launch command of one run: its derived launch file, run
+// directory, DDS domain, --quiet and its episodes. The local executor runs it;
+// a Slurm task runs it with the domain it took on its node.
+std::vector<std::string> launch_command(const std::filesystem::path& launcher, const std::filesystem::path& out_dir,
+                                        const RunSpec& run, const std::string& domain);
+
 // Seconds until the plan is done with `jobs` runs at a time, from the mean
 // duration of finished runs: the running ones need what is left of that mean
 // (at least 0 each), the pending ones the mean each. Without finished runs,
@@ -65,6 +71,8 @@ struct RunRecord {
   double wall_s = 0;    // this invocation's time for done/failed/interrupted, run.yaml's for skipped
   int exit_code = -1;   // the launcher's, once it exited
   int domain = -1;      // DDS domain it ran on
+  std::string node;     // Slurm: the node it ran on ("" for the local executor)
+  std::string job;      // Slurm: <array job id>_<task> ("" for the local executor)
   std::string note;     // why it was rerun, or the failure
 };
 
