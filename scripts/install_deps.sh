@@ -15,6 +15,8 @@ packages=(
   python3-numpy
   openssl iproute2
 )
+# A one-node Slurm for the Slurm executor's system test (tests/system/slurm).
+packages+=(slurmctld slurmd munge slurm-client)
 
 missing=()
 for p in "${packages[@]}"; do

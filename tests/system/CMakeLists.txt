@@ -11,6 +11,7 @@ airs_set_warnings(rogue_publisher)
 # The launcher's own tests (standard-library Python only).
 add_subdirectory(launch)
 add_subdirectory(sweep)   # airs_sweep: a miniature plan end to end
+add_subdirectory(slurm)   # airs_sweep --executor slurm on a one-node Slurm (root only)
 add_subdirectory(record)  # airs_record, airs_replay, airs_monitor against the real nodes
 add_subdirectory(netns)     # two network namespaces over UDP (root only)
 add_subdirectory(security)  # DDS-Security: authorised, unauthenticated, unauthorised

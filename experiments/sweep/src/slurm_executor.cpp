@@ -246,13 +246,29 @@ class SlurmSchedule {
         changed = true;
       }
       if (changed) s_.write_status("running");
-      if (std::all_of(tasks_.begin(), tasks_.end(), [](const Task& t) { return t.resolved; })) break;
+      if (std::all_of(tasks_.begin(), tasks_.end(), [](const Task& t) { return t.resolved; })) {
+        if (s_.stopping()) drain(stop_at);
+        break;
+      }
       if (seconds_since(last_progress) >= s_.cli().progress_s) {
         log_.info("{}", progress_line());
         last_progress = Clock::now();
       }
       std::this_thread::sleep_for(kPoll);
     }
+  }
+
+  // After a cancel: until Slurm has cleaned up every task (COMPLETING), so
+  // that nothing of the array runs when airs_sweep exits.
+  void drain(Clock::time_point stop_at) {
+    while (seconds_since(stop_at) < kGiveUpS) {
+      const auto queue = query_queue(job_, false, nullptr);
+      if (queue && std::none_of(queue->begin(), queue->end(), [](const QueuedTask& q) { return slurm_state_active(q.state); })) {
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::duration<double>(kReportPollS));
+    }
+    log_.warn("array {} still has tasks in the queue after {} (squeue --jobs={})", job_, format_duration(kGiveUpS), job_);
   }
 
   void cancel(const std::vector<std::string>& args) {
@@ -375,7 +391,12 @@ std::string earlier_array_in_queue(const Session& s, bool need_squeue) {
     s.log().warn("cannot check Slurm array {} of an earlier airs_sweep on {}: {}", job, s.out().string(), error);
     return "";
   }
-  const auto active = std::count_if(queue->begin(), queue->end(), [](const QueuedTask& q) { return slurm_state_active(q.state); });
+  // A task that wrote its final report is only being cleaned up (COMPLETING).
+  const auto active = std::count_if(queue->begin(), queue->end(), [&](const QueuedTask& q) {
+    if (!slurm_state_active(q.state)) return false;
+    const auto rep = read_task_report(task_report_path(s.out(), job, q.task));
+    return !(rep && rep->final());
+  });
   if (active == 0) return "";
   return "Slurm array " + job + " of an earlier airs_sweep on " + s.out().string() + " still has " + std::to_string(active) +
          " task(s) in the queue; wait for them or `scancel " + job + "`, then run again";
