@@ -19,7 +19,9 @@
 #    the fragments and REPORT.md from the runs and aggregates already there.
 # Builds nothing unless the binaries are missing (then scripts/build.sh).
 # Environment: AIRS_BUILD_DIR (default build), AIRS_EXP_DOMAIN (DDS domain of
-# job slot 0, default 195), AIRS_EXP_JOBS (runs at a time, default 2).
+# job slot 0, default 195), AIRS_EXP_JOBS (runs at a time, default 2);
+# AIRS_EXP_EXECUTOR=slurm runs each plan as a Slurm job array instead, with
+# AIRS_EXP_SLURM_ARGS added to airs_sweep run (docs/cluster.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -32,6 +34,8 @@ esac
 build=${AIRS_BUILD_DIR:-build}
 domain=${AIRS_EXP_DOMAIN:-195}
 jobs=${AIRS_EXP_JOBS:-2}
+executor=(--jobs "$jobs")
+if [ "${AIRS_EXP_EXECUTOR:-local}" = slurm ]; then read -r -a executor <<< "--executor slurm ${AIRS_EXP_SLURM_ARGS:-}"; fi
 sweep=$build/experiments/sweep/airs_sweep
 oracle=$build/experiments/oracle/airs_oracle
 for b in "$sweep" "$oracle" "$build/tools/launch/airs_launch"; do
@@ -75,7 +79,7 @@ for fig in fig7 fig8 fig9 fig10; do
   plan=experiments/plans/$fig.yaml
   [ "$fig" = fig7 ] && plan=$runs/fig7.plan.yaml
   t0=$(date +%s)
-  "$sweep" run "$plan" --profile "$profile" --out "$runs/$fig" --jobs "$jobs" --domain "$domain" --progress-s 30 || status=$?
+  "$sweep" run "$plan" --profile "$profile" --out "$runs/$fig" "${executor[@]}" --domain "$domain" --progress-s 30 || status=$?
   echo "$fig $(( $(date +%s) - t0 ))" >> "$timing"
   [ "$status" = 130 ] && exit 130
 done
