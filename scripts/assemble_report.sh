@@ -56,7 +56,7 @@ CAL
   done
   if [ -f results/calibrated/fig7.md ]; then
     echo "# Learning results (calibrated scenario)"; echo
-    calibrated fig7 fig8 fig9 fig10 overhead
+    calibrated fig7 fig8 fig9 fig10 overhead diagnosis
   fi
   for f in claims training_speed bench_env service_speed; do
     if [ -f "results/$f.md" ]; then cat "results/$f.md"; echo; fi
