@@ -1,7 +1,7 @@
 # airs_config: the configuration library every program shares (ConfigError,
 # the strict YamlReader, launch-file resolution with scenario_from chains,
-# merge_yaml, the table of limits). yaml-cpp and Eigen's headers only.
-add_library(airs_config src/yaml_reader.cpp src/launch_file.cpp)
+# merge_yaml, the table of limits, launcher.wait_for_readers). yaml-cpp and Eigen's headers only.
+add_library(airs_config src/yaml_reader.cpp src/launch_file.cpp src/reader_wait.cpp)
 add_library(airs::config ALIAS airs_config)
 target_include_directories(airs_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_config PUBLIC yaml-cpp Eigen3::Eigen)

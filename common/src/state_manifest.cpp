@@ -13,7 +13,7 @@ const std::vector<std::string>& resumable_keys() {
       "launcher.episodes",      "env_node.episodes",    "launcher.domain",
       "launcher.start_timeout_s", "launcher.stop_timeout_s", "launcher.kill_timeout_s",
       "launcher.restart",       "launcher.max_restarts", "launcher.restart_heartbeat_timeout_s",
-      "launcher.runs_dir"};
+      "launcher.runs_dir",      "launcher.wait_for_readers"};
   return keys;
 }
 

@@ -4,10 +4,12 @@
 #include <filesystem>
 #include <algorithm>
 #include <fstream>
+#include <string_view>
 
 #include <yaml-cpp/yaml.h>
 
 #include "airs/config/launch_file.hpp"
+#include "airs/config/reader_wait.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/metrics.hpp"
@@ -115,20 +117,37 @@ int run_serve(const ServeOptions& o) {
         long_actions.push({a, at});
       });
 
-  // Ready: our agents (and the learner, if required) are matched.
+  // Ready: our agents (and the learner, if required) are matched, and each
+  // writer has the readers launcher.wait_for_readers asks for.
+  const config::ReaderMinimums wait_for = config::wait_for_readers_of(root);
+  static_assert(std::string_view(config::kWaitableTopics[0]) == dds::kShortStateTopic &&
+                std::string_view(config::kWaitableTopics[1]) == dds::kLongStateTopic &&
+                std::string_view(config::kWaitableTopics[2]) == dds::kStepOutcomeTopic &&
+                std::string_view(config::kWaitableTopics[3]) == dds::kLongOutcomeTopic);
+  const auto wanted = [&wait_for](const char* topic, int own) {
+    const auto it = wait_for.find(topic);
+    return it == wait_for.end() ? own : std::max(own, it->second);
+  };
+  const int learner_readers = cfg.require_learner ? 1 : 0;
+  const int want_short = wanted(dds::kShortStateTopic, 1), want_long = wanted(dds::kLongStateTopic, 1);
+  const int want_outcome = wanted(dds::kStepOutcomeTopic, learner_readers);
+  const int want_long_out = wanted(dds::kLongOutcomeTopic, learner_readers);
   const auto ready = [&] {
-    return w_short.matched() >= 1 && r_short.matched() >= 1 && w_long.matched() >= 1 && r_long.matched() >= 1 &&
-           (!cfg.require_learner || (w_outcome.matched() >= 1 && w_long_out.matched() >= 1)) &&
+    return w_short.matched() >= want_short && r_short.matched() >= 1 && w_long.matched() >= want_long &&
+           r_long.matched() >= 1 && w_outcome.matched() >= want_outcome && w_long_out.matched() >= want_long_out &&
            (!cli.wait_start || control.matched() >= 1);
   };
-  log->info("actor {}: waiting for agents{} ({} mode, {} episodes of {} x {} intervals)", cli.actor,
-            cfg.require_learner ? " and learner" : "", cfg.mode, cfg.episodes, sc.config().long_per_episode,
-            sc.config().short_per_long);
+  log->info("actor {}: waiting for agents{}{} ({} mode, {} episodes of {} x {} intervals)", cli.actor,
+            cfg.require_learner ? " and learner" : "",
+            wait_for.empty() ? "" : " and the readers of launcher.wait_for_readers " + config::describe(wait_for), cfg.mode,
+            cfg.episodes, sc.config().long_per_episode, sc.config().short_per_long);
   if (!dds::wait_until(ready, std::chrono::milliseconds(static_cast<long>(cfg.start_timeout_s * 1000)))) {
     if (dds::shutdown_requested()) return 0;
-    log->error("peers not matched within {} s (short_state readers {}, short_action writers {}, long_state readers {}, "
-               "long_action writers {}, outcome readers {})", cfg.start_timeout_s, w_short.matched(), r_short.matched(),
-               w_long.matched(), r_long.matched(), w_outcome.matched());
+    log->error("peers not matched within {} s (short_state readers {} of {}, short_action writers {}, long_state readers "
+               "{} of {}, long_action writers {}, step_outcome readers {} of {}, long_outcome readers {} of {}){}",
+               cfg.start_timeout_s, w_short.matched(), want_short, r_short.matched(), w_long.matched(), want_long,
+               r_long.matched(), w_outcome.matched(), want_outcome, w_long_out.matched(), want_long_out,
+               wait_for.empty() ? "" : "; launcher.wait_for_readers asks for " + config::describe(wait_for));
     counters.state.store(dds::kFailed);
     return 1;
   }

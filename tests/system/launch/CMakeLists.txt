@@ -44,3 +44,4 @@ airs_launch_test(stop_escalation 60)  # a node ignoring RUN_STOP and SIGTERM get
 airs_launch_test(sigint 60)           # SIGINT while running: exit 130 within seconds, no process left
 airs_launch_test(sigint_real 60)      # the same with the real nodes of local.yaml (skipped until built)
 airs_launch_test(e2e_local 120)       # the real nodes of local.yaml, one episode (skipped until built)
+airs_launch_test(wait_for_readers 90)  # launcher.wait_for_readers: strict, in config.yaml, an unmet count fails the start

@@ -299,6 +299,57 @@ def case_start_timeout(c):
     assert_no_leftovers(run)
 
 
+def case_wait_for_readers(c):
+    """launcher.wait_for_readers: read strictly (exit 2, key path named), written to config.yaml only when
+    given, and with the real nodes a reader count never reached fails the start (exit 1), naming the key."""
+    env = c.fake("env_node", "env")
+    table = [  # (the key's value, the text the one error line must contain)
+        ("{airs/policy_weights: 1}", "launcher.wait_for_readers.airs/policy_weights: not a topic env_node writes"),
+        ("{airs/step_outcom: 1}", "launcher.wait_for_readers.airs/step_outcom: not a topic env_node writes"),
+        ("{airs/step_outcome: 0}", "launcher.wait_for_readers.airs/step_outcome: expected 1 to 1000 readers"),
+        ("{airs/step_outcome: two}", "launcher.wait_for_readers.airs/step_outcome: expected an integer"),
+        ("{airs/step_outcome: ~}", "launcher.wait_for_readers.airs/step_outcome: must not be null"),
+        ("{airs/step_outcome: 1, airs/step_outcome: 2}", "launcher.wait_for_readers.airs/step_outcome: given twice"),
+        ("[airs/step_outcome]", "launcher.wait_for_readers: expected a mapping"),
+        ("~", "launcher.wait_for_readers: expected a mapping"),
+    ]
+    for i, (value, text) in enumerate(table):
+        run = os.path.join(c.tmp, f"bad_wait_{i}")
+        p, _ = c.run(c.launch_file([env], launcher_extra=f"  wait_for_readers: {value}\n"), "--run-dir", run)
+        check(p.returncode == 2 and text in p.stderr, f"wait_for_readers: {value}: expected exit 2 with '{text}'")
+        check(not os.path.exists(run), f"wait_for_readers: {value}: a refused launch file must leave no run directory")
+    p, _ = c.run(c.launch_file([c.fake("learner", per_actor=False)],
+                               launcher_extra="  wait_for_readers: {airs/step_outcome: 1}\n"),
+                 "--run-dir", os.path.join(c.tmp, "no_env"))
+    check(p.returncode == 2 and "launcher.wait_for_readers: no env_node in launcher.nodes" in p.stderr,
+          "wait_for_readers without an env_node must be refused")
+    # Given: in config.yaml; absent: not there at all (config.yaml of local.yaml unchanged).
+    for value, want in (("  wait_for_readers: {airs/step_outcome: 2, airs/long_state: 3}\n",
+                         "wait_for_readers: {airs/long_state: 3, airs/step_outcome: 2}"), ("", None)):
+        run = os.path.join(c.tmp, f"dry_{len(value)}")
+        p, _ = c.run(c.launch_file([env], launcher_extra=value), "--dry-run", "--run-dir", run)
+        check(p.returncode == 0, "dry run must exit 0")
+        text = "".join(l for l in open(os.path.join(run, "config.yaml")) if not l.startswith("#"))
+        check((want in text) if want else ("wait_for_readers" not in text), f"config.yaml: {want or 'no key'} expected")
+    missing = real_nodes_missing(c)
+    if missing:
+        print(f"SKIP (the real-node part): not built yet: {', '.join(missing)}")
+        return 0
+    # The real env_node waits for a second step-outcome reader that never comes.
+    text = open(local_small(c)).read().replace("  start_timeout_s: 60 ", "  start_timeout_s: 6 ")
+    text = text.replace("\nlauncher:\n", "\nlauncher:\n  wait_for_readers: {airs/step_outcome: 2}\n", 1)
+    run = os.path.join(c.tmp, "never")
+    p, dt = c.run(c.write("never.yaml", text), "--run-dir", run, "--episodes", "1", "--domain", str(c.a.domain))
+    check(p.returncode == 1, "a reader count never reached must fail the start with exit 1")
+    check("launcher.wait_for_readers" in p.stderr and "env_node" in p.stderr, "the failure must name the key and env_node")
+    check(not os.path.exists(os.path.join(run, "metrics", "steps_actor0.csv")) or
+          len(open(os.path.join(run, "metrics", "steps_actor0.csv")).read().splitlines()) <= 1, "no step may have run")
+    check(dt < 30, "bounded by start_timeout_s")
+    log = open(os.path.join(run, "logs", "env_node_0.out")).read()
+    check("launcher.wait_for_readers" in log, "env_node's log must name what it waits for")
+    assert_no_leftovers(run)
+
+
 def case_stop_escalation(c):
     """A node that ignores RUN_STOP and SIGTERM is killed; the run then fails."""
     launch = c.launch_file([c.fake("env_node", "env"), c.fake("learner", per_actor=False,

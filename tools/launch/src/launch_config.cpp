@@ -126,6 +126,7 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   r.read("security", c.security);
   std::string certificates = "certs";
   r.read("certificates", certificates);
+  c.wait_for_readers = config::parse_wait_for_readers(r.raw("wait_for_readers"), r.key_path("wait_for_readers"));
   const YAML::Node nodes = r.raw("nodes");
   if (!nodes.IsDefined() || nodes.IsNull()) throw ConfigError("launcher.nodes: missing (the list of nodes to start)");
   if (!nodes.IsSequence() || nodes.size() == 0) r.fail("nodes", "expected a non-empty list of {name, per_actor, args}");
@@ -136,6 +137,9 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
     if (!names.insert(c.nodes.back().name).second) throw ConfigError(path + ".name: '" + c.nodes.back().name + "' appears twice");
   }
   r.finish();
+  if (!c.wait_for_readers.empty() && names.count("env_node") == 0) {
+    throw ConfigError("launcher.wait_for_readers: no env_node in launcher.nodes (its writers are what the run waits on)");
+  }
 
   // Values the env_node section may carry when the launcher section does not.
   const YAML::Node env = section("env_node");
@@ -217,6 +221,10 @@ LaunchConfig load_launch(const fs::path& file, const Overrides& o) {
   launcher["profiles"] = c.profiles.string();
   launcher["security"] = c.security;
   if (c.security) launcher["certificates"] = c.certificates.string();
+  if (!c.wait_for_readers.empty()) {
+    for (const auto& [topic, n] : c.wait_for_readers) launcher["wait_for_readers"][topic] = n;
+    launcher["wait_for_readers"].SetStyle(YAML::EmitterStyle::Flow);
+  }
   for (const auto& n : c.nodes) launcher["nodes"].push_back(node_entry_yaml(n));
 
   YAML::Node out(YAML::NodeType::Map);

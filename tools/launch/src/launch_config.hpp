@@ -19,6 +19,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "airs/config/reader_wait.hpp"
+
 namespace airs::launch {
 
 // One entry of launcher.nodes.
@@ -57,6 +59,9 @@ struct LaunchConfig {
   bool security = false;              // DDS-Security for every participant (docs/security.md)
   std::filesystem::path certificates; // security: ca.pem, governance.p7s, permissions.p7s, <node>.pem/.key (absolute)
   std::vector<NodeSpec> nodes;
+  // topic -> readers each env_node's writer of it must have matched before it
+  // reports ready, so before RUN_START (airs/config/reader_wait.hpp); empty: none.
+  config::ReaderMinimums wait_for_readers;
   // Scenario clock, for the progress total (0 when there is no scenario).
   int short_per_long = 0;             // J
   int long_per_episode = 0;           // I

@@ -390,7 +390,7 @@ class Launcher {
                        ? "run-control writer matched by " + std::to_string(matched) + " of " +
                              std::to_string(children_.size()) + " nodes within " + fmt_s(config_.start_timeout_s)
                        : "not ready within " + fmt_s(config_.start_timeout_s) + ": " + names + " (heard: " +
-                             table_.heard() + ")";
+                             table_.heard() + ")" + readers_hint(waiting);
         std::fprintf(stderr, "airs_launch: %s\n", failure_.c_str());
         log_->error("{}", failure_);
         shutdown(0.0);
@@ -408,6 +408,15 @@ class Launcher {
     console_.start();
     log_->info("all {} nodes ready after {:.1f} s; RUN_START sent, running", children_.size(), seconds_since(t_start_));
     return kExitOk;
+  }
+
+  // Why an env_node may not be ready: it waits for the readers of
+  // launcher.wait_for_readers too (its log names the counts).
+  std::string readers_hint(const std::vector<std::string>& waiting) const {
+    if (config_.wait_for_readers.empty()) return {};
+    if (std::none_of(waiting.begin(), waiting.end(), [](const std::string& w) { return w.rfind("env_node", 0) == 0; })) return {};
+    return "; env_node also waits for launcher.wait_for_readers " + airs::config::describe(config_.wait_for_readers) +
+           " (matched readers per writer; see its log)";
   }
 
   // From RUN_START until every env_node has exited 0, then the orderly stop.
@@ -779,6 +788,12 @@ LAUNCH FILE
                              each gets RUN/security/<name>.xml, the profiles plus its identity
     certificates: certs      security material, relative to the launch file
                              (scripts/security/make_certs.sh DIR; docs/security.md)
+    wait_for_readers: {}     {topic: N}: every env_node reports ready, so RUN_START waits, only once its writer
+                             of each topic has matched N readers, the run's own included (a learner reads
+                             airs/step_outcome): a monitor, recorder or AP's own software that is not a node
+                             of the run then sees the first sample. Topics env_node writes: airs/short_state,
+                             airs/long_state, airs/step_outcome, airs/long_outcome; N 1 to 1000. Not there
+                             within start_timeout_s: the run fails (exit 1), naming the counts (docs/topics.md)
     nodes:                   what to start, in order
       - {name: env_node, per_actor: true, args: []}
         name        node name: the heartbeat's node field, the log name and the build target
