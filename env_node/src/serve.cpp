@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <algorithm>
 #include <fstream>
+#include <optional>
 #include <string_view>
 
 #include <yaml-cpp/yaml.h>
@@ -132,10 +133,18 @@ int run_serve(const ServeOptions& o) {
   const int want_short = wanted(dds::kShortStateTopic, 1), want_long = wanted(dds::kLongStateTopic, 1);
   const int want_outcome = wanted(dds::kStepOutcomeTopic, learner_readers);
   const int want_long_out = wanted(dds::kLongOutcomeTopic, learner_readers);
+  std::optional<std::chrono::steady_clock::time_point> matched_since;  // with wait_for: all matched without a break since
   const auto ready = [&] {
-    return w_short.matched() >= want_short && r_short.matched() >= 1 && w_long.matched() >= want_long &&
-           r_long.matched() >= 1 && w_outcome.matched() >= want_outcome && w_long_out.matched() >= want_long_out &&
-           (!cli.wait_start || control.matched() >= 1);
+    const bool matched = w_short.matched() >= want_short && r_short.matched() >= 1 && w_long.matched() >= want_long &&
+                         r_long.matched() >= 1 && w_outcome.matched() >= want_outcome &&
+                         w_long_out.matched() >= want_long_out && (!cli.wait_start || control.matched() >= 1);
+    if (!matched || wait_for.empty()) {
+      matched_since.reset();
+      return matched;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!matched_since) matched_since = now;
+    return now - *matched_since >= std::chrono::duration<double>(config::kReaderSettleS);
   };
   log->info("actor {}: waiting for agents{}{} ({} mode, {} episodes of {} x {} intervals)", cli.actor,
             cfg.require_learner ? " and learner" : "",

@@ -789,7 +789,7 @@ LAUNCH FILE
     certificates: certs      security material, relative to the launch file
                              (scripts/security/make_certs.sh DIR; docs/security.md)
     wait_for_readers: {}     {topic: N}: every env_node reports ready, so RUN_START waits, only once its writer
-                             of each topic has matched N readers, the run's own included (a learner reads
+                             of each topic has matched N readers for 2 s, the run's own included (a learner reads
                              airs/step_outcome): a monitor, recorder or AP's own software that is not a node
                              of the run then sees the first sample. Topics env_node writes: airs/short_state,
                              airs/long_state, airs/step_outcome, airs/long_outcome; N 1 to 1000. Not there

@@ -8,8 +8,11 @@
 //
 // Each entry is a topic that env_node writes and the smallest number of
 // readers every env_node's writer of it must have matched (the run's own
-// readers included: a learner reads airs/step_outcome). env_node reports
-// "ready" only then, so the launcher holds RUN_START until it is so; a run
+// readers included: a learner reads airs/step_outcome), for kReaderSettleS
+// without a break: the writer's side of a match can come first by up to one
+// period of Fast DDS's endpoint-discovery heartbeats, and a volatile reader
+// gets only what is written once its own side has matched too. env_node
+// reports "ready" only then, so the launcher holds RUN_START until it is so; a run
 // that does not get there within the start timeouts fails like any other
 // start (docs/topics.md). The launcher parses the key strictly before anything
 // starts; env_node reads it from the resolved config.yaml. Pure parsing.
@@ -30,6 +33,13 @@ namespace airs::config {
 inline constexpr std::array<const char*, 4> kWaitableTopics = {"airs/short_state", "airs/long_state",
                                                                "airs/step_outcome", "airs/long_outcome"};
 inline constexpr int kMaxWaitReaders = 1000;
+// How long the counts must hold before env_node is ready, seconds. Measured
+// with Cyclone DDS 0.10 (tests/interop): Fast DDS sends a new participant its
+// endpoints' first heartbeat before that participant has processed Fast DDS's
+// announcement, so the reader learns of the writer at the next heartbeat, 0.8
+// to 1.1 s later; without this hold a reader started while the run waited for
+// it missed the first 16 and all 60 outcomes of two runs.
+inline constexpr double kReaderSettleS = 2.0;
 
 // topic -> the smallest number of matched readers of each env_node's writer of it.
 using ReaderMinimums = std::map<std::string, int>;
