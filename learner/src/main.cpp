@@ -27,6 +27,7 @@
 #include "airs/env/config.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/learn/learner_config.hpp"
+#include "airs/learn/inference.hpp"
 #include "airs/learn/learning.hpp"
 #include "airs/learn/replay.hpp"
 #include "airs/learn/trainer.hpp"
@@ -341,7 +342,7 @@ int run(const Options& o) {
       wmsg.header(airs::dds::make_header(cli.run_id, 0, 0, 0, 0, ++weights_seq));
       wmsg.policy(p.policy);
       wmsg.version(p.version);
-      wmsg.format("airs-libtorch/1");
+      wmsg.format(airs::learn::kMlpFormat);  // the blob is an airs-mlp/1 network (inference.hpp)
       wmsg.blob().assign(p.blob.begin(), p.blob.end());
       wmsg.crc32(airs::dds::crc32_of(wmsg.blob()));
       w_weights->write(wmsg);
