@@ -15,6 +15,8 @@ packages=(
   python3-numpy
   openssl iproute2
 )
+# Eclipse Cyclone DDS (the C library and idlc): the interop test's outside peer (tests/interop).
+packages+=(cyclonedds-dev cyclonedds-tools)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -54,6 +54,7 @@ add_subdirectory(system)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/learning/CMakeLists.txt)
   add_subdirectory(learning)
 endif()
+add_subdirectory(interop)  # another DDS vendor (Cyclone DDS) on the topics; skipped without it
 
 get_property(_airs_domain_table GLOBAL PROPERTY AIRS_TEST_DOMAIN_TABLE)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dds_domains.txt "# test DDS domain(s), from airs_test_domain (tests/CMakeLists.txt)\n${_airs_domain_table}")
