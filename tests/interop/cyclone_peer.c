@@ -9,7 +9,7 @@
  * It reads every airs/step_outcome of actor A (partition actor_A) and writes
  * DIR/steps.csv, the rows env_node writes to metrics/steps_actorA.csv computed
  * from the outcome's fields (the same columns and printf formats; sums and
- * means over the UEs left to right, which equal Eigen's for K <= 3). It reads
+ * means over the UEs left to right: Eigen's order for K <= 2, the test's K). It reads
  * airs/policy_weights and writes DIR/weights.csv: per sample the policy,
  * version, format, blob size, whether the CRC-32 (zlib's) matches and whether
  * the blob decodes as airs-mlp/1 (learner/include/airs/learn/inference.hpp).
