@@ -17,6 +17,8 @@ packages=(
 )
 # A one-node Slurm for the Slurm executor's system test (tests/system/slurm).
 packages+=(slurmctld slurmd munge slurm-client)
+# Eclipse Cyclone DDS (the C library and idlc): the interop test's outside peer (tests/interop).
+packages+=(cyclonedds-dev cyclonedds-tools)
 
 missing=()
 for p in "${packages[@]}"; do
