@@ -15,6 +15,10 @@ packages=(
   python3-numpy
   openssl iproute2
 )
+# A one-node Slurm for the Slurm executor's system test (tests/system/slurm).
+packages+=(slurmctld slurmd munge slurm-client)
+# Eclipse Cyclone DDS (the C library and idlc): the interop test's outside peer (tests/interop).
+packages+=(cyclonedds-dev cyclonedds-tools)
 
 missing=()
 for p in "${packages[@]}"; do
