@@ -12,7 +12,8 @@ target_link_libraries(learner PRIVATE airs::learner_core airs::trainer airs::env
 airs_set_warnings(learner)
 
 # airs_rl: TD3/DDPG, DQN, VAE and TD3-VAE on LibTorch (no DDS, no env). Its
-# header rl.hpp is LibTorch-free; src/rl.cpp is the only LibTorch TU.
+# header rl.hpp is LibTorch-free; src/rl.cpp is the only LibTorch TU
+# (src/td3_manual.cpp, the hand-written TD3 update, is Eigen only).
 # LibTorch's imported targets are made global so that every directory that
 # links airs::rl (tests, nodes) resolves them without its own find_package.
 get_directory_property(_airs_imported_before IMPORTED_TARGETS)
@@ -23,7 +24,7 @@ foreach(_t IN LISTS _airs_imported_after)
     set_target_properties(${_t} PROPERTIES IMPORTED_GLOBAL TRUE)
   endif()
 endforeach()
-add_library(airs_rl src/rl.cpp)
+add_library(airs_rl src/rl.cpp src/td3_manual.cpp)
 add_library(airs::rl ALIAS airs_rl)
 target_include_directories(airs_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} airs::learning PRIVATE ZLIB::ZLIB)

@@ -172,10 +172,12 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
                                      std::to_string(short_state_dim(sc)) + " floats each)");
   }
   if (c.short_algorithm == "ddpg") c.td3 = ddpg(c.td3);
-  if (update_impl != "flat" && update_impl != "reference") {
-    r.fail("update_impl", "expected flat or reference (got " + update_impl + ")");
+  if (update_impl != "flat" && update_impl != "reference" && update_impl != "manual") {
+    r.fail("update_impl", "expected flat, reference or manual (got " + update_impl + ")");
   }
-  const UpdateImpl impl = update_impl == "flat" ? UpdateImpl::kFlat : UpdateImpl::kReference;
+  const UpdateImpl impl = update_impl == "flat"     ? UpdateImpl::kFlat
+                          : update_impl == "manual" ? UpdateImpl::kManual
+                                                    : UpdateImpl::kReference;
   c.vae.update_impl = c.td3.update_impl = c.dqn.update_impl = impl;
 
   // Sizes from the scenario; seeds from its seed (one per network).

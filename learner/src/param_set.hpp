@@ -10,6 +10,10 @@
 //   kernels are elementwise, so only the number of dispatcher calls changes:
 //   about 8 per optimiser step instead of 10 per tensor.
 //
+// kManual lays the tensors out as kFlat does; its TD3 update writes the
+// gradients itself and runs clipping and Adam as one loop over the range
+// (AdamStep::loop_step, td3_manual.hpp).
+//
 // Both save and load torch::optim::Adam's archive, so checkpoints do not
 // depend on the implementation. Included by rl.cpp only (LibTorch).
 // Not thread-safe.
@@ -29,6 +33,7 @@
 #include <vector>
 
 #include "airs/learn/rl.hpp"
+#include "td3_manual.hpp"
 
 namespace airs::learn {
 
@@ -39,7 +44,7 @@ class ParamSet {
   // into one buffer and makes each tensor a view of it, and with `grads`
   // gives each a gradient that is a view of a second buffer.
   ParamSet(std::vector<torch::Tensor> params, UpdateImpl impl, bool grads) : params_(std::move(params)), impl_(impl) {
-    if (impl_ != UpdateImpl::kFlat) return;
+    if (!flat()) return;
     offset_.push_back(0);
     for (const auto& p : params_) offset_.push_back(offset_.back() + (p.numel() + kAlign - 1) / kAlign * kAlign);
     torch::NoGradGuard ng;
@@ -54,13 +59,15 @@ class ParamSet {
     }
   }
 
-  bool flat() const { return impl_ == UpdateImpl::kFlat; }
+  bool flat() const { return impl_ != UpdateImpl::kReference; }  // kFlat or kManual
   const std::vector<torch::Tensor>& params() const { return params_; }
   std::size_t size() const { return params_.size(); }
   // kFlat: tensors [first, last) of a buffer of this set's layout, as one 1-D view.
   torch::Tensor range(const torch::Tensor& buf, std::size_t first, std::size_t last) const {
     return buf.narrow(0, offset_[first], offset_[last] - offset_[first]);
   }
+  // Flat: where tensor i starts in a buffer of this set's layout (floats).
+  std::int64_t offset(std::size_t i) const { return offset_[i]; }
   const torch::Tensor& data() const { return data_; }
   const torch::Tensor& grad() const { return grad_; }
   // kFlat: tensor i of a buffer of this set's layout, shaped as parameter i.
@@ -151,6 +158,28 @@ class AdamStep {
     v.mul_(beta2).addcmul_(g_, g_, 1 - beta2);
     const torch::Tensor denom = (v.sqrt() / std::sqrt(bias_correction2)).add_(opts_.eps());
     p_.addcdiv_(m, denom, -(opts_.lr() / bias_correction1));
+  }
+
+  // The flat layout's clip() and step() as one loop each over the range's
+  // floats (td3_manual.hpp): the same arithmetic in another rounding order,
+  // on the same moments and step count.
+  void loop_step(double max_norm) {
+    const std::int64_t first = set_->offset(first_);
+    const auto n = static_cast<std::size_t>(set_->offset(last_) - first);
+    const float* g = set_->grad().data_ptr<float>() + first;
+    float scale = 1.0f;
+    if (max_norm > 0.0) {
+      const double coef = max_norm / (std::sqrt(manual::sum_squares(g, n)) + 1e-6);
+      if (coef < 1.0) scale = static_cast<float>(coef);
+    }
+    ++steps_;
+    manual::AdamHyper h;
+    h.lr = opts_.lr();
+    h.beta1 = std::get<0>(opts_.betas());
+    h.beta2 = std::get<1>(opts_.betas());
+    h.eps = opts_.eps();
+    manual::adam(set_->data().data_ptr<float>() + first, g, m_.data_ptr<float>() + first, v_.data_ptr<float>() + first,
+                 n, h, steps_, scale);
   }
 
   // torch::optim::Adam's archive (kFlat: through an Adam over the same

@@ -25,6 +25,7 @@
 #include "airs/learn/inference.hpp"
 #include "airs/learn/mlp.hpp"
 #include "param_set.hpp"
+#include "td3_manual.hpp"
 
 namespace airs::learn {
 
@@ -463,6 +464,8 @@ struct Td3::Impl {
   Mlp critic1{nullptr}, critic2{nullptr}, critic1_target{nullptr}, critic2_target{nullptr};
   ParamSet online, targets;  // [actor | critic1 | critic2] and their targets, in one layout
   std::unique_ptr<AdamStep> actor_opt, critic_opt;
+  std::unique_ptr<manual::Td3Passes> passes;  // kManual
+  Tensor noise;                               // kManual: smoothing draws
   at::Generator gen;
   std::uint64_t updates = 0, actor_updates = 0;
 
@@ -486,6 +489,7 @@ struct Td3::Impl {
     const std::size_t n_actor = actor->parameters().size();
     actor_opt = std::make_unique<AdamStep>(online, 0, n_actor, c.actor_lr);
     critic_opt = std::make_unique<AdamStep>(online, n_actor, online.size(), c.critic_lr);
+    if (c.update_impl == UpdateImpl::kManual) passes = std::make_unique<manual::Td3Passes>(manual_shape());
   }
 
   std::vector<Tensor> critic_params() const {
@@ -523,7 +527,7 @@ struct Td3::Impl {
     return a;
   }
 
-  Metrics update(const ContinuousBatch& b) {
+  void check(const ContinuousBatch& b) const {
     const std::size_t B = b.size, D = static_cast<std::size_t>(cfg.obs_dim), A = static_cast<std::size_t>(K + N);
     if (B == 0) throw std::invalid_argument("td3.update: empty batch");
     check_rows(b.obs, B, D, "td3.update obs");
@@ -531,66 +535,190 @@ struct Td3::Impl {
     check_rows(b.reward, B, 1, "td3.update reward");
     check_rows(b.next_obs, B, D, "td3.update next_obs");
     check_rows(b.done, B, 1, "td3.update done");
-    const Tensor s = rows_tensor(b.obs, B, D), a = rows_tensor(b.action, B, A), r = rows_tensor(b.reward, B, 1);
-    const Tensor s2 = rows_tensor(b.next_obs, B, D), done = rows_tensor(b.done, B, 1);
+  }
 
+  struct Inputs {
+    Tensor s, a, r, s2, done;
+  };
+  Inputs inputs(const ContinuousBatch& b) const {
+    const std::size_t B = b.size, D = static_cast<std::size_t>(cfg.obs_dim), A = static_cast<std::size_t>(K + N);
+    return {rows_tensor(b.obs, B, D), rows_tensor(b.action, B, A), rows_tensor(b.reward, B, 1),
+            rows_tensor(b.next_obs, B, D), rows_tensor(b.done, B, 1)};
+  }
+
+  // Autograd: the critic loss and its gradients (eq. 31).
+  struct CriticTerms {
+    Tensor loss, q1, y;
+  };
+  CriticTerms critic_backward(const Inputs& in) {
+    const auto B = in.s.size(0);
     // Clipped double-Q target with target-policy smoothing (eq. 31).
     Tensor y;
     {
       torch::NoGradGuard ng;
-      const Tensor out2 = actor_target->forward(s2);
+      const Tensor out2 = actor_target->forward(in.s2);
       Tensor logits2 = out2.narrow(1, 0, K);
       Tensor angle2 = torch::atan2(out2.narrow(1, K, N), out2.narrow(1, K + N, N));
       if (cfg.target_noise > 0.0) {
-        const Tensor eps = (torch::randn({static_cast<std::int64_t>(B), K + N}, gen, torch::kFloat32) * cfg.target_noise)
+        const Tensor eps = (torch::randn({B, K + N}, gen, torch::kFloat32) * cfg.target_noise)
                                .clamp(-cfg.target_noise_clip, cfg.target_noise_clip);
         logits2 = logits2 + eps.narrow(1, 0, K);
         angle2 = angle2 + eps.narrow(1, K, N);
       }
-      const Tensor x2 = torch::cat({s2, features(logits2, angle2)}, 1);
+      const Tensor x2 = torch::cat({in.s2, features(logits2, angle2)}, 1);
       Tensor q2 = critic1_target->forward(x2);
       if (cfg.twin_critics) q2 = torch::min(q2, critic2_target->forward(x2));
-      y = r + cfg.gamma * (1.0 - done) * q2;
+      y = in.r + cfg.gamma * (1.0 - in.done) * q2;
     }
 
-    const Tensor phases = a.narrow(1, K, N);
-    const Tensor x = torch::cat({s, centred(a.narrow(1, 0, K)), torch::cos(phases), torch::sin(phases)}, 1);
+    const Tensor phases = in.a.narrow(1, K, N);
+    const Tensor x = torch::cat({in.s, centred(in.a.narrow(1, 0, K)), torch::cos(phases), torch::sin(phases)}, 1);
     const Tensor q1 = critic1->forward(x);
     Tensor critic_loss = torch::mse_loss(q1, y);
     if (cfg.twin_critics) critic_loss = critic_loss + torch::mse_loss(critic2->forward(x), y);
     critic_opt->zero_grad();
     critic_loss.backward();
+    return {critic_loss, q1, y};
+  }
+
+  // Autograd: the actor loss and its gradients, the deterministic policy
+  // gradient through Q1 (eq. 32); the critic's weights take no gradient.
+  Tensor actor_backward(const Tensor& s) {
+    set_requires_grad(critic1, false);
+    const Tensor out = actor->forward(s);
+    const Tensor sn = out.narrow(1, K, N), cs = out.narrow(1, K + N, N);
+    const Tensor norm2 = sn * sn + cs * cs;
+    const Tensor inv = torch::rsqrt(norm2 + 1e-8);
+    const Tensor f = torch::cat({centred(torch::sigmoid(out.narrow(1, 0, K))), cs * inv, sn * inv}, 1);
+    Tensor actor_loss = -critic1->forward(torch::cat({s, f}, 1)).mean();
+    if (cfg.phase_norm_penalty > 0.0 && N > 0)
+      actor_loss = actor_loss + cfg.phase_norm_penalty * (norm2 - 1.0).pow(2).mean();
+    actor_opt->zero_grad();
+    actor_loss.backward();
+    set_requires_grad(critic1, true);
+    return actor_loss;
+  }
+
+  Metrics update(const ContinuousBatch& b) {
+    check(b);
+    if (passes) return update_manual(b);
+    const Inputs in = inputs(b);
+    const CriticTerms c = critic_backward(in);
     critic_opt->clip(cfg.max_grad_norm);
     critic_opt->step();
     ++updates;
 
     Metrics m;
-    m.push_back({"critic_loss", critic_loss.item<double>() / (cfg.twin_critics ? 2.0 : 1.0)});
-    m.push_back({"q_mean", q1.mean().item<double>()});
-    m.push_back({"target_mean", y.mean().item<double>()});
+    m.push_back({"critic_loss", c.loss.item<double>() / (cfg.twin_critics ? 2.0 : 1.0)});
+    m.push_back({"q_mean", c.q1.mean().item<double>()});
+    m.push_back({"target_mean", c.y.mean().item<double>()});
 
     if (updates % static_cast<std::uint64_t>(cfg.policy_delay) == 0) {
-      // Deterministic policy gradient through Q1 (eq. 32); the critic's
-      // weights take no gradient here.
-      set_requires_grad(critic1, false);
-      const Tensor out = actor->forward(s);
-      const Tensor sn = out.narrow(1, K, N), cs = out.narrow(1, K + N, N);
-      const Tensor norm2 = sn * sn + cs * cs;
-      const Tensor inv = torch::rsqrt(norm2 + 1e-8);
-      const Tensor f = torch::cat({centred(torch::sigmoid(out.narrow(1, 0, K))), cs * inv, sn * inv}, 1);
-      Tensor actor_loss = -critic1->forward(torch::cat({s, f}, 1)).mean();
-      if (cfg.phase_norm_penalty > 0.0 && N > 0)
-        actor_loss = actor_loss + cfg.phase_norm_penalty * (norm2 - 1.0).pow(2).mean();
-      actor_opt->zero_grad();
-      actor_loss.backward();
+      const Tensor actor_loss = actor_backward(in.s);
       actor_opt->clip(cfg.max_grad_norm);
       actor_opt->step();
-      set_requires_grad(critic1, true);
       soft_update(online, targets, cfg.tau);
       ++actor_updates;
       m.push_back({"actor_loss", actor_loss.item<double>()});
     }
     return m;
+  }
+
+  // ------------------------------------------------------------- kManual
+
+  // The networks as manual::Net over the online layout (the targets' and
+  // the gradients' are the same).
+  manual::Net manual_net(const Mlp& m, std::size_t first) const {
+    manual::Net n;
+    n.activation = cfg.activation;
+    n.slope = cfg.activation == Activation::kReLU ? 0.0f : static_cast<float>(cfg.leaky_slope);
+    std::size_t i = first;
+    for (const auto& l : m->layers()) {
+      manual::Dense d;
+      d.in = static_cast<int>(l->weight.size(1));
+      d.out = static_cast<int>(l->weight.size(0));
+      d.w = online.offset(i++);
+      d.b = online.offset(i++);
+      n.layers.push_back(d);
+    }
+    return n;
+  }
+
+  manual::Td3Shape manual_shape() const {
+    manual::Td3Shape sh;
+    sh.obs_dim = cfg.obs_dim;
+    sh.num_ratios = static_cast<int>(K);
+    sh.num_phases = static_cast<int>(N);
+    sh.actor = manual_net(actor, 0);
+    const std::size_t n_actor = actor->parameters().size(), n_critic = critic1->parameters().size();
+    sh.critics.push_back(manual_net(critic1, n_actor));
+    if (cfg.twin_critics) sh.critics.push_back(manual_net(critic2, n_actor + n_critic));
+    sh.gamma = cfg.gamma;
+    sh.target_noise = cfg.target_noise;
+    sh.target_noise_clip = cfg.target_noise_clip;
+    sh.phase_norm_penalty = cfg.phase_norm_penalty;
+    return sh;
+  }
+
+  // The standard normal draws of critic_backward's torch::randn (which is
+  // empty() then normal_()), from the same generator; null without noise.
+  const float* smoothing_noise(std::size_t rows) {
+    if (cfg.target_noise <= 0.0) return nullptr;
+    torch::NoGradGuard ng;
+    const auto B = static_cast<std::int64_t>(rows);
+    if (!noise.defined() || noise.size(0) != B) noise = torch::empty({B, K + N}, torch::kFloat32);
+    noise.normal_(0.0, 1.0, gen);
+    return noise.data_ptr<float>();
+  }
+
+  float* param_ptr() { return online.data().data_ptr<float>(); }
+  float* grad_ptr() { return online.grad().data_ptr<float>(); }
+
+  Metrics update_manual(const ContinuousBatch& b) {
+    const manual::CriticStats c =
+        passes->critic(param_ptr(), targets.data().data_ptr<float>(), b, smoothing_noise(b.size), grad_ptr());
+    critic_opt->loop_step(cfg.max_grad_norm);
+    ++updates;
+    Metrics m;
+    m.push_back({"critic_loss", c.loss / (cfg.twin_critics ? 2.0 : 1.0)});
+    m.push_back({"q_mean", c.q_mean});
+    m.push_back({"target_mean", c.target_mean});
+    if (updates % static_cast<std::uint64_t>(cfg.policy_delay) == 0) {
+      const double actor_loss = passes->actor(param_ptr(), b.obs.data(), static_cast<int>(b.size), grad_ptr());
+      actor_opt->loop_step(cfg.max_grad_norm);
+      manual::polyak(param_ptr(), targets.data().data_ptr<float>(), static_cast<std::size_t>(online.data().numel()),
+                     cfg.tau);
+      ++actor_updates;
+      m.push_back({"actor_loss", actor_loss});
+    }
+    return m;
+  }
+
+  std::vector<float> gradients(const ContinuousBatch& b) {
+    check(b);
+    Tensor saved;
+    {
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      saved = gen.get_state();
+    }
+    if (passes) {
+      passes->critic(param_ptr(), targets.data().data_ptr<float>(), b, smoothing_noise(b.size), grad_ptr());
+      passes->actor(param_ptr(), b.obs.data(), static_cast<int>(b.size), grad_ptr());
+    } else {
+      const Inputs in = inputs(b);
+      critic_backward(in);
+      actor_backward(in.s);
+    }
+    {
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(saved);
+    }
+    std::vector<float> out;
+    for (const Tensor& p : online.params()) {
+      const std::vector<float> g = to_vector(p.grad());
+      out.insert(out.end(), g.begin(), g.end());
+    }
+    return out;
   }
 
   std::string save(bool full) const {
@@ -648,6 +776,7 @@ ContinuousAction Td3::act(const std::vector<float>& obs, bool explore, const Nor
 }
 Metrics Td3::update(const ContinuousBatch& batch) { return impl_->update(batch); }
 std::uint64_t Td3::updates() const { return impl_->updates; }
+std::vector<float> Td3::gradients(const ContinuousBatch& batch) { return impl_->gradients(batch); }
 std::vector<float> Td3::weights() const {
   const Impl& i = *impl_;
   return flatten({&i.actor, &i.critic1, &i.critic2, &i.actor_target, &i.critic1_target, &i.critic2_target});

@@ -1,12 +1,21 @@
-// The two update implementations of airs::rl (UpdateImpl: one flat buffer per
-// network set, or torch::optim::Adam over separate tensors) give the same
-// parameters, bit for bit, after many updates of every algorithm (TD3, DDPG,
-// DQN with gradient clipping and target copies, the VAE), the same metrics at
-// every update, and load each other's saved states. Tolerance: none (the flat
-// implementation runs the same elementwise ATen kernels over a longer range).
+// The update implementations of airs::rl (UpdateImpl). kFlat (one flat
+// buffer per network set) and kReference (torch::optim::Adam over separate
+// tensors) give the same parameters, bit for bit, after many updates of every
+// algorithm (TD3, DDPG, DQN with gradient clipping and target copies, the
+// VAE), the same metrics at every update, and load each other's saved
+// states. Tolerance: none (the flat implementation runs the same elementwise
+// ATen kernels over a longer range).
+//
+// kManual (hand-written TD3 / DDPG passes on Eigen, one-loop Adam) rounds
+// differently, so it is compared within tolerances stated at the tests: its
+// gradients against autograd's for one batch, and its parameters against the
+// reference's after many updates.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -178,6 +187,196 @@ TEST(UpdateImpl, SavedStatesLoadAcrossImplementations) {
     run_both(saver, loader, 151, [&] { return continuous_batch(g, rc, 32); },
              ref_saves ? "reference saved, flat loaded" : "flat saved, reference loaded");
   }
+}
+
+// ----------------------------------------------------------------- kManual
+
+// Sizes of the parameter tensors of an MLP (weight, bias per layer), in
+// weights() order.
+std::vector<std::size_t> mlp_tensors(int in, const std::vector<int>& hidden, int out) {
+  std::vector<std::size_t> t;
+  std::vector<int> widths = hidden;
+  widths.push_back(out);
+  for (int w : widths) {
+    t.push_back(static_cast<std::size_t>(in) * static_cast<std::size_t>(w));
+    t.push_back(static_cast<std::size_t>(w));
+    in = w;
+  }
+  return t;
+}
+
+// The online networks [actor, critic 1, critic 2] of a config, each as its
+// tensors' sizes (Td3::gradients order; Td3::weights has them twice, the
+// targets after).
+std::vector<std::vector<std::size_t>> td3_nets(const Td3Config& c) {
+  const int a = c.num_ratios + 2 * c.num_phases;
+  std::vector<std::vector<std::size_t>> nets{mlp_tensors(c.obs_dim, c.actor_hidden, a)};
+  for (int k = 0; k < (c.twin_critics ? 2 : 1); ++k) nets.push_back(mlp_tensors(c.obs_dim + a, c.critic_hidden, 1));
+  return nets;
+}
+
+// ||a - b|| / ||b|| (2-norms) over consecutive blocks of the given sizes;
+// returns the worst block's, and its index in *worst.
+double worst_block(const std::vector<float>& a, const std::vector<float>& b, const std::vector<std::size_t>& blocks,
+                   std::size_t* worst = nullptr) {
+  EXPECT_EQ(a.size(), b.size());
+  double out = 0.0;
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    double d2 = 0.0, b2 = 0.0;
+    for (std::size_t i = at; i < at + blocks[k] && i < a.size(); ++i) {
+      const double d = static_cast<double>(a[i]) - b[i];
+      d2 += d * d;
+      b2 += static_cast<double>(b[i]) * b[i];
+    }
+    const double r = b2 > 0.0 ? std::sqrt(d2 / b2) : std::sqrt(d2);
+    if (r > out && worst != nullptr) *worst = k;
+    out = std::max(out, r);
+    at += blocks[k];
+  }
+  EXPECT_EQ(at, a.size()) << "the blocks do not cover the vector";
+  return out;
+}
+
+Td3Config with_impl(Td3Config c, UpdateImpl impl) {
+  c.update_impl = impl;
+  return c;
+}
+
+// The hand-written gradients equal autograd's for one batch: for each
+// network, ||g_manual - g_autograd|| <= 1e-6 ||g_autograd||. Both evaluate
+// the same float expression in another rounding order (Eigen's and
+// OpenBLAS's sums, std::exp against ATen's vectorised one), which moves a
+// gradient by a few 1e-7 of its norm. Not per entry: an entry that is a
+// sum of cancelling terms (the critics' output bias: the batch mean of the
+// TD errors) has no relative accuracy of its own. Taken after 60 reference
+// updates, from a state the reference saved and the manual implementation
+// loaded, with smoothing noise and the phase-norm penalty on. The state
+// matters: at the initial weights an actor (sin, cos) output pair of norm
+// ~1e-3 can occur, and the normalisation's derivative scales rounding by
+// 1 / norm (differences up to 1.4e-5 were seen there); trained pairs are
+// near norm 1, which the penalty pulls them to.
+void check_gradients(const Td3Config& cfg, const std::string& what) {
+  Td3 ref(with_impl(cfg, UpdateImpl::kReference)), man(with_impl(cfg, UpdateImpl::kManual));
+  std::mt19937_64 g(21);
+  for (int u = 0; u < 60; ++u) ref.update(continuous_batch(g, cfg, 32));
+  const std::string state = ref.save();
+  man.load(state);
+  const ContinuousBatch b = continuous_batch(g, cfg, 32);
+  const std::vector<float> gr = ref.gradients(b), gm = man.gradients(b);
+  std::vector<std::size_t> net_sizes;
+  for (const auto& n : td3_nets(cfg)) {
+    std::size_t total = 0;
+    for (std::size_t t : n) total += t;
+    net_sizes.push_back(total);
+  }
+  std::size_t net = 0;
+  const double worst = worst_block(gm, gr, net_sizes, &net);
+  EXPECT_LE(worst, 1e-6) << what << ": network " << net << " (0: actor, 1-2: critics)";
+  std::printf("%s: hand-written vs autograd gradient, worst network's relative difference %.2e\n", what.c_str(), worst);
+  double norm = 0.0;
+  for (float x : gr) norm += static_cast<double>(x) * x;
+  EXPECT_GT(norm, 1e-6) << what << ": a real gradient";
+  expect_bitwise_equal(man.gradients(b), gm, what + " gradients() twice");
+  // gradients() changed no parameter, moment, counter or generator: the next
+  // updates are those of a copy that never called it.
+  for (UpdateImpl impl : {UpdateImpl::kReference, UpdateImpl::kManual}) {
+    Td3 untouched(with_impl(cfg, impl));
+    untouched.load(state);
+    Td3& called = impl == UpdateImpl::kReference ? ref : man;
+    std::mt19937_64 g2(5);
+    run_both(untouched, called, 2, [&] { return continuous_batch(g2, cfg, 32); }, what + " after gradients()");
+  }
+}
+
+TEST(UpdateImpl, Td3ManualGradientsMatchAutograd) { check_gradients(td3_config(UpdateImpl::kReference), "td3"); }
+
+TEST(UpdateImpl, DdpgManualGradientsMatchAutograd) {
+  check_gradients(ddpg(td3_config(UpdateImpl::kReference)), "ddpg");
+}
+
+// 200 updates at the paper's learning rates (actor 1e-4, critic 2e-5, what
+// the learner runs) with clipping, smoothing noise and the delayed actor on:
+// every parameter tensor of the networks and their targets ends within 1e-5
+// of the reference's (||w_manual - w_ref|| <= 1e-5 ||w_ref||), and every
+// metric of every update within 1e-5 of that metric's largest magnitude
+// over the run. Measured: 4e-7 to 1.1e-6 over three seeds and the four
+// configurations here (rounding adds up to about 1e-7 per update; a weight
+// whose gradient is near 0 sees it first, since Adam divides each step by
+// the gradient's own RMS). Not at larger rates: at 1e-3 the two runs
+// separate exponentially after 100 to 200 updates (1e-3 to 1e-2 at 400), as
+// any two float orders of one training run do; a LeakyReLU input within
+// rounding of 0 takes the other slope and the training's chaos amplifies it.
+// A wrong derivative, step or schedule is off by far more (checked by
+// breaking the hand-written code in several places).
+void check_manual_run(Td3Config cfg, const std::string& what) {
+  cfg.actor_lr = 1e-4;
+  cfg.critic_lr = 2e-5;
+  Td3 ref(with_impl(cfg, UpdateImpl::kReference)), man(with_impl(cfg, UpdateImpl::kManual));
+  expect_bitwise_equal(ref.weights(), man.weights(), what + " initial");
+  std::mt19937_64 g(3);
+  std::vector<Metrics> mr, mm;
+  for (int u = 0; u < 200; ++u) {
+    const ContinuousBatch b = continuous_batch(g, cfg, 32);
+    mr.push_back(ref.update(b));
+    mm.push_back(man.update(b));
+  }
+  EXPECT_EQ(man.updates(), 200u);
+  std::map<std::string, double> scale;
+  for (const Metrics& m : mr)
+    for (const Metric& x : m) scale[x.name] = std::max(scale[x.name], std::abs(x.value));
+  EXPECT_EQ(scale.size(), 4u) << what << ": critic_loss, q_mean, target_mean, actor_loss";
+  double worst_metric = 0.0;
+  for (std::size_t u = 0; u < mr.size(); ++u) {
+    ASSERT_EQ(mr[u].size(), mm[u].size()) << what << " update " << u;
+    for (std::size_t i = 0; i < mr[u].size(); ++i) {
+      ASSERT_EQ(mr[u][i].name, mm[u][i].name);
+      const double rel = std::abs(mr[u][i].value - mm[u][i].value) / scale[mr[u][i].name];
+      EXPECT_LE(rel, 1e-5) << what << ": " << mr[u][i].name << " at update " << u << ": " << mr[u][i].value << " vs "
+                           << mm[u][i].value;
+      worst_metric = std::max(worst_metric, rel);
+    }
+  }
+  std::vector<std::size_t> tensors;
+  for (int copy = 0; copy < 2; ++copy)
+    for (const auto& n : td3_nets(cfg)) tensors.insert(tensors.end(), n.begin(), n.end());
+  std::size_t t = 0;
+  const double worst = worst_block(man.weights(), ref.weights(), tensors, &t);
+  EXPECT_LE(worst, 1e-5) << what << ": parameter tensor " << t;
+  std::printf("%s: manual vs reference after 200 updates, worst tensor's relative difference %.2e, worst metric %.2e\n",
+              what.c_str(), worst, worst_metric);
+  // The weights moved far more than the tolerance.
+  Td3 fresh(with_impl(cfg, UpdateImpl::kReference));
+  EXPECT_GT(worst_block(fresh.weights(), ref.weights(), tensors), 1e-3) << what;
+  // The manual state saves and loads like the others.
+  Td3 loaded(with_impl(cfg, UpdateImpl::kReference));
+  loaded.load(man.save());
+  expect_bitwise_equal(loaded.weights(), man.weights(), what + " saved by manual, loaded by reference");
+}
+
+TEST(UpdateImpl, Td3ManualAndReferenceAgreeAfterManyUpdates) {
+  check_manual_run(td3_config(UpdateImpl::kReference), "td3");
+}
+
+TEST(UpdateImpl, DdpgManualAndReferenceAgreeAfterManyUpdates) {
+  check_manual_run(ddpg(td3_config(UpdateImpl::kReference)), "ddpg");
+}
+
+// ReLU, other depths, no clipping; then no phases (learning.learn_phases:
+// false) and no penalty: the other branches of the hand-written passes.
+TEST(UpdateImpl, Td3ManualOtherShapes) {
+  Td3Config c = td3_config(UpdateImpl::kReference);
+  c.activation = Activation::kReLU;
+  c.actor_hidden = {40};
+  c.critic_hidden = {24, 16, 8};
+  c.max_grad_norm = 0.0;
+  check_gradients(c, "relu");
+  check_manual_run(c, "relu");
+  c.num_phases = 0;
+  c.phase_norm_penalty = 0.0;
+  c.activation = Activation::kLeakyReLU;
+  check_gradients(c, "no phases");
+  check_manual_run(c, "no phases");
 }
 
 }  // namespace

@@ -51,9 +51,10 @@ struct LearningConfig {
   // Scales of the scalar features next to the latent state: rates are
   // divided by rate_scale_bps; workloads map [min, max] to [-1, 1].
   double rate_scale_bps = 2.0e7;
-  // learning.update_impl: flat (default) | reference, the optimiser
-  // implementation of every network (UpdateImpl, rl.hpp; bitwise-identical
-  // results), copied into vae, td3 and dqn below.
+  // learning.update_impl: flat (default) | reference | manual, the update
+  // implementation of every network (UpdateImpl, rl.hpp: flat and reference
+  // give bitwise-identical results, manual hand-written TD3 / DDPG passes
+  // the same within float rounding), copied into vae, td3 and dqn below.
   VaeConfig vae;
   Td3Config td3;
   DqnConfig dqn;

@@ -72,15 +72,20 @@ void torch_manual_seed(std::uint64_t seed);
 
 enum class Activation { kReLU, kLeakyReLU };
 
-// How update() runs the optimiser and the target updates; both give
-// bitwise-identical parameters (tests/learning/test_update_impl.cpp) and
-// load each other's saved states.
+// How update() computes gradients and runs the optimiser and the target
+// updates. All three load each other's saved states; kFlat and kReference
+// give bitwise-identical parameters, kManual the same within float rounding
+// (tests/learning/test_update_impl.cpp states the tolerances).
 // kFlat: every network set's tensors are views of one buffer, and Adam,
 // gradient zeroing and clipping, and soft or hard target updates are single
 // ATen calls over that buffer (about 8 calls per optimiser step).
 // kReference: torch::optim::Adam over separate tensors (ten calls per tensor
 // per step), per-tensor target updates.
-enum class UpdateImpl { kFlat, kReference };
+// kManual: kFlat's buffers, and TD3 / DDPG's forward and backward passes
+// written by hand on Eigen products, clipping, Adam and the soft target
+// update one loop each over a buffer: no autograd and no dispatcher call
+// but the smoothing noise's draw. DQN and the VAE run kFlat.
+enum class UpdateImpl { kFlat, kReference, kManual };
 
 // Draws one standard normal / one uniform in [0, 1). The caller owns the
 // stream, so exploration at step t can come from e.g. env::make_stream(seed,
@@ -169,8 +174,15 @@ class Td3 {
   Metrics update(const ContinuousBatch& batch);
   std::uint64_t updates() const;  // update() calls so far
   // Every parameter of the actor, critics and targets, in a fixed order (to
-  // compare two objects, e.g. the two UpdateImpl; save() is not byte-stable).
+  // compare two objects, e.g. two UpdateImpl; save() is not byte-stable).
   std::vector<float> weights() const;
+  // The gradients the next update() on `batch` starts from, unclipped, at the
+  // current parameters: of the actor loss through the current critic 1 for
+  // the actor, of the critic loss for the critics, in weights() order of the
+  // online networks [actor | critic 1 | critic 2]. Changes no parameter,
+  // moment, counter or the generator (the smoothing noise is the draw
+  // update() would make). For comparing UpdateImpl.
+  std::vector<float> gradients(const ContinuousBatch& batch);
 
   // Everything: networks, targets, optimisers, counters, generator.
   std::string save() const;
