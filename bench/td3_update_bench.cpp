@@ -1,14 +1,34 @@
-// Google Benchmark of one TD3 update and one exploring action at the paper's
-// sizes (obs 4 = the VAE latent, K = 3, N_A = 128, hidden 128 x 2, batch 64),
-// LibTorch on one thread. Moved here from the learning tests, where it was a
-// timing dressed as a test; `scripts/measure_training.sh` measures the update
-// inside a real training run.
+// Google Benchmark of one TD3 update per update implementation (UpdateImpl)
+// at the main job's sizes (launch/local.yaml: obs 13 = latent 4 + 2 K + 3,
+// K = 3, N_A = 128, batch 64) for hidden widths 64 and 128, and of one
+// exploring action at the paper's sizes. LibTorch on one thread. Variants:
 //
-//   build/bench/td3_update_bench --benchmark_min_time=2
+//   reference    torch::optim::Adam per tensor, OpenBLAS on one thread
+//   flat         one buffer per network set, OpenBLAS on one thread
+//                (learner.blas_threads: 1)
+//   flat+pool    flat with OpenBLAS's own pool (learner.blas_threads: 0,
+//                launch/local.yaml's setting)
+//   manual       hand-written passes on Eigen, no BLAS, no autograd
+//
+// Interleaved and summarised by medians over repetitions:
+//
+//   build/bench/td3_update_bench --benchmark_filter=Td3Update
+//     --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true
+//     --benchmark_report_aggregates_only=true --benchmark_min_time=0.3
+//
+// (one command line). Counters: the size of a checkpoint and of a policy.
+//
+// Time is wall time; CPU is the calling thread's only (not OpenBLAS's pool).
+// Moved here from the learning tests, where it was a timing dressed as a
+// test; `scripts/measure_training.sh` measures the update inside a real
+// training run.
 #include <benchmark/benchmark.h>
+
+#include <dlfcn.h>
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "airs/learn/rl.hpp"
@@ -44,11 +64,39 @@ std::vector<ContinuousBatch> random_batches(const Td3Config& cfg, std::size_t co
   return out;
 }
 
+int blas_pool_threads() {
+  using GetThreads = int (*)();
+  static const int n = [] {
+    auto f = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+    return f ? f() : 1;
+  }();
+  return n;
+}
+
+struct Variant {
+  const char* name;
+  airs::learn::UpdateImpl impl;
+  bool blas_pool;
+};
+const Variant kVariants[] = {{"reference", airs::learn::UpdateImpl::kReference, false},
+                             {"flat", airs::learn::UpdateImpl::kFlat, false},
+                             {"flat+pool", airs::learn::UpdateImpl::kFlat, true},
+                             {"manual", airs::learn::UpdateImpl::kManual, false}};
+
+// state.range(0): variant; state.range(1): hidden width (actor and critics, two layers).
 void BM_Td3Update(benchmark::State& state) {
+  const Variant& v = kVariants[state.range(0)];
+  const int hidden = static_cast<int>(state.range(1));
+  state.SetLabel(std::string(v.name) + " h" + std::to_string(hidden));
   airs::learn::set_torch_threads(1, 1);
-  Td3Config cfg;  // the paper's sizes
+  airs::learn::set_blas_threads(v.blas_pool ? blas_pool_threads() : 1);
+  Td3Config cfg;
+  cfg.obs_dim = 13;
+  cfg.actor_hidden = cfg.critic_hidden = {hidden, hidden};
+  cfg.update_impl = v.impl;
   Td3 agent(cfg);
   const auto batches = random_batches(cfg, 64, static_cast<std::size_t>(cfg.batch_size), 5);
+  for (int i = 0; i < 4; ++i) agent.update(batches[static_cast<std::size_t>(i)]);  // first allocations
   std::size_t i = 0;
   for (auto _ : state) {
     auto m = agent.update(batches[i++ % batches.size()]);
@@ -56,8 +104,12 @@ void BM_Td3Update(benchmark::State& state) {
   }
   state.counters["checkpoint_bytes"] = static_cast<double>(agent.save().size());
   state.counters["policy_bytes"] = static_cast<double>(agent.save_policy().size());
+  airs::learn::set_blas_threads(blas_pool_threads());
 }
-BENCHMARK(BM_Td3Update)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Td3Update)
+    ->ArgsProduct({{0, 1, 2, 3}, {64, 128}})
+    ->ArgNames({"impl", "hidden"})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_Td3ActExploring(benchmark::State& state) {
   airs::learn::set_torch_threads(1, 1);

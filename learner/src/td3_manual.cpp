@@ -29,7 +29,7 @@ float centred(float ratio) { return 2.0f * ratio - 1.0f; }
 // Hidden activation, and its derivative from the activation's value (its
 // sign is the pre-activation's, slope >= 0): ATen's leaky_relu_backward and
 // threshold_backward.
-void activate(std::vector<float>& h, Activation act, float slope) {
+void activate(Buffer& h, Activation act, float slope) {
   if (act == Activation::kReLU) {
     for (float& v : h) v = v > 0.0f ? v : 0.0f;
   } else {
@@ -42,7 +42,15 @@ void activation_grad(float* d, const float* h, std::size_t n, Activation act, fl
   for (std::size_t i = 0; i < n; ++i) d[i] = h[i] > 0.0f ? d[i] : d[i] * neg;
 }
 
-double mean(const std::vector<float>& v) {
+// cos and sin of n angles (Eigen's vectorised kernels).
+void sincos(const float* angle, std::size_t n, float* c, float* s) {
+  const auto len = static_cast<Eigen::Index>(n);
+  const Eigen::Map<const Eigen::ArrayXf> a(angle, len);
+  Eigen::Map<Eigen::ArrayXf>(c, len) = a.cos();
+  Eigen::Map<Eigen::ArrayXf>(s, len) = a.sin();
+}
+
+double mean(const Buffer& v) {
   double s = 0.0;
   for (float x : v) s += x;
   return s / static_cast<double>(v.size());
@@ -59,7 +67,7 @@ const float* MlpPass::forward(const Net& net, const float* params, const float* 
   const float* in = x;
   for (std::size_t l = 0; l < net.layers.size(); ++l) {
     const Dense& d = net.layers[l];
-    std::vector<float>& h = h_[l];
+    Buffer& h = h_[l];
     h.resize(static_cast<std::size_t>(rows) * static_cast<std::size_t>(d.out));
     MMat y(h.data(), rows, d.out);
     y.noalias() = CMat(in, rows, d.in) * CMat(params + d.w, d.out, d.in).transpose();
@@ -106,26 +114,49 @@ CriticStats Td3Passes::critic(const float* online, const float* targets, const C
   x_.resize(rows * cols);
   y_.resize(rows);
 
-  // Clipped double-Q target with target-policy smoothing (eq. 31).
-  const float* out2 = actor_pass_.forward(s_.actor, targets, b.next_obs.data(), B);
+  // Clipped double-Q target with target-policy smoothing (eq. 31). The
+  // angle atan2(s, c) + e enters as its cos and sin, computed without the
+  // atan2 as the rotation of (c, s) / |(c, s)| by e; the noise's cos and sin
+  // are Eigen's vectorised ones.
+  in_.assign(b.next_obs.begin(), b.next_obs.end());
+  const float* out2 = actor_pass_.forward(s_.actor, targets, in_.data(), B);
   const auto scale = static_cast<float>(s_.target_noise);
   const auto lo = static_cast<float>(-s_.target_noise_clip), hi = static_cast<float>(s_.target_noise_clip);
-  auto eps = [&](int i, int j) {
-    if (noise == nullptr) return 0.0f;
-    return std::clamp(noise[i * (K + N) + j] * scale, lo, hi);
-  };
+  const auto eps = [&](int i, int j) { return std::clamp(noise[i * (K + N) + j] * scale, lo, hi); };
+  const auto phases = static_cast<std::size_t>(B) * static_cast<std::size_t>(N);
+  angle_.resize(phases);
+  cos_.resize(phases);
+  sin_.resize(phases);
+  if (noise != nullptr) {
+    for (int i = 0; i < B; ++i)
+      for (int n = 0; n < N; ++n) angle_[static_cast<std::size_t>(i * N + n)] = eps(i, K + n);
+    sincos(angle_.data(), phases, cos_.data(), sin_.data());
+  } else {
+    std::fill(cos_.begin(), cos_.end(), 1.0f);
+    std::fill(sin_.begin(), sin_.end(), 0.0f);
+  }
   for (int i = 0; i < B; ++i) {
     const float* o = out2 + static_cast<std::ptrdiff_t>(i) * A;
     float* x = x_.data() + static_cast<std::ptrdiff_t>(i) * X;
     std::copy_n(b.next_obs.data() + static_cast<std::ptrdiff_t>(i) * D, D, x);
-    for (int k = 0; k < K; ++k) x[D + k] = centred(sigmoidf(o[k] + eps(i, k)));
+    for (int k = 0; k < K; ++k) x[D + k] = centred(sigmoidf(noise != nullptr ? o[k] + eps(i, k) : o[k]));
+    const float* ce = cos_.data() + static_cast<std::ptrdiff_t>(i) * N;
+    const float* se = sin_.data() + static_cast<std::ptrdiff_t>(i) * N;
     for (int n = 0; n < N; ++n) {
-      const float angle = std::atan2(o[K + n], o[K + N + n]) + eps(i, K + n);
-      x[D + K + n] = std::cos(angle);
-      x[D + K + N + n] = std::sin(angle);
+      const float sn = o[K + n], cs = o[K + N + n];
+      const float r2 = sn * sn + cs * cs;
+      if (r2 > 0.0f && std::isfinite(r2)) {
+        const float inv = 1.0f / std::sqrt(r2);
+        x[D + K + n] = (cs * ce[n] - sn * se[n]) * inv;
+        x[D + K + N + n] = (sn * ce[n] + cs * se[n]) * inv;
+      } else {  // atan2's conventions at 0 and infinity
+        const float angle = std::atan2(sn, cs) + (noise != nullptr ? eps(i, K + n) : 0.0f);
+        x[D + K + n] = std::cos(angle);
+        x[D + K + N + n] = std::sin(angle);
+      }
     }
   }
-  std::vector<float>& q2 = dq_;  // scratch until the online critics run
+  Buffer& q2 = dq_;  // scratch until the online critics run
   q2.assign(rows, 0.0f);
   for (std::size_t c = 0; c < s_.critics.size(); ++c) {
     const float* q = critic_pass_[c].forward(s_.critics[c], targets, x_.data(), B);
@@ -135,15 +166,17 @@ CriticStats Td3Passes::critic(const float* online, const float* targets, const C
   for (std::size_t i = 0; i < rows; ++i) y_[i] = b.reward[i] + gamma * (1.0f - b.done[i]) * q2[i];
 
   // The critics on the stored transitions: [obs, 2 ratios - 1, cos, sin].
+  for (int i = 0; i < B; ++i)
+    std::copy_n(b.action.data() + static_cast<std::ptrdiff_t>(i) * (K + N) + K, N,
+                angle_.data() + static_cast<std::ptrdiff_t>(i) * N);
+  sincos(angle_.data(), phases, cos_.data(), sin_.data());
   for (int i = 0; i < B; ++i) {
     const float* a = b.action.data() + static_cast<std::ptrdiff_t>(i) * (K + N);
     float* x = x_.data() + static_cast<std::ptrdiff_t>(i) * X;
     std::copy_n(b.obs.data() + static_cast<std::ptrdiff_t>(i) * D, D, x);
     for (int k = 0; k < K; ++k) x[D + k] = centred(a[k]);
-    for (int n = 0; n < N; ++n) {
-      x[D + K + n] = std::cos(a[K + n]);
-      x[D + K + N + n] = std::sin(a[K + n]);
-    }
+    std::copy_n(cos_.data() + static_cast<std::ptrdiff_t>(i) * N, N, x + D + K);
+    std::copy_n(sin_.data() + static_cast<std::ptrdiff_t>(i) * N, N, x + D + K + N);
   }
   CriticStats st;
   st.target_mean = mean(y_);
@@ -172,7 +205,8 @@ double Td3Passes::actor(const float* online, const float* obs, int B, float* gra
 
   // Features [2 sigmoid(logits) - 1, cos, sin] with (cos, sin) = (c, s) /
   // |(s, c)|, the actor's (sin, cos) pairs normalised.
-  const float* out = actor_pass_.forward(s_.actor, online, obs, B);
+  in_.assign(obs, obs + rows * static_cast<std::size_t>(D));
+  const float* out = actor_pass_.forward(s_.actor, online, in_.data(), B);
   const bool penalty = s_.phase_norm_penalty > 0.0 && N > 0;
   double pen_sum = 0.0;
   for (int i = 0; i < B; ++i) {
@@ -231,10 +265,13 @@ double Td3Passes::actor(const float* online, const float* obs, int B, float* gra
 
 // ------------------------------------------------ optimiser and target loops
 
+// Eigen array expressions: vectorised, sqrt included (a plain loop's
+// std::sqrt keeps errno and stays scalar).
+using CArr = Eigen::Map<const Eigen::ArrayXf>;
+using MArr = Eigen::Map<Eigen::ArrayXf>;
+
 double sum_squares(const float* g, std::size_t n) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < n; ++i) s += static_cast<double>(g[i]) * g[i];
-  return s;
+  return CArr(g, static_cast<Eigen::Index>(n)).cast<double>().square().sum();
 }
 
 void adam(float* param, const float* grad, float* m, float* v, std::size_t n, const AdamHyper& h, std::int64_t step,
@@ -245,17 +282,19 @@ void adam(float* param, const float* grad, float* m, float* v, std::size_t n, co
   const auto b2 = static_cast<float>(h.beta2), a2 = static_cast<float>(1.0 - h.beta2);
   const auto sqrt_bc2 = static_cast<float>(std::sqrt(bc2)), eps = static_cast<float>(h.eps);
   const auto step_size = static_cast<float>(-(h.lr / bc1));
-  for (std::size_t i = 0; i < n; ++i) {
-    const float g = grad[i] * grad_scale;
-    m[i] = m[i] * b1 + a1 * g;
-    v[i] = v[i] * b2 + a2 * g * g;
-    param[i] += step_size * (m[i] / (std::sqrt(v[i]) / sqrt_bc2 + eps));
-  }
+  const auto len = static_cast<Eigen::Index>(n);
+  const CArr g(grad, len);
+  MArr mm(m, len), vv(v, len);
+  mm = mm * b1 + a1 * (g * grad_scale);
+  vv = vv * b2 + a2 * (g * grad_scale).square();
+  MArr(param, len) += step_size * (mm / (vv.sqrt() / sqrt_bc2 + eps));
 }
 
 void polyak(const float* src, float* dst, std::size_t n, double tau) {
   const auto keep = static_cast<float>(1.0 - tau), take = static_cast<float>(tau);
-  for (std::size_t i = 0; i < n; ++i) dst[i] = dst[i] * keep + take * src[i];
+  const auto len = static_cast<Eigen::Index>(n);
+  MArr d(dst, len);
+  d = d * keep + take * CArr(src, len);
 }
 
 }  // namespace airs::learn::manual

@@ -18,11 +18,31 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <vector>
 
 #include "airs/learn/rl.hpp"
 
 namespace airs::learn::manual {
+
+// Scratch floats on a 64-byte boundary, as LibTorch allocates. Eigen's
+// vectorised loops run scalar up to the first aligned element, and a scalar
+// sin or fused multiply-add rounds differently from the packet one: with a
+// fixed alignment the same elements take the same path in every run.
+template <typename T>
+struct Aligned64 {
+  using value_type = T;
+  Aligned64() = default;
+  template <typename U>
+  Aligned64(const Aligned64<U>&) noexcept {}  // NOLINT(google-explicit-constructor): allocator rebinding
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t{64}); }
+  template <typename U>
+  bool operator==(const Aligned64<U>&) const noexcept { return true; }
+  template <typename U>
+  bool operator!=(const Aligned64<U>&) const noexcept { return false; }
+};
+using Buffer = std::vector<float, Aligned64<float>>;
 
 // One Linear layer: y = x W^T + b, W out x in, row-major, at float offsets
 // `w` and `b` of a network set's buffers (its parameters, its gradients).
@@ -44,8 +64,8 @@ struct Net {
 class MlpPass {
  public:
   // Runs `net` (parameters in `params`) on `rows` rows of x (rows x in,
-  // row-major; read again by backward, so it must outlive it). Returns the
-  // output, rows x out, valid until the next forward.
+  // row-major, 64-byte aligned; read again by backward, so it must outlive
+  // it). Returns the output, rows x out, valid until the next forward.
   const float* forward(const Net& net, const float* params, const float* x, int rows);
   // Back-propagates dy (rows x out, the loss gradient of the last forward's
   // output). With `grad`, writes the weight and bias gradients
@@ -57,8 +77,8 @@ class MlpPass {
  private:
   const float* x_ = nullptr;
   int rows_ = 0;
-  std::vector<std::vector<float>> h_;  // per layer: activation (the last: the output)
-  std::vector<float> d_, d_prev_;      // back-propagated gradients
+  std::vector<Buffer> h_;  // per layer: activation (the last: the output)
+  Buffer d_, d_prev_;      // back-propagated gradients
 };
 
 // What the TD3 update needs beyond the networks' shapes.
@@ -86,7 +106,8 @@ class Td3Passes {
   // (`targets`) on next_obs with smoothing noise `noise` (rows x (K + N_A),
   // standard normal draws; null when target_noise is 0), then the critics'
   // mean squared errors on obs and action (`online`). Writes the critics'
-  // gradients into `grad`.
+  // gradients into `grad`. Parameter and gradient buffers start on a
+  // 64-byte boundary (Buffer).
   CriticStats critic(const float* online, const float* targets, const ContinuousBatch& b, const float* noise,
                      float* grad);
   // Actor step gradient (eq. 32): minus the mean of critic 1 on obs and the
@@ -98,7 +119,7 @@ class Td3Passes {
   Td3Shape s_;
   MlpPass actor_pass_;
   std::vector<MlpPass> critic_pass_;
-  std::vector<float> x_, y_, dq_, dfeat_, dout_;
+  Buffer in_, x_, y_, dq_, dfeat_, dout_, angle_, cos_, sin_;
 };
 
 // Sum of squares of n floats (for the gradient-norm clip), in double.

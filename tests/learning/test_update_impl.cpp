@@ -362,6 +362,25 @@ TEST(UpdateImpl, DdpgManualAndReferenceAgreeAfterManyUpdates) {
   check_manual_run(ddpg(td3_config(UpdateImpl::kReference)), "ddpg");
 }
 
+// Two manual runs of one config give the same parameters bit for bit, with
+// their scratch and the batches' copies at other heap addresses (Eigen's
+// vectorised loops would round by alignment if the buffers had none fixed).
+TEST(UpdateImpl, ManualIsDeterministic) {
+  const Td3Config cfg = td3_config(UpdateImpl::kManual);
+  Td3 a(cfg);
+  std::vector<std::vector<float>> spacers;
+  for (std::size_t n = 1; n < 9; ++n) spacers.emplace_back(n * 3 + 1, 0.0f);
+  Td3 b(cfg);
+  std::mt19937_64 g(8);
+  for (int u = 0; u < 40; ++u) {
+    const ContinuousBatch x = continuous_batch(g, cfg, 32 - u % 3);
+    spacers.emplace_back(static_cast<std::size_t>(u % 7) + 1, 0.0f);
+    const ContinuousBatch y = x;
+    expect_same_metrics(a.update(x), b.update(y), u);
+  }
+  expect_bitwise_equal(a.weights(), b.weights(), "manual twice");
+}
+
 // ReLU, other depths, no clipping; then no phases (learning.learn_phases:
 // false) and no penalty: the other branches of the hand-written passes.
 TEST(UpdateImpl, Td3ManualOtherShapes) {
