@@ -25,6 +25,9 @@ foreach(_t IN LISTS _airs_imported_after)
   endif()
 endforeach()
 add_library(airs_rl src/rl.cpp src/td3_manual.cpp)
+# Lets GCC turn the activations' per-entry selects into vector blends
+# (floating-point operations are assumed not to trap; no value changes).
+set_source_files_properties(src/td3_manual.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 add_library(airs::rl ALIAS airs_rl)
 target_include_directories(airs_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} airs::learning PRIVATE ZLIB::ZLIB)

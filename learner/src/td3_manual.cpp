@@ -28,18 +28,23 @@ float centred(float ratio) { return 2.0f * ratio - 1.0f; }
 
 // Hidden activation, and its derivative from the activation's value (its
 // sign is the pre-activation's, slope >= 0): ATen's leaky_relu_backward and
-// threshold_backward.
+// threshold_backward. Both sides computed, then selected, so that the loops
+// vectorise (a branch per entry mispredicts on half of them).
 void activate(Buffer& h, Activation act, float slope) {
-  if (act == Activation::kReLU) {
-    for (float& v : h) v = v > 0.0f ? v : 0.0f;
-  } else {
-    for (float& v : h) v = v > 0.0f ? v : v * slope;
+  const float neg = act == Activation::kReLU ? 0.0f : slope;
+  float* __restrict p = h.data();
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const float v = p[i], w = v * neg;
+    p[i] = v > 0.0f ? v : w;
   }
 }
 
-void activation_grad(float* d, const float* h, std::size_t n, Activation act, float slope) {
+void activation_grad(float* __restrict d, const float* __restrict h, std::size_t n, Activation act, float slope) {
   const float neg = act == Activation::kReLU ? 0.0f : slope;
-  for (std::size_t i = 0; i < n; ++i) d[i] = h[i] > 0.0f ? d[i] : d[i] * neg;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float g = d[i], w = g * neg;
+    d[i] = h[i] > 0.0f ? g : w;
+  }
 }
 
 // cos and sin of n angles (Eigen's vectorised kernels).
