@@ -16,7 +16,8 @@
 //     --benchmark_repetitions=9 --benchmark_enable_random_interleaving=true
 //     --benchmark_report_aggregates_only=true --benchmark_min_time=0.3
 //
-// (one command line). Counters: the size of a checkpoint and of a policy.
+// (one command line). Counters: the size of a checkpoint and of a policy,
+// and the OpenBLAS threads the variant ran with.
 //
 // Time is wall time; CPU is the calling thread's only (not OpenBLAS's pool).
 // Moved here from the learning tests, where it was a timing dressed as a
@@ -104,6 +105,7 @@ void BM_Td3Update(benchmark::State& state) {
   }
   state.counters["checkpoint_bytes"] = static_cast<double>(agent.save().size());
   state.counters["policy_bytes"] = static_cast<double>(agent.save_policy().size());
+  state.counters["blas_threads"] = v.blas_pool ? blas_pool_threads() : 1;
   airs::learn::set_blas_threads(blas_pool_threads());
 }
 BENCHMARK(BM_Td3Update)

@@ -60,7 +60,9 @@ learning:
                                    # (about -10 per interval at K = 15), and unstandardised it drove every ratio to 0 (Fig. 10: every deadline missed)
   rate_scale_bps: 2.0e7            # the actor sees R_prev / 2e7 (rates are ~1e7 bit/s at B = 2 MHz) next to the latent
   update_impl: flat                # flat: Adam and target updates once over one buffer per network set | reference:
-                                   # torch::optim::Adam per tensor; the same results bit for bit, flat is faster
+                                   # torch::optim::Adam per tensor; the same results bit for bit, flat is faster |
+                                   # manual: TD3's passes written by hand (Eigen), about half flat's update time; equal
+                                   # to flat within float rounding, not bit for bit, so the metrics differ from flat's
   vae:
     hidden: [16, 8]                # [paper] encoder widths, the decoder mirrors them
     latent_dim: 4                  # [paper]

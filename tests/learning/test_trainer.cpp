@@ -467,6 +467,10 @@ TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   EXPECT_TRUE(d.normalize_rewards);
   EXPECT_FALSE(parse_learning_config(YAML::Load("{normalize_rewards: false}"), f.sc).normalize_rewards);
   bad("{normalize_rewards: 3}", "learning.normalize_rewards");
+  const LearningConfig m = parse_learning_config(YAML::Load("{update_impl: manual}"), f.sc);
+  EXPECT_EQ(m.td3.update_impl, UpdateImpl::kManual);
+  EXPECT_EQ(m.dqn.update_impl, UpdateImpl::kManual);
+  EXPECT_EQ(m.vae.update_impl, UpdateImpl::kManual);
 }
 
 }  // namespace

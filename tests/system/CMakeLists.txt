@@ -152,6 +152,15 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
     set_tests_properties(system.learning.${_case} PROPERTIES LABELS "system;learning" TIMEOUT 900
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
+  # The determinism case again with learning.update_impl: manual.
+  airs_test_domain(_domain system.learning.determinism_manual)
+  add_test(NAME system.learning.determinism_manual
+           COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py determinism --update-impl manual
+                   --launch $<TARGET_FILE:airs_launch>
+                   --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/learning_determinism_manual --domain ${_domain})
+  set_tests_properties(system.learning.determinism_manual PROPERTIES LABELS "system;learning" TIMEOUT 900
+                       ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
 
   # Crash recovery: kill -9 each node in turn during a lockstep training run
   # (restart: on-failure); the run completes byte-identical to an

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """System tests of learning through the DDS nodes (airs_launch, learned agents).
 
-usage: learning_test.py CASE --launch BIN --profiles XML --workdir DIR --domain N
+usage: learning_test.py CASE --launch BIN --profiles XML --workdir DIR --domain N [--update-impl IMPL]
 
 CASE is one of
   determinism  lockstep training twice with one seed gives byte-identical metrics, a
@@ -18,6 +18,10 @@ CASE is one of
                (random AIRS position and phases, TD3 on the ratios) trained through the nodes
                each more than double the utility of their exploration phase (uniform random
                actions), for two seeds; the DDADSO - Random AIRS difference is printed
+
+--update-impl sets learning.update_impl in every run (determinism_manual: the
+determinism case with the hand-written TD3 update, run by separate processes,
+so at other heap and library addresses).
 """
 import argparse
 import csv
@@ -63,6 +67,7 @@ learning:
 """
 
 PER_EPISODE = 20  # 4 long intervals of 5 short ones
+UPDATE_IMPL = ""  # learning.update_impl of every launch file (--update-impl); empty: the default
 BLOCKED = float(os.environ.get("AIRS_TEST_BLOCKED_DB", "0"))
 
 
@@ -77,6 +82,8 @@ def write_launch(path, seed, domain, episodes, exploration=40, long_policy="lear
         f.write(SCENARIO.format(seed=seed, blocked=blocked, m=m))
         f.write(LAUNCH.format(domain=domain, episodes=episodes, exploration=exploration, long_policy=long_policy,
                               learn_phases=learn_phases, actor_lr=actor_lr, critic_lr=critic_lr, eps_steps=eps_steps))
+        if UPDATE_IMPL:  # the last section is learning:
+            f.write(f"  update_impl: {UPDATE_IMPL}\n")
 
 
 def run_launch(args, launch_file, run_dir, extra=(), fresh=True, timeout=600):
@@ -322,7 +329,10 @@ def main():
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
     ap.add_argument("--domain", type=int, required=True)
+    ap.add_argument("--update-impl", default="", help="learning.update_impl for every run (default: the default)")
     args = ap.parse_args()
+    global UPDATE_IMPL
+    UPDATE_IMPL = args.update_impl
     os.makedirs(args.workdir, exist_ok=True)
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
     {"determinism": case_determinism, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
