@@ -65,14 +65,14 @@ std::vector<ContinuousBatch> random_batches(const Td3Config& cfg, std::size_t co
   return out;
 }
 
-int blas_pool_threads() {
+// OpenBLAS's own thread count, read before any benchmark changes it.
+int read_blas_threads() {
   using GetThreads = int (*)();
-  static const int n = [] {
-    auto f = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-    return f ? f() : 1;
-  }();
-  return n;
+  auto f = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  return f ? f() : 1;
 }
+const int kBlasPool = read_blas_threads();
+int blas_pool_threads() { return kBlasPool; }
 
 struct Variant {
   const char* name;
