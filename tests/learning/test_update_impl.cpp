@@ -246,17 +246,19 @@ Td3Config with_impl(Td3Config c, UpdateImpl impl) {
 // The hand-written gradients equal autograd's for one batch: for each
 // network, ||g_manual - g_autograd|| <= 1e-6 ||g_autograd||. Both evaluate
 // the same float expression in another rounding order (Eigen's and
-// OpenBLAS's sums, std::exp against ATen's vectorised one), which moves a
-// gradient by a few 1e-7 of its norm. Not per entry: an entry that is a
-// sum of cancelling terms (the critics' output bias: the batch mean of the
-// TD errors) has no relative accuracy of its own. Taken after 60 reference
-// updates, from a state the reference saved and the manual implementation
-// loaded, with smoothing noise and the phase-norm penalty on. The state
-// matters: at the initial weights an actor (sin, cos) output pair of norm
-// ~1e-3 can occur, and the normalisation's derivative scales rounding by
-// 1 / norm (differences up to 1.4e-5 were seen there); trained pairs are
-// near norm 1, which the penalty pulls them to.
-void check_gradients(const Td3Config& cfg, const std::string& what) {
+// OpenBLAS's sums, std::exp and Eigen's sin against ATen's kernels). Not per
+// entry: an entry that is a sum of cancelling terms (the critics' output
+// bias: the batch mean of the TD errors) has no relative accuracy of its
+// own. Taken after 60 reference updates, from a state the reference saved
+// and the manual implementation loaded, with smoothing noise and clipping
+// on, and the phase-norm penalty at 1 rather than 1e-3: where an actor
+// (sin, cos) output pair has a small norm, the normalisation's derivative
+// scales rounding by 1 / norm (up to 1.1e-5 of the gradient's norm with the
+// penalty at 0.1, whichever implementation is right), and a strong penalty
+// keeps the pairs near norm 1. Measured with it: at most 5.4e-7 over six
+// seeds, two batch streams and the TD3, DDPG and ReLU configurations.
+void check_gradients(Td3Config cfg, const std::string& what) {
+  if (cfg.num_phases > 0) cfg.phase_norm_penalty = 1.0;
   Td3 ref(with_impl(cfg, UpdateImpl::kReference)), man(with_impl(cfg, UpdateImpl::kManual));
   std::mt19937_64 g(21);
   for (int u = 0; u < 60; ++u) ref.update(continuous_batch(g, cfg, 32));
@@ -300,10 +302,9 @@ TEST(UpdateImpl, DdpgManualGradientsMatchAutograd) {
 // every parameter tensor of the networks and their targets ends within 1e-5
 // of the reference's (||w_manual - w_ref|| <= 1e-5 ||w_ref||), and every
 // metric of every update within 1e-5 of that metric's largest magnitude
-// over the run. Measured: 4e-7 to 1.1e-6 over three seeds and the four
-// configurations here (rounding adds up to about 1e-7 per update; a weight
-// whose gradient is near 0 sees it first, since Adam divides each step by
-// the gradient's own RMS). Not at larger rates: at 1e-3 the two runs
+// over the run. Measured: 2.5e-8 to 7.5e-7 over three seeds and the four
+// configurations here (a weight whose gradient is near 0 moves first, since
+// Adam divides each step by the gradient's own RMS). Not at larger rates: at 1e-3 the two runs
 // separate exponentially after 100 to 200 updates (1e-3 to 1e-2 at 400), as
 // any two float orders of one training run do; a LeakyReLU input within
 // rounding of 0 takes the other slope and the training's chaos amplifies it.
