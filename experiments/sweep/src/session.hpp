@@ -18,13 +18,17 @@
 
 #include <spdlog/spdlog.h>
 
+#include "airs/config/exit_codes.hpp"
 #include "plan.hpp"
 #include "process.hpp"
 #include "run_state.hpp"
 
 namespace airs::sweep {
 
-constexpr int kExitOk = 0, kExitFailed = 1, kExitUsage = 2, kExitInterrupted = 130;
+using airs::config::kExitFailed;
+using airs::config::kExitInterrupted;
+using airs::config::kExitOk;
+using airs::config::kExitUsage;
 
 struct RunCli {
   std::string plan;
