@@ -196,11 +196,16 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   } else if (phase_reference != "none") {
     r.fail("phase_reference", "expected none or coherent (got " + phase_reference + ")");
   }
-  if (update_impl != "flat" && update_impl != "reference") {
-    r.fail("update_impl", "expected flat or reference (got " + update_impl + ")");
+  if (update_impl != "flat" && update_impl != "reference" && update_impl != "manual") {
+    r.fail("update_impl", "expected flat, reference or manual (got " + update_impl + ")");
   }
-  const UpdateImpl impl = update_impl == "flat" ? UpdateImpl::kFlat : UpdateImpl::kReference;
+  const UpdateImpl impl = update_impl == "flat"     ? UpdateImpl::kFlat
+                          : update_impl == "manual" ? UpdateImpl::kManual
+                                                    : UpdateImpl::kReference;
   c.vae.update_impl = c.td3.update_impl = c.dqn.update_impl = impl;
+  if (impl == UpdateImpl::kManual && c.td3.phase_offset_penalty > 0.0) {
+    r.fail("update_impl", "manual has no hand-written td3.phase_offset_penalty; use flat with it");
+  }
 
   // Sizes from the scenario; seeds from its seed (one per network).
   const std::uint64_t seed = sc.config().seed;

@@ -473,6 +473,11 @@ TEST(Trainer, LearningConfigRejectsBadValuesWithTheirKey) {
   bad("{td3: {phase_start_bias: -1}}", "learning.td3.phase_start_bias");
   bad("{td3: {phase_offset_penalty: .nan}}", "learning.td3.phase_offset_penalty");
   EXPECT_EQ(parse_learning_config(YAML::Load("{}"), f.sc).phase_reference, LearningConfig::PhaseReference::kNone);
+  bad("{update_impl: manual, td3: {phase_offset_penalty: 1}}", "learning.update_impl");
+  const LearningConfig m = parse_learning_config(YAML::Load("{update_impl: manual}"), f.sc);
+  EXPECT_EQ(m.td3.update_impl, UpdateImpl::kManual);
+  EXPECT_EQ(m.dqn.update_impl, UpdateImpl::kManual);
+  EXPECT_EQ(m.vae.update_impl, UpdateImpl::kManual);
 }
 
 // The reference against an independent computation with std::complex, and

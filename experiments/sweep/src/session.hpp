@@ -25,7 +25,6 @@
 
 namespace airs::sweep {
 
-// The project's exit codes (airs/config/exit_codes.hpp).
 using airs::config::kExitFailed;
 using airs::config::kExitInterrupted;
 using airs::config::kExitOk;
