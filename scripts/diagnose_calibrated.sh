@@ -31,10 +31,8 @@ oracle=results/calibrated/oracle.yaml
 runs=runs/diagnose_calibrated_$profile
 if [ "$report_only" = 0 ]; then
   bash scripts/calibrated_base.sh "$runs"
-  pos=$(python3 -c "import sys, yaml; p = yaml.safe_load(open(sys.argv[1]))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))" "$oracle")
-  sed -e "s|^base: \.\./\.\./launch/local.yaml|base: $root/$runs/local.yaml|" \
-      -e "s|\[[^]]*\]\( *# ORACLE_POSITION\)|$pos\1|" experiments/plans/diagnose_calibrated.yaml > "$runs/plan.yaml"
-  grep -q "$pos *# ORACLE_POSITION" "$runs/plan.yaml" || { echo "diagnose_calibrated: could not set the Oracle position" >&2; exit 1; }
+  bash scripts/derive_plan.sh experiments/plans/diagnose_calibrated.yaml "$root/$runs/local.yaml" "$oracle" "$runs/plan.yaml"
+  grep -q "# ORACLE_POSITION" "$runs/plan.yaml" || { echo "diagnose_calibrated: the plan has no Oracle position to set" >&2; exit 1; }
   "$sweep" run "$runs/plan.yaml" --profile "$profile" --out "$runs/sweep" --jobs "${AIRS_EXP_JOBS:-2}" \
     --domain "${AIRS_DIAG_DOMAIN:-185}" --progress-s 30
 fi

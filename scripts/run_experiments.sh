@@ -101,17 +101,13 @@ else
   echo "$(( $(date +%s) - t0 ))" > "$runs/oracle_wall_s.txt"  # kept for the report of a later, resumed call
 fi
 echo "oracle $(( $(date +%s) - t0 ))" >> "$timing"
-pos=$(python3 -c "import sys, yaml; p = yaml.safe_load(open(sys.argv[1]))['best_position_m']; print('[%s]' % ', '.join('%g' % v for v in p))" "$runs/oracle.yaml")
 
-# 2. The plans; fig7's derived copy has an absolute base and the Oracle position.
-# Every plan's derived copy has the absolute base (local.yaml or its
+# 2. The plans: every derived copy has the absolute base (local.yaml or its
 # calibrated copy); fig7's also the Oracle position.
 for fig in fig7 fig8 fig9 fig10; do
-  sed -e "s|^base: \.\./\.\./launch/local.yaml|base: $base|" \
-      -e "s|\[[^]]*\]\( *# ORACLE_POSITION\)|$pos\1|" experiments/plans/$fig.yaml > "$runs/$fig.plan.yaml"
-  grep -q "^base: $base" "$runs/$fig.plan.yaml" || { echo "run_experiments: could not set the base of $fig" >&2; exit 1; }
+  bash scripts/derive_plan.sh experiments/plans/$fig.yaml "$base" "$runs/oracle.yaml" "$runs/$fig.plan.yaml"
 done
-grep -q "$pos *# ORACLE_POSITION" "$runs/fig7.plan.yaml" || { echo "run_experiments: could not set the Oracle position" >&2; exit 1; }
+grep -q "# ORACLE_POSITION" "$runs/fig7.plan.yaml" || { echo "run_experiments: fig7 has no Oracle position to set" >&2; exit 1; }
 status=0
 for fig in fig7 fig8 fig9 fig10; do
   plan=$runs/$fig.plan.yaml
