@@ -1,9 +1,9 @@
 # learner_core: the intake (sequence ledgers, episode counts, content
-# digests), checkpoints (framing, when, the pair with its manifest, resume)
-# and the learner: section (no DDS, no LibTorch); learner: the node, which
+# digests), checkpoints (framing, when, the pair with its manifest, resume),
+# the repair of lost weights and the learner: section (no DDS, no LibTorch); learner: the node, which
 # wires DDS to it and to airs_trainer.
 find_package(ZLIB REQUIRED)
-add_library(airs_learner_core src/ledger.cpp src/checkpoint.cpp src/learner_config.cpp)
+add_library(airs_learner_core src/ledger.cpp src/checkpoint.cpp src/learner_config.cpp src/weights_repair.cpp)
 add_library(airs::learner_core ALIAS airs_learner_core)
 target_include_directories(airs_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_learner_core PUBLIC airs::state airs::config yaml-cpp)

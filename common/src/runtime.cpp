@@ -13,6 +13,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 
@@ -42,6 +43,23 @@ int participant_id_of(const ParticipantOptions& options) {
   return static_cast<int>(id);
 }
 
+// AIRS_FASTDDS_LOG=error|warning|info: Fast DDS's own log verbosity (its
+// default, error, hides why a transport port was dropped or a peer unmatched).
+void apply_fastdds_log_level() {
+  const char* env = std::getenv(kFastddsLogEnv);
+  if (env == nullptr || *env == '\0') return;
+  const std::string level = env;
+  if (level == "error") {
+    fdds::Log::SetVerbosity(fdds::Log::Error);
+  } else if (level == "warning") {
+    fdds::Log::SetVerbosity(fdds::Log::Warning);
+  } else if (level == "info") {
+    fdds::Log::SetVerbosity(fdds::Log::Info);
+  } else {
+    throw TransportError(std::string(kFastddsLogEnv) + "=" + level + ": not one of error, warning, info");
+  }
+}
+
 }  // namespace
 
 Participant::Participant(const ParticipantOptions& options) : name_(options.name) {
@@ -55,6 +73,7 @@ Participant::Participant(const ParticipantOptions& options) : name_(options.name
       g_loaded_profiles = options.profiles_file;
     }
   }
+  apply_fastdds_log_level();
   // Created from the profile: a hand-built DomainParticipantQos would ignore the XML.
   const int id = participant_id_of(options);
   if (id < 0) {

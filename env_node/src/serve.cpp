@@ -299,7 +299,9 @@ int run_serve(const ServeOptions& o) {
       auto la_in = await(long_actions, seq_long, dds::kLongActionTopic, w_long, ls, long_resent);
       if (!la_in) {
         if (dds::shutdown_requested() || control.stopped()) return 0;
-        log->error("no long action for state {} within {} s", seq_long, cfg.action_timeout_s);
+        log->error("no long action for state {} within {} s ({} placement controllers read the states, {} write "
+                   "actions; long states written again {} times in the run)",
+                   seq_long, cfg.action_timeout_s, w_long.matched(), r_long.matched(), long_resent);
         counters.state.store(dds::kFailed);
         return 1;
       }
@@ -356,7 +358,9 @@ int run_serve(const ServeOptions& o) {
             write_outcome();  // the previous step's, evaluated and in the metrics already
             return 0;
           }
-          log->error("no short action for state {} within {} s", seq_short, cfg.action_timeout_s);
+          log->error("no short action for state {} within {} s ({} fast agents read the states, {} write actions; "
+                     "short states written again {} times in the run)",
+                     seq_short, cfg.action_timeout_s, w_short.matched(), r_short.matched(), short_resent);
           counters.state.store(dds::kFailed);
           return 1;
         }

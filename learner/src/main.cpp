@@ -30,6 +30,7 @@
 #include "airs/learn/ledger.hpp"
 #include "airs/learn/trainer.hpp"
 #include "airs/learn/trainer_node.hpp"
+#include "airs/learn/weights_repair.hpp"
 #include "airs/state/manifest.hpp"
 
 namespace {
@@ -115,16 +116,28 @@ int run(const Options& o) {
   if (training) w_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile);
   std::uint64_t weights_seq = 0;
   msg::PolicyWeights wmsg;
+  auto write_weights = [&](const std::string& policy, std::uint64_t version, const std::string& blob) {
+    wmsg.header(airs::dds::make_header(cli.run_id, 0, 0, 0, 0, ++weights_seq));
+    wmsg.policy(policy);
+    wmsg.version(version);
+    wmsg.format(airs::learn::kMlpFormat);  // the blob is an airs-mlp/1 network (inference.hpp)
+    wmsg.blob().assign(blob.begin(), blob.end());
+    wmsg.crc32(airs::dds::crc32_of(wmsg.blob()));
+    w_weights->write(wmsg);
+    counters.published.fetch_add(1);
+  };
+  learn::WeightsRepair repair;  // writes again what a state written twice waits for
   auto publish = [&](const std::vector<learn::Publication>& pubs) {
     for (const auto& p : pubs) {
-      wmsg.header(airs::dds::make_header(cli.run_id, 0, 0, 0, 0, ++weights_seq));
-      wmsg.policy(p.policy);
-      wmsg.version(p.version);
-      wmsg.format(airs::learn::kMlpFormat);  // the blob is an airs-mlp/1 network (inference.hpp)
-      wmsg.blob().assign(p.blob.begin(), p.blob.end());
-      wmsg.crc32(airs::dds::crc32_of(wmsg.blob()));
-      w_weights->write(wmsg);
-      counters.published.fetch_add(1);
+      write_weights(p.policy, p.version, p.blob);
+      repair.published(p.policy, p.version, p.blob);
+    }
+  };
+  auto repair_for = [&](learn::WeightsRepair::StateKind kind, const msg::SampleHeader& h, std::uint64_t min_version) {
+    for (const auto* held : repair.on_state(kind, h.actor_id(), h.seq(), min_version, std::chrono::steady_clock::now())) {
+      log->info("state {} of actor {} written again: {} weights version {} written again", h.seq(), h.actor_id(),
+                held->policy, held->version);
+      write_weights(held->policy, held->version, held->blob);
     }
   };
   auto accept = [&](const auto& s, const char* topic) {
@@ -157,6 +170,7 @@ int run(const Options& o) {
     } else if (auto* st = std::get_if<msg::ShortState>(&ev)) {
       learn::short_state(st->workload_bits(), st->h_as(), st->h_ua(), st->prev_rate_bps(), st->airs_position_m(), buf);
       trainer->on_short_state(st->header().actor_id(), intake.short_step(key_of(st->header())), buf);
+      repair_for(learn::WeightsRepair::StateKind::kShort, st->header(), st->min_policy_version());
     } else if (auto* lo = std::get_if<msg::LongOutcome>(&ev)) {
       lin.action = lo->airs_grid_index();
       lin.reward = static_cast<float>(lo->reward());
@@ -166,6 +180,7 @@ int run(const Options& o) {
     } else if (auto* ls = std::get_if<msg::LongState>(&ev)) {
       learn::long_obs(sc, ls->airs_position_m(), ls->g_last().data(), ls->g_last().size(), buf);
       trainer->on_long_state(ls->header().actor_id(), intake.long_step(key_of(ls->header())), buf);
+      repair_for(learn::WeightsRepair::StateKind::kLong, ls->header(), ls->min_policy_version());
     }
     if (trainer) publish(trainer->take_publications());
     // Checkpoint once every actor's episode has fully arrived (both of its
@@ -227,6 +242,7 @@ int run(const Options& o) {
         {"actors", intake.summary_yaml()},
         {"checkpoints", fmt::format("{{written: {}, ms_total: {:.1f}}}", checkpoints.written(), checkpoints.ms_total())}};
     if (trainer) fields.push_back({"training", learn::training_summary_yaml(trainer->stats(), wall, checkpoints.ms_total())});
+    fields.push_back({"weights_rewritten", std::to_string(repair.rewritten())});
     airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), fields, rejects);
   }
   log->info("stopped: {} steps stored, {} events, {} samples rejected, peak RSS {} kB", intake.total_steps(), handled,

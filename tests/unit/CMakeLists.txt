@@ -14,6 +14,7 @@ airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
+airs_add_gtest(unit_weights_repair unit SOURCES test_weights_repair.cpp LIBS airs::learner_core)
 airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::config)
 # Run state on disk: CRC-32, writers on a full disk (a tmpfs, root only), the
 # checkpoint manifest, the run's fingerprint, the resume checks, the lock.

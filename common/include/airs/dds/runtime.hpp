@@ -74,6 +74,8 @@ struct ParticipantOptions {
 
 // The environment variable the launcher sets for each node it starts.
 inline constexpr const char* kParticipantIdEnv = "AIRS_DDS_PARTICIPANT_ID";
+// Fast DDS's own log verbosity in every node: error (its default), warning or info.
+inline constexpr const char* kFastddsLogEnv = "AIRS_FASTDDS_LOG";
 // Participant ids whose ports stay inside their domain's port range (Fast DDS's
 // default port mapping: 250 ports per domain, 2 per participant after 10).
 inline constexpr int kMaxParticipantId = 119;
