@@ -17,6 +17,11 @@ once, and no shared-memory file of the run left in /dev/shm.
 A restarted agent used to take the dead one's shared-memory port numbers and
 then never hear some peers (Fast DDS 2.9 resets a dead port without telling
 the peers that still write to it): about 3 kills in 30 ended in a failed run.
+Later, in CI, a restarted agent waited 60 s for weights: a writer had made the
+live agent's shared-memory port anew while the agent listened on the old one
+(at will with a 512 KiB segment). The default profile has no shared memory
+since; the run logs' tails are printed with a failure, and the left-over check
+counts only this test's domain (ctest runs two tests at once).
 """
 import argparse
 import fcntl
@@ -75,30 +80,60 @@ def held(path):
         os.close(fd)
 
 
-def left_over_shm(before):
+def port_of(name):
+    """The port number of a Fast DDS port file name (fastrtps_port<N>, its _el/_sl lock, sem.<...>_mutex), or None."""
+    base = name[len("sem."):] if name.startswith("sem.") else name
+    if not base.startswith("fastrtps_port"):
+        return None
+    digits = base[len("fastrtps_port"):].split("_", 1)[0]
+    return int(digits) if digits.isdigit() else None
+
+
+def left_over_shm(before, domain, settle_s=3.0):
     """Fast DDS files in /dev/shm that appeared since `before` and belong to no live participant: a segment
     or port whose lock (<name>_el, or <name>_sl for a shared port) nobody holds, with its lock files and
     named mutex (sem.<name>_mutex), and data-sharing segments of writers whose process is gone (no running
-    process has the low 16 bits of the pid their GUID holds)."""
-    left = []
-    live16 = {int(p) & 0xFFFF for p in os.listdir("/proc") if p.isdigit()}
-    for name in sorted(set(os.listdir(SHM_DIR)) - before):
-        if name.startswith("fast_datasharing_"):
-            # A writer's data-sharing segment: its GUID prefix holds the low 16 bits of its process id.
-            b = name[len("fast_datasharing_"):].split("_", 1)[0].split(".")
-            if len(b) == 12 and (int(b[4], 16) | int(b[5], 16) << 8) not in live16:
+    process has the low 16 bits of the pid their GUID holds). Ports of other domains are other tests' (ctest
+    runs two at once); a segment or data-sharing file has no domain in its name, so one counts only if it is
+    still there after `settle_s`: another run's launcher removes its dead nodes' files within milliseconds."""
+    lo = 7400 + 250 * domain  # Fast DDS's default port mapping: 250 ports per domain
+    deadline = time.time() + settle_s
+    while True:
+        left = []
+        live16 = {int(p) & 0xFFFF for p in os.listdir("/proc") if p.isdigit()}
+        for name in sorted(set(os.listdir(SHM_DIR)) - before):
+            port = port_of(name)
+            if port is not None and not lo <= port < lo + 250:
+                continue
+            if name.startswith("fast_datasharing_"):
+                # A writer's data-sharing segment: its GUID prefix holds the low 16 bits of its process id.
+                b = name[len("fast_datasharing_"):].split("_", 1)[0].split(".")
+                if len(b) == 12 and (int(b[4], 16) | int(b[5], 16) << 8) not in live16:
+                    left.append(name)
+                continue
+            base = name[len("sem."):] if name.startswith("sem.") else name
+            if not base.startswith("fastrtps_"):
+                continue
+            for suffix in ("_mutex", "_el", "_sl"):
+                if base.endswith(suffix):
+                    base = base[:-len(suffix)]
+                    break
+            if not any(held(os.path.join(SHM_DIR, base + s)) for s in ("_el", "_sl")):
                 left.append(name)
-            continue
-        base = name[len("sem."):] if name.startswith("sem.") else name
-        if not base.startswith("fastrtps_"):
-            continue
-        for suffix in ("_mutex", "_el", "_sl"):
-            if base.endswith(suffix):
-                base = base[:-len(suffix)]
-                break
-        if not any(held(os.path.join(SHM_DIR, base + s)) for s in ("_el", "_sl")):
-            left.append(name)
-    return left
+        if all(port_of(n) is not None for n in left) or time.time() > deadline:
+            return left
+        time.sleep(0.1)
+
+
+def node_logs(run_dir, lines=12):
+    """The last LINES lines of every node's log in RUN_DIR, and the node summaries: what a failed run waited for."""
+    out = []
+    logs = os.path.join(run_dir, "logs")
+    for name in sorted(os.listdir(logs)) if os.path.isdir(logs) else []:
+        with open(os.path.join(logs, name), errors="replace") as f:
+            tail = f.read().splitlines()[-lines:]
+        out.append(f"--- {name} (last {len(tail)} lines)\n" + "\n".join(tail))
+    return "\n".join(out)
 
 
 def killed_run(args, lf, run_dir, kills, episodes, rng, log_path):
@@ -147,7 +182,8 @@ def killed_run(args, lf, run_dir, kills, episodes, rng, log_path):
             launcher.wait()
         log.close()
     if rc != 0:
-        fail(f"airs_launch exited {rc} after {len(done)} kills {done}:\n{open(log_path).read()[-4000:]}")
+        fail(f"airs_launch exited {rc} after {len(done)} kills {done}:\n{open(log_path).read()[-4000:]}\n"
+             f"{node_logs(run_dir)}")
     return done
 
 
@@ -196,7 +232,7 @@ def main():
         t0 = time.time()
         done = killed_run(args, lf, run_dir, args.kills, episodes, rng, os.path.join(args.workdir, f"killed_{r}.log"))
         check_run(run_dir, whole, done, episodes)
-        left = left_over_shm(before)
+        left = left_over_shm(before, args.domain)
         if left:
             fail(f"{run_dir}: {len(left)} shared-memory files of dead participants left in {SHM_DIR}: {left[:10]}")
         for agent, _, _ in done:
