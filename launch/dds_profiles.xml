@@ -2,9 +2,16 @@
 <!--
   Fast DDS 2.9 profiles of the AIRS/DISCO-jamming service.
 
-  Participants: all traffic stays on this host (shared memory, plus UDPv4
-  restricted to 127.0.0.1 for discovery and for processes that cannot share
-  memory). Multi-host profiles live in dds_profiles_multihost.xml and are
+  Participants: all traffic stays on this host, over UDPv4 restricted to
+  127.0.0.1. Shared memory is opt-in (airs_participant_shm, about 5 % more
+  model-based steps/s, results/service_speed.md): Fast DDS 2.9.1's
+  shared-memory transport can split a live reader from its writers for good.
+  When a starved or killed listener's port is judged dead, a writer removes
+  the port and makes a new one while the reader still listens on the old one
+  (seen in CI: a restarted agent waited 60 s for weights that the learner
+  wrote 61 times, while env_node's states still reached it; at will with
+  `system.faults.agent_kills` on a 512 KiB segment). Over UDP nothing outlives
+  a process. Multi-host profiles live in dds_profiles_multihost.xml and are
   opt-in.
 
   Endpoints (see docs/topics.md for who uses which):
@@ -49,7 +56,6 @@
     <participant profile_name="airs_participant" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>airs_shm</transport_id>
           <transport_id>airs_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -62,10 +68,31 @@
       </rtps>
     </participant>
 
-    <!-- UDP loopback only (no shared memory): for measuring the UDP path. -->
+    <!-- The default's transport under its own name, for measurements that
+         compare transports (scripts/measure_service.sh). -->
     <participant profile_name="airs_participant_udp">
       <rtps>
         <userTransports>
+          <transport_id>airs_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Shared memory plus UDP loopback (opt-in: every node's
+         participant-profile option set to airs_participant_shm):
+         see the note at the top of this file before using it where nodes may
+         be killed or starved of CPU. -->
+    <participant profile_name="airs_participant_shm">
+      <rtps>
+        <userTransports>
+          <transport_id>airs_shm</transport_id>
           <transport_id>airs_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

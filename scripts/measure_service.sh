@@ -37,11 +37,13 @@ learner: {}
 YAML
 }
 
-write_launch "$work/shm.yaml" ""
+# Shared memory is opt-in (launch/dds_profiles.xml says why); the rows below name their transport.
+shm="--participant-profile, airs_participant_shm"
+write_launch "$work/shm.yaml" "$shm"
 write_launch "$work/udp.yaml" "--participant-profile, airs_participant_udp"
-write_launch "$work/small.yaml" "" "scenario: {sizes: {ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}"
-write_launch "$work/spin.yaml" "" "" "spin_us: 300"
-write_launch "$work/nolearner.yaml" "" "" "" "" false
+write_launch "$work/small.yaml" "$shm" "scenario: {sizes: {ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}"
+write_launch "$work/spin.yaml" "$shm" "" "spin_us: 300"
+write_launch "$work/nolearner.yaml" "$shm" "" "" "" false
 # The service as it was with reliable readers everywhere: airs_step redefined as RELIABLE.
 python3 - "$root/launch/dds_profiles.xml" "$work/reliable_profiles.xml" <<'PY'
 import re, sys
@@ -62,12 +64,12 @@ for r in $(seq 1 "$repeats"); do
   done
   # The transport's own floor: the same state and action over the same QoS,
   # answered at once by a process with no simulator and no policy.
-  for p in airs_participant airs_participant_udp; do
+  for p in airs_participant_shm airs_participant_udp; do
     ./build/bench/dds_ping --profiles launch/dds_profiles.xml --participant-profile "$p" --samples $((episodes * 100)) \
       --domain 37 | tee "$work/ping_${p}_$r.txt"
   done
   # The same with reliable readers (airs_reliable) in place of the service's best-effort step readers.
-  ./build/bench/dds_ping --profiles launch/dds_profiles.xml --reader-profile airs_reliable --samples $((episodes * 100)) \
+  ./build/bench/dds_ping --profiles launch/dds_profiles.xml --participant-profile airs_participant_shm --reader-profile airs_reliable --samples $((episodes * 100)) \
     --domain 37 | tee "$work/ping_reliable_$r.txt"
   # Under DDS, the operating system's own: the same bytes between two processes over two pipes.
   ./build/bench/dds_ping --pipes --samples $((episodes * 100)) | tee "$work/ping_pipes_$r.txt"
@@ -110,14 +112,14 @@ for t, name in (("shm", "shared memory"), ("spin", "shared memory, env polls 300
                 ("reliable", "shared memory, reliable readers on the step's path too (airs_step as RELIABLE)")):
     sps, lat = env(t)
     lines.append(f"| {name} | {sps:,.0f} | {lat['p50']:.1f} | {lat['p90']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | {lat['agent_p50']:.1f} |")
-for p, name in (("airs_participant", "transport floor, shared memory (`dds_ping`: same state, action and QoS; no simulator, no policy, no learner)"),
+for p, name in (("airs_participant_shm", "transport floor, shared memory (`dds_ping`: same state, action and QoS; no simulator, no policy, no learner)"),
                 ("airs_participant_udp", "transport floor, UDP loopback (`dds_ping`)"),
                 ("reliable", "the same floor with reliable readers (`dds_ping --reader-profile airs_reliable`), shared memory"),
                 ("pipes", "operating-system floor (`dds_ping --pipes`: the same bytes over two pipes between two processes, no DDS)")):
     q = ping(p)
     lines.append(f"| {name} | - | {float(q['p50']):.1f} | {float(q['p90']):.1f} | {float(q['p99']):.1f} | {float(q['max']):.1f} | - |")
 sps, _ = env("shm")
-floor = ping("airs_participant")["p50"]
+floor = ping("airs_participant_shm")["p50"]
 step_us = 1e6 / inproc
 bound = 1e6 / (step_us + floor)
 lines += ["", f"In one process (`airs_inproc`, same loop, same policies, no DDS): {inproc:,.0f} steps/s; over DDS "

@@ -162,6 +162,16 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/learning_determinism_manual --domain ${_domain})
   set_tests_properties(system.learning.determinism_manual PROPERTIES LABELS "system;learning" TIMEOUT 900
                        ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+  # And over the opt-in shared-memory profile (the default is UDP loopback).
+  airs_test_domain(_domain system.learning.determinism_shm)
+  add_test(NAME system.learning.determinism_shm
+           COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py determinism
+                   --participant-profile airs_participant_shm
+                   --launch $<TARGET_FILE:airs_launch>
+                   --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/learning_determinism_shm --domain ${_domain})
+  set_tests_properties(system.learning.determinism_shm PROPERTIES LABELS "system;learning" TIMEOUT 900
+                       ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
 
   # Crash recovery: kill -9 each node in turn during a lockstep training run
   # (restart: on-failure); the run completes byte-identical to an

@@ -2,6 +2,7 @@
 """System tests of learning through the DDS nodes (airs_launch, learned agents).
 
 usage: learning_test.py CASE --launch BIN --profiles XML --workdir DIR --domain N [--update-impl IMPL]
+                        [--participant-profile NAME]
 
 CASE is one of
   determinism  lockstep training twice with one seed gives byte-identical metrics, a
@@ -21,7 +22,9 @@ CASE is one of
 
 --update-impl sets learning.update_impl in every run (determinism_manual: the
 determinism case with the hand-written TD3 update, run by separate processes,
-so at other heap and library addresses).
+so at other heap and library addresses). --participant-profile makes another
+participant profile the default (determinism_shm: the determinism case over
+the opt-in shared-memory profile).
 """
 import argparse
 import csv
@@ -330,11 +333,21 @@ def main():
     ap.add_argument("--workdir", required=True)
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--update-impl", default="", help="learning.update_impl for every run (default: the default)")
+    ap.add_argument("--participant-profile", default="",
+                    help="make this participant profile of --profiles the default one (e.g. airs_participant_shm)")
     args = ap.parse_args()
     global UPDATE_IMPL
     UPDATE_IMPL = args.update_impl
     os.makedirs(args.workdir, exist_ok=True)
-    shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
+    text = open(args.profiles).read()
+    if args.participant_profile:
+        mark = ' is_default_profile="true"'
+        tag = f'<participant profile_name="{args.participant_profile}">'
+        if text.count(mark) != 1 or tag not in text:
+            fail(f"{args.profiles}: no single default participant profile, or no {args.participant_profile}")
+        text = text.replace(mark, "").replace(tag, tag[:-1] + mark + ">")
+    with open(os.path.join(args.workdir, "dds_profiles.xml"), "w") as f:
+        f.write(text)
     {"determinism": case_determinism, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
 
 

@@ -5,7 +5,7 @@ usage: loss_test.py --launch BIN --shim LIB --profiles XML --workdir DIR --domai
 
 Both runs use a copy of the profiles in which the default participant
 profile (airs_participant) has only the UDP loopback transport, no shared
-memory. The lossy run preloads udp_loss_shim into the launcher and every node
+memory (as the shipped default has). The lossy run preloads udp_loss_shim into the launcher and every node
 (AIRS_TEST_UDP_DROP_PERCENT=P): each outgoing UDP datagram, data or control,
 is dropped with probability P/100. The test checks that
   - the step and episode metrics of the two runs are byte-identical (60 steps),
@@ -58,9 +58,9 @@ def udp_only_profiles(src, dst):
     if not m:
         fail(f"{src} has no airs_participant profile")
     part = m.group(0)
-    udp = re.sub(r"\s*<transport_id>airs_shm</transport_id>", "", part)
-    if udp == part or "airs_udp_loopback" not in udp:
-        fail("airs_participant does not list airs_shm and airs_udp_loopback as expected")
+    udp = re.sub(r"\s*<transport_id>airs_shm</transport_id>", "", part)  # the default has none today
+    if "airs_udp_loopback" not in udp or "<transport_id>" in udp.replace("<transport_id>airs_udp_loopback", ""):
+        fail("airs_participant does not list airs_udp_loopback alone once shared memory is taken out")
     with open(dst, "w") as f:
         f.write(text.replace(part, udp))
 
