@@ -18,16 +18,9 @@ import sys
 import tempfile
 import time
 
-SKIP = 77
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from systest import SKIP, Failure, check, processes_mentioning  # noqa: E402
 
-
-class Failure(Exception):
-    pass
-
-
-def check(cond, what):
-    if not cond:
-        raise Failure(what)
 
 
 def read_run_yaml(path):
@@ -52,24 +45,6 @@ def read_run_yaml(path):
             elif m and section == "total":
                 top["total." + m.group(2)] = m.group(3)
     return top, nodes
-
-
-def processes_mentioning(text):
-    """PIDs of live processes whose command line contains `text` (zombies excluded)."""
-    found = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit():
-            continue
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
-            with open(f"/proc/{pid}/stat") as f:
-                state = f.read().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if text in cmd and state != "Z" and int(pid) != os.getpid():
-            found.append((int(pid), cmd))
-    return found
 
 
 def assert_no_leftovers(run_dir):

@@ -41,22 +41,10 @@ import sys
 import tempfile
 import time
 
-SKIP = 77
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from systest import SKIP, Failure, check, flow_runs, processes_mentioning, run, skip, top_scalar, wait_for  # noqa: E402
+
 NEEDED = ["munged", "slurmctld", "slurmd", "sbatch", "squeue", "scancel", "sinfo", "flock"]
-
-
-class Failure(Exception):
-    pass
-
-
-def check(cond, what):
-    if not cond:
-        raise Failure(what)
-
-
-def skip(msg):
-    print(f"SKIP: {msg}", flush=True)
-    sys.exit(SKIP)
 
 
 def die_with_parent():
@@ -75,15 +63,6 @@ def free_ports(n):
     for s in socks:
         s.close()
     return ports
-
-
-def wait_for(cond, timeout_s, what, step=0.2):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if cond():
-            return
-        time.sleep(step)
-    raise Failure("timed out waiting for " + what)
 
 
 class Cluster:
@@ -190,41 +169,6 @@ PartitionName=test Nodes={self.node} Default=YES MaxTime=INFINITE State=UP
         self.procs = []
 
 
-def run(cmd, env, timeout):
-    print("+ " + " ".join(cmd), flush=True)
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout, env=env)
-    sys.stdout.write(p.stdout)
-    return p.returncode, p.stdout
-
-
-def flow_runs(path):
-    """The `runs:` entries of sweep.yaml (flow mappings, one a line) as dicts."""
-    runs, in_runs = [], False
-    with open(path) as f:
-        for line in f:
-            if line.startswith("runs:"):
-                in_runs = True
-                continue
-            if in_runs:
-                m = re.match(r"^\s+-\s+\{(.*)\}\s*$", line)
-                if not m:
-                    break
-                entry = {}
-                for k, v in re.findall(r"(\w+): ((?:[^,{}]|\{[^}]*\})+)", m.group(1)):
-                    entry[k] = v.strip().strip("'\"")
-                runs.append(entry)
-    return runs
-
-
-def top_scalar(path, key):
-    with open(path) as f:
-        for line in f:
-            m = re.match(r"^%s:\s*(.*)$" % re.escape(key), line)
-            if m:
-                return m.group(1).strip().strip("'\"")
-    return None
-
-
 def same_metrics(a_dir, b_dir, runs):
     """Every file under each run's metrics/ byte-identical in the two sweep directories."""
     compared = 0
@@ -240,23 +184,6 @@ def same_metrics(a_dir, b_dir, runs):
     return compared
 
 
-def processes_mentioning(text):
-    found = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
-            with open(f"/proc/{pid}/stat") as f:
-                state = f.read().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if text in cmd and state != "Z":
-            found.append((int(pid), cmd))
-    return found
-
-
 def slurm_cmd(args, out, profile=None, max_parallel=2):
     cmd = [args.sweep, "run", args.plan, "--out", out, "--executor", "slurm", "--max-parallel", str(max_parallel),
            "--domain", str(args.domain), "--queue-poll-s", "1", "--progress-s", "2", "--lock-dir", args.lock_dir]
@@ -269,14 +196,14 @@ def local_cmd(args, out, profile=None):
 
 
 def phase_local(args, env, out, profile=None):
-    rc, _ = run(local_cmd(args, out, profile), env, 300)
+    rc, _ = run(local_cmd(args, out, profile), 300, env)
     check(rc == 0, f"local executor: exit {rc}")
     return [r["dir"] for r in flow_runs(os.path.join(out, "sweep.yaml"))]
 
 
 def phase_slurm(args, cluster, local_dir, out, runs):
     t0 = time.monotonic()
-    rc, text = run(slurm_cmd(args, out), cluster.env, 300)
+    rc, text = run(slurm_cmd(args, out), 300, cluster.env)
     print(f"slurm executor: {time.monotonic() - t0:.1f} s", flush=True)
     check(rc == 0, f"slurm executor: exit {rc}")
     status = flow_runs(os.path.join(out, "sweep.yaml"))
@@ -304,7 +231,7 @@ def phase_slurm(args, cluster, local_dir, out, runs):
     agg = {}
     for name, d in (("local", local_dir), ("slurm", out)):
         res = d + "_results"
-        rc, _ = run([args.sweep, "aggregate", d, "--out", res, "--no-plots"], None, 120)
+        rc, _ = run([args.sweep, "aggregate", d, "--out", res, "--no-plots"], 120)
         check(rc == 0, f"aggregate of the {name} sweep: exit {rc}")
         agg[name] = res
     csvs = sorted(f for f in os.listdir(agg["local"]) if f.endswith(".csv"))
@@ -316,7 +243,7 @@ def phase_slurm(args, cluster, local_dir, out, runs):
 
 
 def phase_skip(args, cluster, out, job):
-    rc, text = run(slurm_cmd(args, out), cluster.env, 60)
+    rc, text = run(slurm_cmd(args, out), 60, cluster.env)
     check(rc == 0, f"second slurm run: exit {rc}")
     check(all(s["status"] == "skipped" for s in flow_runs(os.path.join(out, "sweep.yaml"))), "not every run skipped")
     check("nothing to submit" in text, "a finished sweep submitted an array")
@@ -362,7 +289,7 @@ def phase_cancel(args, cluster, work, local_dir):
     check(any(s["status"] == "interrupted" and "node" in s for s in status.values()), "no running task was cancelled")
     ids = {d: top_scalar(os.path.join(out, d, "run.yaml"), "run_id") for d in done}
     print(f"cancelled with {len(done)} of {len(status)} runs done; resuming", flush=True)
-    rc, _ = run(slurm_cmd(args, out, "cancel"), cluster.env, 300)
+    rc, _ = run(slurm_cmd(args, out, "cancel"), 300, cluster.env)
     check(rc == 0, f"resumed slurm run: exit {rc}")
     after = {s["dir"]: s["status"] for s in flow_runs(os.path.join(out, "sweep.yaml"))}
     for d, st in after.items():

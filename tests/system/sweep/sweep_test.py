@@ -27,53 +27,11 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from systest import Failure, check, flow_runs, processes_mentioning, run, top_scalar, wait_for  # noqa: E402
+
 T975 = {1: 12.706204736174698, 2: 4.302652729749464, 3: 3.182446305284263}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-class Failure(Exception):
-    pass
-
-
-def check(cond, what):
-    if not cond:
-        raise Failure(what)
-
-
-def run(cmd, timeout):
-    print("+ " + " ".join(cmd), flush=True)
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout)
-    sys.stdout.write(p.stdout)
-    return p.returncode, p.stdout
-
-
-def flow_runs(path):
-    """The `runs:` entries of plan.yaml / sweep.yaml (flow mappings, one a line) as dicts."""
-    runs = []
-    in_runs = False
-    with open(path) as f:
-        for line in f:
-            if line.startswith("runs:"):
-                in_runs = True
-                continue
-            if in_runs:
-                m = re.match(r"^\s+-\s+\{(.*)\}\s*$", line)
-                if not m:
-                    break
-                entry = {}
-                for part in re.findall(r"(\w+): ((?:[^,{}]|\{[^}]*\})+)", m.group(1)):
-                    entry[part[0]] = part[1].strip().strip("'\"")
-                runs.append(entry)
-    return runs
-
-
-def top_scalar(path, key):
-    with open(path) as f:
-        for line in f:
-            m = re.match(r"^%s:\s*(.*)$" % re.escape(key), line)
-            if m:
-                return m.group(1).strip().strip("'\"")
-    return None
 
 
 def read_csv(path):
@@ -85,32 +43,6 @@ def read_csv(path):
 
 def run_ids(sweep_dir, runs):
     return {r["dir"]: top_scalar(os.path.join(sweep_dir, r["dir"], "run.yaml"), "run_id") for r in runs}
-
-
-def processes_mentioning(text):
-    found = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
-            with open(f"/proc/{pid}/stat") as f:
-                state = f.read().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if text in cmd and state != "Z":
-            found.append((int(pid), cmd))
-    return found
-
-
-def wait_for(cond, timeout_s, what):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if cond():
-            return
-        time.sleep(0.1)
-    raise Failure("timed out waiting for " + what)
 
 
 def episode_rows(path):
