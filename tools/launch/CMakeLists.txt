@@ -19,6 +19,6 @@ target_link_libraries(airs_launch_core PUBLIC airs::config airs::env_core airs::
   PRIVATE airs::short_agent_core airs::long_agent_core airs::learning airs::learner_core airs::physics_config)
 airs_set_warnings(airs_launch_core)
 
-add_executable(airs_launch src/main.cpp)
+add_executable(airs_launch src/main.cpp src/help.cpp)
 target_link_libraries(airs_launch PRIVATE airs::launch_core airs::dds yaml-cpp spdlog::spdlog CLI11::CLI11)
 airs_set_warnings(airs_launch)

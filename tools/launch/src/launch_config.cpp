@@ -1,7 +1,11 @@
 #include "launch_config.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <ctime>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 
@@ -299,6 +303,32 @@ std::string resolved_yaml(const LaunchConfig& c, std::uint64_t run_id) {
       << "# Every node of the run reads this file; it is itself a valid launch file.\n"
       << e.c_str() << "\n";
   return out.str();
+}
+
+void write_secure_profiles(const LaunchConfig& config, const std::filesystem::path& dir, const std::string& launcher_identity) {
+  std::ifstream in(config.profiles);
+  const std::string base((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::filesystem::create_directories(dir);
+  std::set<std::string> identities = {launcher_identity};
+  for (const auto& n : config.nodes) identities.insert(n.name);
+  for (const auto& id : identities) {
+    const std::filesystem::path path = dir / (id + ".xml");
+    std::ofstream out(path);
+    out << secure_profiles_xml(base, config.certificates, id);
+    if (!out) throw airs::env::ConfigError("cannot write " + path.string());
+  }
+}
+
+std::vector<std::string> missing_executables(const LaunchConfig& config) {
+  std::vector<std::string> out;
+  for (const auto& n : config.nodes) {
+    if (::access(n.exe.c_str(), X_OK) == 0 && std::filesystem::is_regular_file(n.exe)) continue;
+    out.push_back("launcher.nodes: " + n.name + ": no executable " + n.exe +
+                  (n.exe.find("/" + n.name + "/" + n.name) != std::string::npos
+                       ? " (build the target " + n.name + ", or give exe: in the node entry)"
+                       : ""));
+  }
+  return out;
 }
 
 }  // namespace airs::launch

@@ -85,6 +85,15 @@ inline constexpr const char* kLauncherIdentity = "airs_launch";
 std::string secure_profiles_xml(const std::string& base_xml, const std::filesystem::path& certificates,
                                 const std::string& identity);
 
+// One profiles file per identity (every node name and `launcher_identity`)
+// in `dir`: `config.profiles` with that identity's DDS-Security properties.
+// Throws airs::env::ConfigError naming a file it cannot write.
+void write_secure_profiles(const LaunchConfig& config, const std::filesystem::path& dir, const std::string& launcher_identity);
+
+// One line per node whose executable is missing or not executable, with the
+// target to build.
+std::vector<std::string> missing_executables(const LaunchConfig& config);
+
 // Total short intervals of the run over all actors (0 when unknown).
 long long expected_steps(const LaunchConfig& config);
 

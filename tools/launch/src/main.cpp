@@ -34,6 +34,8 @@
 #include "airs/config/exit_codes.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/env/config.hpp"
+#include "console.hpp"
+#include "help.hpp"
 #include "launch_config.hpp"
 #include "process.hpp"
 #include "progress.hpp"
@@ -75,85 +77,6 @@ std::uint64_t random_run_id() {
   while (id == 0) id = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
   return id;
 }
-
-// The progress line and the log share stderr: a log line first clears an
-// open \r line.
-class Console {
- public:
-  explicit Console(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
-  void progress(const std::string& line, bool force = false) {
-    if (quiet_) return;
-    const double every = tty_ ? 1.0 : 5.0;
-    if (!force && last_ != Clock::time_point{} && seconds_since(last_) < every) return;
-    last_ = Clock::now();
-    if (tty_) {
-      std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
-      open_ = true;
-    } else {
-      std::fprintf(stderr, "%s\n", line.c_str());
-    }
-    std::fflush(stderr);
-  }
-  // The first line comes one period after this.
-  void start() { last_ = Clock::now(); }
-  void clear() {
-    if (!open_) return;
-    std::fprintf(stderr, "\n");
-    open_ = false;
-  }
-
- private:
-  bool quiet_;
-  bool tty_;
-  bool open_ = false;
-  Clock::time_point last_{};
-};
-
-// Newest heartbeat state per (node, actor) of this run, plus per node name
-// for nodes that run once.
-class HeartbeatTable {
- public:
-  void on_heartbeat(const std::string& node, std::uint32_t actor, const std::string& state) {
-    std::lock_guard<std::mutex> lock(mu_);
-    for (const auto& key : {Key{node, static_cast<long>(actor)}, Key{node, -1L}}) {
-      Seen& s = seen_[key];
-      s.state = state;
-      if (state != "starting") s.ready = true;  // ready, running, done and failed all follow ready
-      if (state == "failed") s.failed = true;
-    }
-  }
-  struct Seen {
-    std::string state;
-    bool ready = false;
-    bool failed = false;
-  };
-  Seen get(const std::string& node, std::optional<int> actor) const {
-    std::lock_guard<std::mutex> lock(mu_);
-    auto it = seen_.find(Key{node, actor ? static_cast<long>(*actor) : -1L});
-    return it == seen_.end() ? Seen{} : it->second;
-  }
-  // Drops what was heard from (node, actor): a restarted node starts unheard.
-  void forget(const std::string& node, std::optional<int> actor) {
-    std::lock_guard<std::mutex> lock(mu_);
-    seen_.erase(Key{node, actor ? static_cast<long>(*actor) : -1L});
-    seen_.erase(Key{node, -1L});
-  }
-  // "learner_x (actor 0): ready, ..." for diagnostics.
-  std::string heard() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    std::string out;
-    for (const auto& [k, s] : seen_) {
-      if (k.second < 0) continue;
-      out += (out.empty() ? "" : ", ") + k.first + " (actor " + std::to_string(k.second) + "): " + s.state;
-    }
-    return out.empty() ? "no heartbeats of this run" : out;
-  }
-
- private:
-  using Key = std::pair<std::string, long>;
-  mutable std::mutex mu_;
-  std::map<Key, Seen> seen_;
-};
 
 class Launcher {
  public:
@@ -201,67 +124,26 @@ class Launcher {
  private:
   // ---- set-up -------------------------------------------------------------
   void check_executables() {
-    for (const auto& n : config_.nodes) {
-      if (::access(n.exe.c_str(), X_OK) == 0 && fs::is_regular_file(n.exe)) continue;
-      const std::string why = "launcher.nodes: " + n.name + ": no executable " + n.exe +
-                              (n.exe.find("/" + n.name + "/" + n.name) != std::string::npos
-                                   ? " (build the target " + n.name + ", or give exe: in the node entry)"
-                                   : "");
+    for (const std::string& why : missing_executables(config_)) {
       if (!cli_.dry_run) throw airs::env::ConfigError(why);
       log_->warn("{}", why);
     }
   }
 
   void make_run_dir() {
-    if (cli_.resume) {
-      // Continue a run from the learner's last checkpoint (the state between
-      // two episodes): the env starts at the next episode, the learner loads.
-      // Locked, then checked (resume.hpp), before anything in it is touched.
-      run_dir_ = fs::absolute(cli_.run_dir);
-      if (!fs::is_directory(run_dir_)) throw airs::env::ConfigError("--resume: " + run_dir_.string() + ": no such run directory");
-      lock_ = lock_run_dir(run_dir_);
-      resume_episode_ = check_resume(run_dir_, config_, resolved_yaml(config_, 0)).episode;
-      resume_learner_ = true;
-      std::error_code ec;
-      if (fs::exists(run_dir_ / "run.yaml")) {
-        fs::rename(run_dir_ / "run.yaml", run_dir_ / ("run.until_episode_" + std::to_string(resume_episode_) + ".yaml"), ec);
-      }
-    } else if (!cli_.run_dir.empty()) {
-      run_dir_ = fs::absolute(cli_.run_dir);
-      if (fs::exists(run_dir_) && !fs::is_empty(run_dir_)) {
-        if (fs::is_directory(run_dir_)) lock_run_dir(run_dir_);  // names a launcher that holds it
-        throw airs::env::ConfigError("--run-dir: " + run_dir_.string() + " exists and is not empty");
-      }
-    } else {
-      const fs::path base = fs::absolute(config_.runs_dir) /
-                            (utc_stamp(wall_start_) + "_" + config_.launch_file.stem().string());
-      run_dir_ = base;
-      for (int i = 2; fs::exists(run_dir_); ++i) run_dir_ = base.string() + "_" + std::to_string(i);
-    }
-    std::error_code ec;
-    fs::create_directories(run_dir_ / "logs", ec);
-    if (ec) throw airs::env::ConfigError("cannot create " + (run_dir_ / "logs").string() + ": " + ec.message());
-    run_dir_ = fs::canonical(run_dir_);
-    if (!lock_) lock_ = lock_run_dir(run_dir_);
+    RunDir d = open_run_dir(cli_.run_dir, cli_.resume, config_, wall_start_);
+    run_dir_ = d.path;
+    lock_ = std::move(d.lock);
+    resume_episode_ = d.resume_episode;
+    resume_learner_ = cli_.resume;
     auto file = std::make_shared<spdlog::sinks::basic_file_sink_mt>((run_dir_ / "logs" / "airs_launch.log").string());
     file->set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%n] [%l] %v");
     log_->sinks().push_back(file);
   }
 
-  // security: on: one profiles file per identity in RUN/security/ (the
-  // launch file's profiles plus that identity's DDS-Security properties).
+  // security: on: one profiles file per identity in RUN/security/.
   void write_security_profiles() {
-    if (!config_.security) return;
-    std::ifstream in(config_.profiles);
-    const std::string base((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    fs::create_directories(run_dir_ / "security");
-    std::set<std::string> identities = {kLauncherIdentity};
-    for (const auto& n : config_.nodes) identities.insert(n.name);
-    for (const auto& id : identities) {
-      std::ofstream out(node_profiles(id));
-      out << secure_profiles_xml(base, config_.certificates, id);
-      if (!out) throw airs::env::ConfigError("cannot write " + node_profiles(id));
-    }
+    if (config_.security) write_secure_profiles(config_, run_dir_ / "security", kLauncherIdentity);
   }
 
   std::string node_profiles(const std::string& identity) const {
@@ -765,115 +647,6 @@ class Launcher {
   std::string failure_;
 };
 
-const char* kDescription =
-    "airs_launch: run a set of AIRS DDS nodes (env_node, short_agent_node, long_agent_node, learner, ...) on this host "
-    "from one launch YAML, to the end of the run.";
-
-const char* kFooter = R"(
-LAUNCH FILE
-  launcher:                  read strictly; an unknown key is an error (exit 2)
-    domain: 0                DDS domain id (--domain overrides)
-    actors: 1                env/agent pairs; per-actor nodes start once per actor (--actors)
-    mode: lockstep           lockstep | async, written to env_node.mode (--mode)
-    episodes: 2              episodes per actor, written to env_node.episodes (--episodes);
-                             default: env_node.episodes, else 2
-    start_timeout_s: 60      every node must report "ready" within this
-    stop_timeout_s: 30       after RUN_STOP, nodes must exit within this, else SIGTERM
-    kill_timeout_s: 5        after SIGTERM, before SIGKILL
-    restart: never           on-failure: a node that dies (non-zero exit but 2 or 3, signal) after RUN_START
-                             is started again. An agent alone; for env_node or the learner every node stops and the
-                             run resumes from the learner's last checkpoint (checkpoints/learner.yaml),
-                             or from the start without one (see RESTARTS below)
-    max_restarts: 3          on-failure: restarts allowed over the whole run; one more death fails it
-    restart_heartbeat_timeout_s: 15
-                             on-failure: a restarted node that has sent no heartbeat within this is
-                             killed and started again (one more restart); keep it below env_node's
-                             action_timeout_s and start_timeout_s, which wait for the node meanwhile
-    runs_dir: runs           parent of the default run directory (relative to the cwd)
-    profiles: dds_profiles.xml   Fast DDS XML, relative to the launch file
-    security: off            on: DDS-Security (PKI-DH, Access-Permissions, AES-GCM) for every node;
-                             each gets RUN/security/<name>.xml, the profiles plus its identity
-    certificates: certs      security material, relative to the launch file
-                             (scripts/security/make_certs.sh DIR; docs/security.md)
-    wait_for_readers: {}     {topic: N}: every env_node reports ready, so RUN_START waits, only once its writer
-                             of each topic has matched N readers for 2 s, the run's own included (a learner reads
-                             airs/step_outcome): a monitor, recorder or AP's own software that is not a node
-                             of the run then sees the first sample. Topics env_node writes: airs/short_state,
-                             airs/long_state, airs/step_outcome, airs/long_outcome; N 1 to 1000. Not there
-                             within start_timeout_s: the run fails (exit 1), naming the counts (docs/topics.md)
-    nodes:                   what to start, in order
-      - {name: env_node, per_actor: true, args: []}
-        name        node name: the heartbeat's node field, the log name and the build target
-        per_actor   true (default): one process per actor, with --actor A
-        args        extra arguments, appended
-        exe         executable (default <build>/<name>/<name>, where <build> holds tools/launch/airs_launch)
-        subcommand  leading argument (default "serve" for env_node, none otherwise)
-        pass_actors add --actors N (default true for the learner only)
-        nice        0 (default) to 19, added to the launcher's niceness as nice -n does: a node off the
-                    step's critical path (a recorder, a monitor) yields shared cores to the env and
-                    the agents. A learner with nothing to train lowers its own priority already
-                    (learner.nice_when_storing); both add up, to at most 19
-  scenario_from: paper.yaml  inline that file's scenario: (relative to the launch file; it may itself have
-                             scenario_from:, a chain); a scenario: beside it is merged on top, key by key
-  scenario:, physics:, env_node:, short_agent_node:, long_agent_node:, learner:, <node name>:
-                             node sections, copied through to config.yaml; scenario, env_node, the agents',
-                             learning and learner are parsed by their nodes' parsers before anything starts
-                             (a wrong type, range, null or key given twice: exit 2, no run directory)
-
-WHAT HAPPENS
-  1. The run directory (--run-dir, default <runs_dir>/<UTC time>_<launch file stem>) gets config.yaml
-     (the resolved launch file every node reads) and logs/; a random non-zero 64-bit run id is drawn.
-  2. Every node starts as
-       EXE [SUBCOMMAND] --config RUN/config.yaml --run-dir RUN --domain D --run-id R [--actor A]
-           [--actors N] --profiles XML --wait-start ARGS...
-     with stdout and stderr appended to RUN/logs/<name>[_<actor>].out, and AIRS_DDS_PARTICIPANT_ID=N in
-     its environment: a participant id (so shared-memory ports) no earlier process of the run had, so a
-     restarted node never takes a killed one's ports. Shared-memory files a node leaves in /dev/shm
-     (killed, it cannot remove them) are removed when it has ended.
-  3. When each has reported "ready" on airs/heartbeat and matched the airs/run_control writer,
-     RUN_START is published. A node not ready within start_timeout_s fails the run (named).
-  4. Progress on stderr from the env_nodes' heartbeats (airs/heartbeat): episode, steps done out of
-     actors x episodes x I x J, reward of the last completed episode, steps/s, ETA. A \r line on a
-     terminal, a line every 5 s otherwise; --quiet hides it.
-  5. When every env_node has exited 0 (with no env_node: when every node has exited), RUN_STOP is
-     published; the others get stop_timeout_s to exit, then SIGTERM, then SIGKILL.
-     A node that exits non-zero or dies of a signal first fails the run: one line
-       airs_launch: <name> (actor A) failed: exit code N; see <log>
-     and the last lines of its log; the other nodes get RUN_STOP and SIGTERM at once, SIGKILL after
-     kill_timeout_s. Ctrl-C / SIGTERM to the launcher: the same, then exit 130; a second Ctrl-C
-     sends SIGKILL at once. Nodes run in their own process groups and get SIGTERM if the
-     launcher dies.
-  6. RUN/run.yaml: run id, domain, mode, actors, episodes, start/end time, wall and run seconds,
-     steps, steps/s, and per node its pid, exit status and peak RSS (wait4 ru_maxrss, kB), with a total.
-
-RESTARTS (restart: on-failure)
-  An agent holds no state of its own: its weights come back (transient-local) from the learner, its
-  exploration noise is a function of the step, and env_node sends a pending state again when a new
-  reader matches. env_node's and the learner's state is the learner's checkpoint, taken between
-  episodes (learner.checkpoint_every_episodes): the metrics files are cut back to it and the episodes
-  after it run again, so a lockstep run ends byte-identical to one never interrupted and the
-  learner's ledger counts each transition once. A restarted node that has sent no heartbeat on
-  airs/heartbeat within restart_heartbeat_timeout_s is killed and counts as one more restart, so a node that
-  hangs on its way up is tried again instead of stalling the run. run.yaml lists each node's
-  restarts and how its earlier incarnations ended.
-
-RESUME (--resume --run-dir RUN --episodes TOTAL)
-  Before anything in RUN is touched (RUN is locked first: a second launcher gets exit 2), the
-  learner's checkpoint must verify: checkpoints/learner.yaml (its own CRC-32), learner.ckpt and the
-  VAE state store it lists (length and CRC-32), each actor's metrics files (exactly the rows of the
-  episodes it holds), and it must be of the same run: the same actor count, mode and configuration
-  (a fingerprint of config.yaml without the episode count and the launcher's domain, timeouts and
-  restart policy). A refusal is one line naming the file or the key that differs, exit 2, and RUN
-  stays byte-identical (docs/resume.md).
-
-EXIT STATUS
-  0 the run completed; 1 a node failed or never got ready; 2 bad command line, launch file,
-  missing executable, a run directory in use, or a resume refused; 130 interrupted. A node
-  exiting 2 rejected its configuration, one exiting 3 found run state it cannot use or write (a
-  corrupt or truncated file, a full disk): neither is restarted.
-Logging: SPDLOG_LEVEL (e.g. debug); the launcher's own log is also RUN/logs/airs_launch.log.
-)";
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -884,8 +657,8 @@ int main(int argc, char** argv) {
   log->flush_on(spdlog::level::info);
 
   Cli cli;
-  CLI::App app{kDescription};
-  app.footer(kFooter);
+  CLI::App app{kLaunchDescription};
+  app.footer(kLaunchFooter);
   app.add_option("launch_file", cli.launch_file, "Launch YAML (e.g. launch/local.yaml)")->required()->check(CLI::ExistingFile);
   app.add_option("--run-dir", cli.run_dir, "Run directory (default <runs_dir>/<UTC time>_<launch file stem>); must be new or empty");
   CLI::Option* episodes = app.add_option("--episodes", "Episodes per actor (overrides launcher.episodes and env_node.episodes)")

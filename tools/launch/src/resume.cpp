@@ -4,6 +4,7 @@
 
 #include "airs/env/config.hpp"
 #include "airs/env/metrics.hpp"
+#include "run_report.hpp"
 
 namespace airs::launch {
 
@@ -88,6 +89,46 @@ state::DirLock lock_run_dir(const fs::path& run_dir) {
   } catch (const state::StateError& e) {
     throw ConfigError(std::string("--run-dir: ") + e.what());
   }
+}
+
+RunDir open_run_dir(const std::string& run_dir, bool resume, const LaunchConfig& config,
+                    std::chrono::system_clock::time_point start) {
+  namespace fs = std::filesystem;
+  RunDir d;
+  std::optional<state::DirLock> lock;
+  if (resume) {
+    // Continue a run from the learner's last checkpoint (the state between
+    // two episodes): the env starts at the next episode, the learner loads.
+    // Locked, then checked, before anything in it is touched.
+    d.path = fs::absolute(run_dir);
+    if (!fs::is_directory(d.path)) throw airs::env::ConfigError("--resume: " + d.path.string() + ": no such run directory");
+    lock.emplace(lock_run_dir(d.path));
+    d.resume_episode = check_resume(d.path, config, resolved_yaml(config, 0)).episode;
+    std::error_code ec;
+    if (fs::exists(d.path / "run.yaml")) {
+      fs::rename(d.path / "run.yaml", d.path / ("run.until_episode_" + std::to_string(d.resume_episode) + ".yaml"), ec);
+    }
+  } else if (!run_dir.empty()) {
+    d.path = fs::absolute(run_dir);
+    if (fs::exists(d.path) && !fs::is_empty(d.path)) {
+      if (fs::is_directory(d.path)) lock_run_dir(d.path);  // names a launcher that holds it
+      throw airs::env::ConfigError("--run-dir: " + d.path.string() + " exists and is not empty");
+    }
+  } else {
+    const fs::path base = fs::absolute(config.runs_dir) / (utc_stamp(start) + "_" + config.launch_file.stem().string());
+    d.path = base;
+    for (int i = 2; fs::exists(d.path); ++i) d.path = base.string() + "_" + std::to_string(i);
+  }
+  std::error_code ec;
+  fs::create_directories(d.path / "logs", ec);
+  if (ec) throw airs::env::ConfigError("cannot create " + (d.path / "logs").string() + ": " + ec.message());
+  d.path = fs::canonical(d.path);
+  if (lock) {
+    d.lock = std::move(lock);
+  } else {
+    d.lock.emplace(lock_run_dir(d.path));
+  }
+  return d;
 }
 
 }  // namespace airs::launch

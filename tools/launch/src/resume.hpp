@@ -9,6 +9,7 @@
 // of the episodes it counts. Only reads; no DDS, no processes.
 #pragma once
 
+#include <chrono>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -38,5 +39,20 @@ std::optional<ResumePoint> restart_point(const std::filesystem::path& run_dir, c
 // nodes), so that a second launcher cannot use it at the same time. Throws
 // airs::env::ConfigError when another process holds it.
 state::DirLock lock_run_dir(const std::filesystem::path& run_dir);
+
+// The run directory of a launch, made (with its logs/ folder), locked and,
+// for --resume, checked.
+struct RunDir {
+  std::filesystem::path path;  // canonical
+  std::optional<state::DirLock> lock;  // held
+  int resume_episode = 0;  // --resume: episodes per actor already done
+};
+// `run_dir`: --run-dir (empty: <runs_dir>/<UTC stamp of `start`>_<launch
+// file stem>, with _2, _3, ... while taken); it must be new or empty, unless
+// `resume`, when it must hold a checkpoint check_resume() accepts (its
+// run.yaml is kept as run.until_episode_<N>.yaml). Throws
+// airs::env::ConfigError naming the directory.
+RunDir open_run_dir(const std::string& run_dir, bool resume, const LaunchConfig& config,
+                    std::chrono::system_clock::time_point start);
 
 }  // namespace airs::launch
