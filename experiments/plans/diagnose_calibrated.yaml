@@ -16,6 +16,10 @@
 #   DDADSO            the paper's scheme: DQN placement, TD3 phases and ratios
 #   DDADSO-ratios     DQN placement, coherent phases, TD3 ratios
 #   DDADSO-offsetpen  DQN placement, TD3 offsets with the penalty
+#   DDADSO-offsetpen-branching  the same with the branching DQN head (learning.dqn.action_space)
+#   DDADSO-ratios-branching     DDADSO-ratios with the branching DQN head
+# (the schemes without learning.dqn.action_space keep local.yaml's grid: the
+# paper's flat DQN, one output per position)
 base: ../../launch/local.yaml
 episodes: 200
 seeds: 2
@@ -121,6 +125,28 @@ schemes:
       learning.phase_reference: coherent
       learning.td3.phase_start_bias: 3.0
       learning.td3.phase_offset_penalty: 1.0
+  - name: DDADSO-offsetpen-branching
+    overrides:
+      short_agent_node.policy: learned
+      short_agent_node.phases: random
+      long_agent_node.policy: learned
+      scenario.airs.initial_position_m: [0, 190, 100]
+      learning.learn_phases: true
+      learning.phase_reference: coherent
+      learning.td3.phase_start_bias: 3.0
+      learning.td3.phase_offset_penalty: 1.0
+      learning.dqn.action_space: branching
+  - name: DDADSO-ratios-branching
+    overrides:
+      short_agent_node.policy: learned
+      short_agent_node.phases: coherent
+      long_agent_node.policy: learned
+      scenario.airs.initial_position_m: [0, 190, 100]
+      learning.learn_phases: false
+      learning.phase_reference: none
+      learning.td3.phase_start_bias: 0.0
+      learning.td3.phase_offset_penalty: 0.0
+      learning.dqn.action_space: branching
 
 profiles:
   quick:                          # 2 seeds x 200 episodes, about 40 min on two cores

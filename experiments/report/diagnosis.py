@@ -64,7 +64,11 @@ steps = [('placement, model-based short policy: the start position over the Orac
          ('ratios: TD3\'s over the model-based ones (both with coherent phases at the Oracle\'s position)', 'TD3ratios-oracle', 'MB-oracle', 'U'),
          ('placement: the DQN\'s over the Oracle\'s (coherent phases, TD3 ratios)', 'DDADSO-ratios', 'TD3ratios-oracle', 'U'),
          ('the paper\'s DDADSO over the Oracle scheme', 'DDADSO', 'MB-oracle', 'U'),
-         ('DDADSO with penalised offsets over the Oracle scheme', 'DDADSO-offsetpen', 'MB-oracle', 'U')]
+         ('DDADSO with penalised offsets over the Oracle scheme', 'DDADSO-offsetpen', 'MB-oracle', 'U'),
+         ('placement: the branching DQN\'s over the Oracle\'s (coherent phases, TD3 ratios)', 'DDADSO-ratios-branching', 'TD3ratios-oracle', 'U'),
+         ('the branching DQN over the flat one (coherent phases, TD3 ratios)', 'DDADSO-ratios-branching', 'DDADSO-ratios', 'U'),
+         ('DDADSO with penalised offsets and the branching DQN over the Oracle scheme', 'DDADSO-offsetpen-branching', 'MB-oracle', 'U'),
+         ('coherent phases, TD3 ratios and the branching DQN over the Oracle scheme', 'DDADSO-ratios-branching', 'MB-oracle', 'U')]
 L += ['', 'Paired by seed, one factor at a time:', '']
 for text, a, b, key in steps:
     e = paired(a, b, key)

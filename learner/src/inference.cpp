@@ -108,7 +108,7 @@ DenseNet parse_dense_net(const std::string& blob) {
   if (r.get<std::uint32_t>() != 1) throw ModelFormatError(f + ": unknown version");
   DenseNet net;
   const auto kind = r.get<std::uint32_t>();
-  if (kind < 1 || kind > 3) throw ModelFormatError(f + ": unknown network kind " + std::to_string(kind));
+  if (kind < 1 || kind > 4) throw ModelFormatError(f + ": unknown network kind " + std::to_string(kind));
   net.kind = static_cast<NetKind>(kind);
   const auto act = r.get<std::uint32_t>();
   if (act > 1) throw ModelFormatError(f + ": unknown activation");
@@ -147,6 +147,10 @@ DenseNet parse_dense_net(const std::string& blob) {
   if (net.kind == NetKind::kActor && static_cast<std::uint64_t>(net.out_dim()) != std::uint64_t{net.k} + 2ULL * net.n) {
     throw ModelFormatError(f + ": actor output is not K + 2N");
   }
+  if (net.kind == NetKind::kBranchingQ &&
+      (net.k < 1 || net.n < 1 || static_cast<std::uint64_t>(net.out_dim()) < std::uint64_t{net.k} + net.n + 2)) {
+    throw ModelFormatError(f + ": branching q output is not 1 + nx + ny + nz");
+  }
   if (!r.done()) throw ModelFormatError(f + ": trailing bytes");
   return net;
 }
@@ -178,17 +182,61 @@ std::vector<float> encoder_mean(const DenseNet& encoder, const std::vector<float
   return std::vector<float>(o.data(), o.data() + encoder.n);
 }
 
+int branching_greedy(const float* out, const std::array<int, 3>& axes) {
+  std::array<int, 3> best{};
+  const float* a = out + 1;
+  for (std::size_t d = 0; d < 3; ++d) {
+    for (int i = 1; i < axes[d]; ++i) {
+      if (a[i] > a[best[d]]) best[d] = i;  // first maximum
+    }
+    a += axes[d];
+  }
+  return (best[2] * axes[1] + best[1]) * axes[0] + best[0];
+}
+
+void branching_q_values(const float* out, const std::array<int, 3>& axes, std::vector<float>& q) {
+  std::array<std::vector<double>, 3> c;  // centred advantages
+  const float* a = out + 1;
+  for (std::size_t d = 0; d < 3; ++d) {
+    double mean = 0.0;
+    for (int i = 0; i < axes[d]; ++i) mean += a[i];
+    mean /= axes[d];
+    for (int i = 0; i < axes[d]; ++i) c[d].push_back(a[i] - mean);
+    a += axes[d];
+  }
+  q.clear();
+  for (int iz = 0; iz < axes[2]; ++iz)
+    for (int iy = 0; iy < axes[1]; ++iy)
+      for (int ix = 0; ix < axes[0]; ++ix) q.push_back(static_cast<float>(out[0] + c[0][ix] + c[1][iy] + c[2][iz]));
+}
+
+namespace {
+
+std::array<int, 3> branching_axes(const DenseNet& q) {
+  const int nx = static_cast<int>(q.k), ny = static_cast<int>(q.n);
+  return {nx, ny, q.out_dim() - 1 - nx - ny};
+}
+
+}  // namespace
+
+int q_actions(const DenseNet& q) {
+  if (q.kind != NetKind::kBranchingQ) return q.out_dim();
+  const auto axes = branching_axes(q);
+  return axes[0] * axes[1] * axes[2];
+}
+
 int q_act(const DenseNet& q, const std::vector<float>& obs, const EpsilonSchedule* epsilon, std::uint64_t step,
           const UniformSource& uniform) {
   if (epsilon != nullptr) {
     const double u = uniform();
     if (u < epsilon->at(step)) {
-      const int n = q.out_dim();
+      const int n = q_actions(q);
       return std::clamp(static_cast<int>(uniform() * n), 0, n - 1);
     }
   }
   const Eigen::VectorXf v = q.forward(Eigen::Map<const Eigen::VectorXf>(obs.data(), static_cast<Eigen::Index>(obs.size())));
   if (!v.allFinite()) throw std::runtime_error("Q-values are not finite");
+  if (q.kind == NetKind::kBranchingQ) return branching_greedy(v.data(), branching_axes(q));
   Eigen::Index best = 0;
   for (Eigen::Index i = 1; i < v.size(); ++i) {
     if (v[i] > v[best]) best = i;  // first maximum, as Dqn::greedy
@@ -202,6 +250,10 @@ double EpsilonSchedule::at(std::uint64_t step) const {
   if (kind == Kind::kExponential) return end + (start - end) * std::exp(-t / steps);
   if (t >= steps) return end;
   return start + (end - start) * (t / steps);
+}
+
+int DqnConfig::outputs() const {
+  return action_space == DqnActionSpace::kBranching ? 1 + axes[0] + axes[1] + axes[2] : num_actions;
 }
 
 Td3Config ddpg(Td3Config base) {

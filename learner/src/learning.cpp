@@ -102,6 +102,15 @@ void parse_dqn(config::YamlReader r, DqnConfig& c) {
   r.read("batch_size", c.batch_size);
   r.read("replay_capacity", c.replay_capacity);
   r.read("double_dqn", c.double_dqn);
+  std::string action_space = c.action_space == DqnActionSpace::kGrid ? "grid" : "branching";
+  r.read("action_space", action_space);
+  if (action_space == "grid") {
+    c.action_space = DqnActionSpace::kGrid;
+  } else if (action_space == "branching") {
+    c.action_space = DqnActionSpace::kBranching;
+  } else {
+    r.fail("action_space", "expected grid or branching (got " + action_space + ")");
+  }
   std::string loss = c.loss == DqnLoss::kHuber ? "huber" : "mse";
   r.read("loss", loss);
   if (loss == "huber") {
@@ -216,7 +225,9 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   c.td3.num_phases = c.learn_phases ? sc.airs_elements() : 0;
   c.td3.seed = seed * 4 + 2;
   c.dqn.obs_dim = static_cast<int>(long_obs_dim(sc));
-  c.dqn.num_actions = sc.config().grid.size();
+  const env::AirsGrid& grid = sc.config().grid;
+  c.dqn.num_actions = grid.size();
+  c.dqn.axes = {grid.nx(), grid.ny(), grid.nz()};
   c.dqn.seed = seed * 4 + 3;
   return c;
 }

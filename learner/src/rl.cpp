@@ -21,6 +21,7 @@
 #include <limits>
 #include <mutex>
 #include <sstream>
+#include <utility>
 
 #include "airs/learn/inference.hpp"
 #include "airs/learn/mlp.hpp"
@@ -827,6 +828,15 @@ void validate(const DqnConfig& c) {
   require(finite_pos(c.huber_delta), "dqn.huber_delta", "> 0", c.huber_delta);
   require(c.target_period >= 1, "dqn.target_period", ">= 1", c.target_period);
   require(finite_nonneg(c.max_grad_norm), "dqn.max_grad_norm", ">= 0", c.max_grad_norm);
+  if (c.action_space == DqnActionSpace::kBranching) {
+    long product = 1;
+    for (std::size_t d = 0; d < c.axes.size(); ++d) {
+      require(c.axes[d] >= 1, "dqn.axes[" + std::to_string(d) + "]", ">= 1", c.axes[d]);
+      product *= c.axes[d];
+    }
+    require(product == c.num_actions, "dqn.axes", "a product of num_actions (" + std::to_string(c.num_actions) + ")",
+            static_cast<double>(product));
+  }
   const auto& e = c.epsilon;
   require(std::isfinite(e.start) && e.start >= 0.0 && e.start <= 1.0, "dqn.epsilon.start", "[0, 1]", e.start);
   require(std::isfinite(e.end) && e.end >= 0.0 && e.end <= 1.0, "dqn.epsilon.end", "[0, 1]", e.end);
@@ -834,8 +844,38 @@ void validate(const DqnConfig& c) {
 }
 
 std::vector<std::int64_t> dqn_shape(const DqnConfig& c) {
-  return widths_shape({c.obs_dim, c.num_actions, static_cast<int>(c.activation)}, c.hidden);
+  auto s = widths_shape({c.obs_dim, c.num_actions, static_cast<int>(c.activation)}, c.hidden);
+  if (c.action_space == DqnActionSpace::kBranching) s.insert(s.end(), {1, c.axes[0], c.axes[1], c.axes[2]});
+  return s;
 }
+
+// The branching head's outputs [V, A_x, A_y, A_z] of a batch (B rows) as the
+// value and the centred advantages A_d - mean A_d (DqnActionSpace::kBranching).
+struct BranchHeads {
+  Tensor v;
+  std::array<Tensor, 3> adv;
+  BranchHeads(const Tensor& out, const std::array<int, 3>& axes) : v(out.narrow(1, 0, 1)) {
+    std::int64_t off = 1;
+    for (std::size_t d = 0; d < 3; ++d) {
+      const Tensor a = out.narrow(1, off, axes[d]);
+      adv[d] = a - a.mean(1, /*keepdim=*/true);
+      off += axes[d];
+    }
+  }
+  // Q(s, a) of per-axis indices (three B x 1 int64 tensors).
+  Tensor q(const std::array<Tensor, 3>& idx) const {
+    return v + adv[0].gather(1, idx[0]) + adv[1].gather(1, idx[1]) + adv[2].gather(1, idx[2]);
+  }
+  // max over the grid of Q: the per-axis maxima.
+  Tensor q_max() const {
+    Tensor m = v;
+    for (const Tensor& a : adv) m = m + std::get<0>(a.max(1, /*keepdim=*/true));
+    return m;
+  }
+  std::array<Tensor, 3> argmax() const {
+    return {adv[0].argmax(1, true), adv[1].argmax(1, true), adv[2].argmax(1, true)};
+  }
+};
 
 }  // namespace
 
@@ -850,7 +890,7 @@ struct Dqn::Impl {
     validate(c);
     {
       SeededInit init(c.seed);
-      q = make_mlp(c.obs_dim, c.num_actions, c.hidden, c.activation, c.leaky_slope);
+      q = make_mlp(c.obs_dim, c.outputs(), c.hidden, c.activation, c.leaky_slope);
       q_target = frozen_copy(q);
     }
     online = ParamSet(q->parameters(), c.update_impl, true);
@@ -858,7 +898,10 @@ struct Dqn::Impl {
     opt = std::make_unique<AdamStep>(online, 0, online.size(), c.lr);
   }
 
-  std::vector<float> q_values(const std::vector<float>& obs) {
+  bool branching() const { return cfg.action_space == DqnActionSpace::kBranching; }
+
+  // The network's outputs for one observation (Q-values with kGrid, the heads with kBranching).
+  std::vector<float> outputs(const std::vector<float>& obs) {
     check_rows(obs, 1, static_cast<std::size_t>(cfg.obs_dim), "dqn obs");
     torch::NoGradGuard ng;
     auto v = to_vector(q->forward(rows_tensor(obs, 1, static_cast<std::size_t>(cfg.obs_dim))));
@@ -867,9 +910,54 @@ struct Dqn::Impl {
     return v;
   }
 
+  std::vector<float> q_values(const std::vector<float>& obs) {
+    auto v = outputs(obs);
+    if (!branching()) return v;
+    std::vector<float> q;
+    branching_q_values(v.data(), cfg.axes, q);
+    return q;
+  }
+
   int greedy(const std::vector<float>& obs) {
-    const auto v = q_values(obs);
+    const auto v = outputs(obs);
+    if (branching()) return branching_greedy(v.data(), cfg.axes);
     return static_cast<int>(std::max_element(v.begin(), v.end()) - v.begin());  // first maximum
+  }
+
+  // Q(s, a) of the batch's actions `a` (B x 1) and eq. 30's target y.
+  std::pair<Tensor, Tensor> q_and_target(const DiscreteBatch& b, const Tensor& s, const Tensor& s2, const Tensor& a,
+                                         const Tensor& r, const Tensor& done) {
+    if (!branching()) {
+      Tensor y;
+      {
+        torch::NoGradGuard ng;
+        const Tensor qt = q_target->forward(s2);
+        Tensor next;
+        if (cfg.double_dqn)
+          next = qt.gather(1, q->forward(s2).argmax(1, /*keepdim=*/true));
+        else
+          next = std::get<0>(qt.max(1, /*keepdim=*/true));
+        y = r + cfg.gamma * (1.0 - done) * next;  // eq. 30
+      }
+      return {q->forward(s).gather(1, a), y};
+    }
+    const auto Bi = static_cast<std::int64_t>(b.size);
+    std::array<std::vector<std::int64_t>, 3> axis_index;
+    for (std::int64_t g : b.action) {
+      axis_index[0].push_back(g % cfg.axes[0]);
+      axis_index[1].push_back((g / cfg.axes[0]) % cfg.axes[1]);
+      axis_index[2].push_back(g / (static_cast<std::int64_t>(cfg.axes[0]) * cfg.axes[1]));
+    }
+    std::array<Tensor, 3> idx;
+    for (std::size_t d = 0; d < 3; ++d) idx[d] = torch::tensor(axis_index[d], torch::kInt64).view({Bi, 1});
+    Tensor y;
+    {
+      torch::NoGradGuard ng;
+      const BranchHeads t(q_target->forward(s2), cfg.axes);
+      const Tensor next = cfg.double_dqn ? t.q(BranchHeads(q->forward(s2), cfg.axes).argmax()) : t.q_max();
+      y = r + cfg.gamma * (1.0 - done) * next;  // eq. 30, the max over the grid of the branching Q
+    }
+    return {BranchHeads(q->forward(s), cfg.axes).q(idx), y};
   }
 
   Metrics update(const DiscreteBatch& b) {
@@ -887,18 +975,7 @@ struct Dqn::Impl {
     const Tensor s2 = rows_tensor(b.next_obs, B, D), done = rows_tensor(b.done, B, 1);
     const Tensor a = torch::from_blob(const_cast<std::int64_t*>(b.action.data()), {Bi, 1}, torch::kInt64).clone();
 
-    Tensor y;
-    {
-      torch::NoGradGuard ng;
-      const Tensor qt = q_target->forward(s2);
-      Tensor next;
-      if (cfg.double_dqn)
-        next = qt.gather(1, q->forward(s2).argmax(1, /*keepdim=*/true));
-      else
-        next = std::get<0>(qt.max(1, /*keepdim=*/true));
-      y = r + cfg.gamma * (1.0 - done) * next;  // eq. 30
-    }
-    const Tensor qa = q->forward(s).gather(1, a);
+    const auto [qa, y] = q_and_target(b, s, s2, a, r, done);
     const Tensor diff = qa - y;
     Tensor loss;
     if (cfg.loss == DqnLoss::kMse) {
@@ -965,7 +1042,14 @@ std::uint64_t Dqn::updates() const { return impl_->updates; }
 std::vector<float> Dqn::weights() const { return flatten({&impl_->q, &impl_->q_target}); }
 std::string Dqn::save() const { return impl_->save(true); }
 std::string Dqn::save_policy() const { return impl_->save(false); }
-std::string Dqn::export_q() const { return serialise(to_dense(impl_->q, NetKind::kQ, 0, 0)); }
+std::string Dqn::export_q() const {
+  const DqnConfig& c = impl_->cfg;
+  if (c.action_space == DqnActionSpace::kBranching) {
+    return serialise(to_dense(impl_->q, NetKind::kBranchingQ, static_cast<std::uint32_t>(c.axes[0]),
+                              static_cast<std::uint32_t>(c.axes[1])));
+  }
+  return serialise(to_dense(impl_->q, NetKind::kQ, 0, 0));
+}
 void Dqn::load(const std::string& blob) {
   auto fresh = std::make_unique<Impl>(impl_->cfg);
   fresh->load(blob, true);

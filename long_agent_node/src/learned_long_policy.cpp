@@ -21,10 +21,18 @@ int LearnedLongPolicy::act(const LongObservation& obs) {
   return learn::q_act(q_, obs_, cfg_.explore ? &cfg_.dqn.epsilon : nullptr, obs.long_step, [&rng] { return rng.uniform(); });
 }
 
+std::string LearnedLongPolicy::name() const {
+  const char* net = cfg_.dqn.action_space == learn::DqnActionSpace::kBranching ? "dqn branching" : "dqn";
+  return std::string("learned (") + net + (cfg_.explore ? ", epsilon-greedy)" : ", greedy)");
+}
+
 void LearnedLongPolicy::load(std::uint64_t version, const std::string& blob) {
   learn::DenseNet net = learn::parse_dense_net(blob);
-  if (net.kind != learn::NetKind::kQ || net.in_dim() != cfg_.dqn.obs_dim || net.out_dim() != cfg_.dqn.num_actions) {
-    throw learn::ModelFormatError("long policy weights of other sizes");
+  const bool branching = cfg_.dqn.action_space == learn::DqnActionSpace::kBranching;
+  const learn::NetKind kind = branching ? learn::NetKind::kBranchingQ : learn::NetKind::kQ;
+  if (net.kind != kind || net.in_dim() != cfg_.dqn.obs_dim || net.out_dim() != cfg_.dqn.outputs() ||
+      (branching && (static_cast<int>(net.k) != cfg_.dqn.axes[0] || static_cast<int>(net.n) != cfg_.dqn.axes[1]))) {
+    throw learn::ModelFormatError("long policy weights of other sizes or another learning.dqn.action_space");
   }
   q_ = std::move(net);
   loaded_ = true;

@@ -4,20 +4,23 @@
 // its address space) and selects an action in microseconds.
 //
 // Format airs-mlp/1 (little-endian): u32 magic 'AMLP', u32 version 1,
-// u32 kind (1 actor, 2 encoder, 3 q), u32 activation (0 ReLU, 1 LeakyReLU),
-// f64 leaky slope, u32 activate_output, u32 K, u32 N (actor: ratios and
-// phases; encoder: latent size; q: 0), u32 number of layers, then per layer
+// u32 kind (1 actor, 2 encoder, 3 q, 4 branching q), u32 activation (0 ReLU,
+// 1 LeakyReLU), f64 leaky slope, u32 activate_output, u32 K, u32 N (actor:
+// ratios and phases; encoder: latent size; q: 0; branching q: the grid's nx
+// and ny, its nz being outputs - 1 - nx - ny), u32 number of layers, then per layer
 // u32 out, u32 in, out*in f32 weights (row-major, as torch::nn::Linear
 // stores them), out f32 biases; an encoder then carries u32 D and D f32 means
 // and D f32 scales of its input normaliser (D = 0: none).
 //
 // The output heads repeat rl.cpp's: ratio = sigmoid(logit + noise), phase =
 // atan2(sin, cos) + noise wrapped to [0, 2 pi); the encoder's latent mean is
-// the first half of its output; a Q-network's action is the argmax.
+// the first half of its output; a Q-network's action is the argmax, a
+// branching Q-network's (DqnActionSpace::kBranching) the per-axis argmax.
 //
 // Objects are immutable after parse and safe to share between threads.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -32,7 +35,7 @@ namespace airs::learn {
 
 inline constexpr const char* kMlpFormat = "airs-mlp/1";
 
-enum class NetKind : std::uint32_t { kActor = 1, kEncoder = 2, kQ = 3 };
+enum class NetKind : std::uint32_t { kActor = 1, kEncoder = 2, kQ = 3, kBranchingQ = 4 };
 
 struct DenseLayer {
   Eigen::MatrixXf w;  // out x in
@@ -65,8 +68,18 @@ ContinuousAction actor_act(const DenseNet& actor, const std::vector<float>& obs,
                            double explore_phase, const NormalSource* normal);
 // The encoder's latent mean of a raw state.
 std::vector<float> encoder_mean(const DenseNet& encoder, const std::vector<float>& state);
+// The branching head (DqnActionSpace::kBranching): `out` holds [V, A_x
+// (axes[0]), A_y (axes[1]), A_z (axes[2])]. Its greedy grid index
+// (iz * ny + iy) * nx + ix from the first maximum of each axis's advantage,
+// and the reference it must agree with: Q of every grid index,
+// V + sum_d (A_d - mean A_d), in the same order.
+int branching_greedy(const float* out, const std::array<int, 3>& axes);
+void branching_q_values(const float* out, const std::array<int, 3>& axes, std::vector<float>& q);
+// Actions of a Q-network (kQ: its outputs; kBranchingQ: nx ny nz).
+int q_actions(const DenseNet& q);
 // epsilon-greedy at `step` as Dqn::act: one uniform, if below epsilon a
-// second picks a uniform action; otherwise the argmax of the Q-values.
+// second picks a uniform action (of q_actions); otherwise the greedy one
+// (argmax of the Q-values, or branching_greedy).
 int q_act(const DenseNet& q, const std::vector<float>& obs, const EpsilonSchedule* epsilon, std::uint64_t step,
           const UniformSource& uniform);
 

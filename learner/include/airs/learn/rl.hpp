@@ -25,6 +25,7 @@
 // (then restores it), so do neither while another thread draws from it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -226,9 +227,27 @@ struct EpsilonSchedule {
 
 enum class DqnLoss { kHuber, kMse };
 
+// How the Q-network's outputs map to the actions (grid positions, index
+// (iz * ny + iy) * nx + ix).
+// kGrid: one output per action, Q(s, a) = output a (the paper's DQN).
+// kBranching: an action-branching dueling head (Tavakoli et al. 2018, with
+//   the branches sharing the whole trunk): outputs [V, A_x (nx), A_y (ny),
+//   A_z (nz)] and Q(s, (ix, iy, iz)) = V + sum_d (A_d(a_d) - mean A_d), a
+//   joint Q over the grid that is additive over the axes (1 + nx + ny + nz
+//   outputs instead of nx ny nz). Every transition trains the value and one
+//   advantage of each axis, so the Q of a position learns from every
+//   transition that shares its x, y or z. Its greedy action is the per-axis
+//   argmax (= the argmax over the grid); eq. 30's target is the max of this
+//   Q over the grid, V' + sum_d max (A'_d - mean A'_d) (the "sum" form).
+enum class DqnActionSpace { kGrid, kBranching };
+
 struct DqnConfig {
   int obs_dim = 4;
   int num_actions = 847;  // AIRS grid positions (11 x 11 x 7)
+  DqnActionSpace action_space = DqnActionSpace::kGrid;
+  // With kBranching: the grid's points per axis (x, y, z), whose product
+  // must be num_actions. Unused with kGrid.
+  std::array<int, 3> axes{11, 11, 7};
   std::vector<int> hidden{128, 128};  // two hidden layers of n_DQN (paper); width assumed
   Activation activation = Activation::kReLU;  // assumed
   double leaky_slope = 0.01;
@@ -246,6 +265,9 @@ struct DqnConfig {
   EpsilonSchedule epsilon;
   std::uint64_t seed = 1;
   UpdateImpl update_impl = UpdateImpl::kFlat;
+
+  // Outputs of the Q-network: num_actions, or 1 + the sum of axes.
+  int outputs() const;
 };
 
 struct DiscreteBatch {
@@ -269,6 +291,8 @@ class Dqn {
   // epsilon, a second one picks a uniform action. Same errors as Td3::act.
   int act(const std::vector<float>& obs, std::uint64_t step, const UniformSource& uniform) const;
   int greedy(const std::vector<float>& obs) const;
+  // Q of every action (num_actions), also with kBranching (expanded over the
+  // grid from the heads; greedy() takes the per-axis argmax instead).
   std::vector<float> q_values(const std::vector<float>& obs) const;
 
   // One step on eq. 30 (Huber or squared TD error); the target network is
@@ -281,7 +305,7 @@ class Dqn {
   void load(const std::string& blob);
   std::string save_policy() const;  // online network only
   void load_policy(const std::string& blob);
-  std::string export_q() const;     // online network as airs-mlp/1
+  std::string export_q() const;     // online network as airs-mlp/1 (kind q, or branching q)
 
  private:
   struct Impl;

@@ -1,5 +1,6 @@
 // The learned AIRS placement controller (DDADSO's long timescale, paper
-// §IV-A): a DQN over the grid positions, acting epsilon-greedily on
+// §IV-A): a DQN over the grid positions (one output per position, or the
+// branching head of learning.dqn.action_space), acting epsilon-greedily on
 // s_long = [position, G of the last interval] while learning.explore is on
 // and greedily otherwise, with the Q-network the learner publishes (version
 // 0: its initial weights) evaluated on Eigen (inference.hpp). The epsilon
@@ -20,7 +21,7 @@ class LearnedLongPolicy : public LongPolicy {
  public:
   LearnedLongPolicy(const learn::LearningConfig& cfg, const env::Scenario& sc, std::uint64_t seed);
   int act(const LongObservation& obs) override;
-  std::string name() const override { return cfg_.explore ? "learned (dqn, epsilon-greedy)" : "learned (dqn, greedy)"; }
+  std::string name() const override;
   std::uint64_t version() const override { return version_; }
   // Throws learn::ModelFormatError for a bad blob or one of other sizes; the
   // policy is unchanged then.
