@@ -66,6 +66,8 @@ steps = [('placement, model-based short policy: the start position over the Orac
          ('the paper\'s DDADSO over the Oracle scheme', 'DDADSO', 'MB-oracle', 'U'),
          ('DDADSO with penalised offsets over the Oracle scheme', 'DDADSO-offsetpen', 'MB-oracle', 'U'),
          ('placement: the branching DQN\'s over the Oracle\'s (coherent phases, TD3 ratios)', 'DDADSO-ratios-branching', 'TD3ratios-oracle', 'U'),
+         ('the same in SINR, which with coherent phases does not depend on the ratios', 'DDADSO-ratios-branching', 'TD3ratios-oracle', 'S'),
+         ('the flat DQN\'s placement in SINR, for comparison', 'DDADSO-ratios', 'TD3ratios-oracle', 'S'),
          ('the branching DQN over the flat one (coherent phases, TD3 ratios)', 'DDADSO-ratios-branching', 'DDADSO-ratios', 'U'),
          ('DDADSO with penalised offsets and the branching DQN over the Oracle scheme', 'DDADSO-offsetpen-branching', 'MB-oracle', 'U'),
          ('coherent phases, TD3 ratios and the branching DQN over the Oracle scheme', 'DDADSO-ratios-branching', 'MB-oracle', 'U')]
