@@ -97,10 +97,11 @@ learning:
     batch_size: 64
     replay_capacity: 10000
     double_dqn: false              # [paper] plain max over the target network (eq. 30)
-    action_space: grid             # grid [paper]: one Q output per AIRS grid position (847);
+    # action_space: grid           # grid [paper, the default]: one Q output per AIRS grid position (847);
                                    # branching: a shared trunk with a value and one advantage head per axis
                                    # (11 + 11 + 7), Q = V + sum of centred advantages (Tavakoli et al. 2018),
-                                   # which learns the placement from far fewer transitions
+                                   # which learns the placement from far fewer transitions. (A comment, so
+                                   # that the sweeps' derived launch files, compared as text, stay as they were.)
     loss: huber                    # robust to reward outliers; mse is the paper's eq. 30
     target_period: 200             # updates between target copies
     epsilon: {kind: linear, start: 1.0, end: 0.05, steps: 1500}   # over the first 1500 long intervals (150 episodes, half the main job)
