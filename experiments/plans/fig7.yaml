@@ -17,7 +17,9 @@
 #                state's CSI (learning.phase_reference), started at 0 and pulled
 #                towards it (td3.phase_offset_penalty): not the paper's; in the
 #                calibrated scenario the paper's free phases are not learned
-#                (results/calibrated/diagnosis.md)
+#                (results/calibrated/diagnosis.md); and the placement DQN with
+#                the branching head (learning.dqn.action_space), which learns
+#                where the flat 847-way head cannot
 #   Oracle       the AIRS fixed at airs_oracle's best grid position (exhaustive
 #                search with the model-based optimiser), model-based short
 #                policy (coherent phases, optimal ratio given the last rate).
@@ -94,6 +96,7 @@ schemes:                          # every scheme sets every key any scheme chang
       learning.phase_reference: coherent
       learning.td3.phase_start_bias: 3.0
       learning.td3.phase_offset_penalty: 1.0
+      learning.dqn.action_space: branching
   - name: Oracle
     overrides:
       learning.short_algorithm: td3
@@ -107,6 +110,7 @@ schemes:                          # every scheme sets every key any scheme chang
       learning.phase_reference: none
       learning.td3.phase_start_bias: 0.0
       learning.td3.phase_offset_penalty: 0.0
+      learning.dqn.action_space: grid
 
 profiles:
   quick:                          # 2 seeds x 50 episodes; exploration and epsilon scaled to the shorter run
