@@ -77,13 +77,15 @@ int run_serve(const ServeOptions& o) {
     throw ConfigError("--start-episode " + std::to_string(o.start_episode) + ": must be below the episode count " +
                       std::to_string(cfg.episodes));
   }
-  // Lockstep with learned policies: each state asks for the weights that
-  // include every transition before it (learning.hpp's version schedule).
+  // Lockstep with learned policies: each state names the exact weights its
+  // action uses, those of every transition up to policy_lag before it
+  // (schedule.hpp's version schedule).
   const bool sync = cfg.mode == "lockstep";
   const bool sync_short = sync && learn::short_learned(root);
   const bool sync_long = sync && learn::long_learned(root);
-  const auto exploration_states = static_cast<std::uint64_t>(
-      learn::parse_learning_config(config::child_or_null(root, "learning"), sc).exploration_states);
+  const learn::LearningConfig lcfg = learn::parse_learning_config(config::child_or_null(root, "learning"), sc);
+  const auto exploration_states = static_cast<std::uint64_t>(lcfg.exploration_states);
+  const auto policy_lag = static_cast<std::uint64_t>(lcfg.policy_lag);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
   const AirsGrid& grid = sc.config().grid;
 
@@ -267,7 +269,8 @@ int run_serve(const ServeOptions& o) {
   // the end of the long interval): receivers pair them by index, and neither
   // its serialisation nor the learner's work on it competes with the agent's
   // decision for the cores. When the short policy learns in lockstep, state
-  // t+1 needs weights trained on outcome t: it goes out right after state t+1.
+  // t+1 needs weights trained on outcome t (with a policy lag, a later state
+  // does): it goes out right after state t+1, so the learner starts on it at once.
   bool outcome_pending = false;
   auto write_outcome = [&] {
     if (!outcome_pending) return;
@@ -293,7 +296,7 @@ int run_serve(const ServeOptions& o) {
       ls.grid_size(grid.size());
       put_complex(g_last, ls.g_last());
       ls.last_long_reward(last_long_reward);
-      ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1) : 0);
+      ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1, policy_lag) : 0);
       w_long.write(ls);
       counters.published.fetch_add(1);
       auto la_in = await(long_actions, seq_long, dds::kLongActionTopic, w_long, ls, long_resent);
@@ -330,7 +333,7 @@ int run_serve(const ServeOptions& o) {
         put_vec(st.prev_rate_bps, s_msg.prev_rate_bps());
         s_msg.airs_position_m(arr(st.airs.position));
         s_msg.airs_grid_index(grid_index);
-        s_msg.min_policy_version(sync_short ? learn::required_short_version(exploration_states, seq_short - 1) : 0);
+        s_msg.min_policy_version(sync_short ? learn::required_short_version(exploration_states, seq_short - 1, policy_lag) : 0);
         const std::uint64_t t_pub = dds::now_ns();
         env_ns += static_cast<double>(t_pub - t_env0);
         w_short.write(s_msg);

@@ -5,8 +5,9 @@
 // weights. This file only wires DDS to those cores.
 //
 // DDS listeners only validate and queue; one worker thread ingests, trains,
-// publishes and checkpoints in arrival order, so a checkpoint is always taken
-// between two inputs.
+// publishes and checkpoints in arrival order (in lockstep with a policy lag,
+// an input of an actor's next episode waits until its episode is complete:
+// learn::EpisodeGate), so a checkpoint is always taken between two inputs.
 //
 //   learner --config launch/local.yaml --actors 4 --run-dir runs/x
 #include <unistd.h>
@@ -24,6 +25,7 @@
 #include "airs/env/config.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/learn/checkpoint.hpp"
+#include "airs/learn/episode_gate.hpp"
 #include "airs/learn/inference.hpp"
 #include "airs/learn/learner_config.hpp"
 #include "airs/learn/learning.hpp"
@@ -112,7 +114,11 @@ int run(const Options& o) {
   std::mutex reject_mu;  // rejects is shared by the listener threads
   airs::dds::BlockingQueue<Event> events;
   std::optional<airs::dds::Writer<msg::PolicyWeights, msg::PolicyWeightsPubSubType>> w_weights;
-  if (training) w_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile);
+  // Transient-local with the versions a lagging state may ask for (schedule.hpp).
+  if (training) {
+    w_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile,
+                      learn::weights_history_depth(lcfg.policy_lag));
+  }
   std::uint64_t weights_seq = 0;
   msg::PolicyWeights wmsg;
   auto publish = [&](const std::vector<learn::Publication>& pubs) {
@@ -139,6 +145,20 @@ int run(const Options& o) {
       counters.rejected.store(rejects.total());
     }
     return v.ok();
+  };
+
+  // In lockstep with a policy lag the env may run into an episode before the
+  // learner has all of the one before: its inputs wait (episode_gate.hpp), and
+  // checkpoints count the episodes the trainer has completed.
+  std::optional<learn::EpisodeGate<Event>> gate;
+  if (trainer && airs::state::mode_of(root) == "lockstep" && lcfg.policy_lag > 0) {
+    gate.emplace([&](std::uint32_t actor) { return trainer->episodes_complete(actor); });
+  }
+  auto episodes_done = [&] {
+    if (!gate) return intake.episodes_done();
+    std::uint64_t trained = 0;
+    for (std::uint32_t a = 0; a < static_cast<std::uint32_t>(o.actors); ++a) trained += trainer->episodes_complete(a);
+    return std::min(intake.episodes_done(), trained);
   };
 
   // The worker: DDS samples into the intake and the trainer, in arrival order.
@@ -170,8 +190,18 @@ int run(const Options& o) {
     if (trainer) publish(trainer->take_publications());
     // Checkpoint once every actor's episode has fully arrived (both of its
     // terminal outcomes): the state between two episodes.
-    if (checkpoints.due(intake.episodes_done(), std::chrono::steady_clock::now())) checkpoint();
+    if (checkpoints.due(episodes_done(), std::chrono::steady_clock::now())) checkpoint();
     if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+  };
+  auto take_in = [&](Event& ev) {
+    if (gate) {
+      const auto& h = std::visit([](const auto& m) -> const msg::SampleHeader& { return m.header(); }, ev);
+      if (!gate->admit(h.actor_id(), h.episode(), ev)) return;
+    }
+    handle(ev);
+    if (gate) {
+      while (auto next = gate->release()) handle(*next);
+    }
   };
 
   auto r_out = make_reader<msg::StepOutcome, msg::StepOutcomePubSubType>(*part, airs::dds::kStepOutcomeTopic, accept, events);
@@ -197,7 +227,7 @@ int run(const Options& o) {
   auto last_log = t0;
   while (!airs::dds::shutdown_requested() && !control.stopped()) {
     if (auto ev = events.pop(std::chrono::milliseconds(20))) {
-      handle(*ev);
+      take_in(*ev);
       ++handled;
       counters.lag.store(events.size());
     }
@@ -213,8 +243,8 @@ int run(const Options& o) {
     }
   }
   // What is queued already arrived: take it in before the final checkpoint.
-  while (auto ev = events.pop(std::chrono::milliseconds(0))) handle(*ev);
-  if (intake.at_episode_boundary()) {
+  while (auto ev = events.pop(std::chrono::milliseconds(0))) take_in(*ev);
+  if (intake.at_episode_boundary() && episodes_done() == intake.episodes_done() && (!gate || gate->held() == 0)) {
     checkpoint();
   } else {
     log->warn("stopped inside an episode: {} keeps the state after episode {}", checkpoints.ckpt_path().string(),

@@ -83,7 +83,7 @@ class In {
   const char* end_;
 };
 
-constexpr std::uint32_t kTrainerMagic = 0x54524e32;  // "TRN2" (TRN1 had no reward standardisation)
+constexpr std::uint32_t kTrainerMagic = 0x54524e33;  // "TRN3" (TRN2 had no weights history, TRN1 no reward standardisation)
 
 // Mean and standard deviation of `rewards`, accumulated in double in order
 // (deterministic); a spread of 0 (or no rewards) gives scale 1.
@@ -189,6 +189,13 @@ Trainer::Trainer(const LearningConfig& cfg, const env::Scenario& sc, bool train_
                                           static_cast<std::size_t>(cfg.vae.input_dim));
     if (!resume) store_->truncate(0);
   }
+  if (train_long_) remember(recent_long_, {kLongPolicy, 0, dqn_.export_q()});
+}
+
+void Trainer::remember(std::deque<Publication>& recent, const Publication& p) {
+  if (cfg_.policy_lag <= 0) return;  // only the newest is ever wanted: exported again when needed
+  recent.push_back(p);
+  while (recent.size() > static_cast<std::size_t>(weights_history_depth(cfg_.policy_lag))) recent.pop_front();
 }
 
 Trainer::~Trainer() = default;
@@ -454,13 +461,25 @@ void Trainer::long_updates() {
 void Trainer::publish_short_actor() {
   const auto t0 = Clock::now();
   out_.push_back({kShortActorPolicy, stats_.short_transitions, td3_.export_actor()});
+  remember(recent_actor_, out_.back());
   stats_.publish_ms_total += ms_since(t0);
 }
 
 void Trainer::publish_long() {
   const auto t0 = Clock::now();
   out_.push_back({kLongPolicy, stats_.long_transitions, dqn_.export_q()});
+  remember(recent_long_, out_.back());
   stats_.publish_ms_total += ms_since(t0);
+}
+
+std::uint64_t Trainer::episodes_complete(std::uint32_t actor) const {
+  const auto per_long = static_cast<std::uint64_t>(sc_.config().long_per_episode);
+  const auto per_short = per_long * static_cast<std::uint64_t>(sc_.config().short_per_long);
+  const auto s = short_.find(actor);
+  const auto l = long_.find(actor);
+  const std::uint64_t short_done = s == short_.end() ? 0 : s->second.next;
+  const std::uint64_t long_done = l == long_.end() ? 0 : l->second.next;
+  return std::min(short_done / per_short, long_done / per_long);
 }
 
 std::vector<Publication> Trainer::take_publications() {
@@ -471,11 +490,19 @@ std::vector<Publication> Trainer::take_publications() {
 
 std::vector<Publication> Trainer::current_publications() const {
   std::vector<Publication> v;
+  // The versions before the newest that a lagging state may still ask for.
+  const auto older = [&v](const std::deque<Publication>& recent) {
+    for (std::size_t i = 0; i + 1 < recent.size(); ++i) v.push_back(recent[i]);
+  };
   if (train_short_ && stats_.encoder_trained) {
     v.push_back({kShortEncoderPolicy, static_cast<std::uint64_t>(cfg_.exploration_states), vae_.export_encoder()});
+    older(recent_actor_);
     v.push_back({kShortActorPolicy, stats_.short_transitions, td3_.export_actor()});
   }
-  if (train_long_) v.push_back({kLongPolicy, stats_.long_transitions, dqn_.export_q()});
+  if (train_long_) {
+    older(recent_long_);
+    v.push_back({kLongPolicy, stats_.long_transitions, dqn_.export_q()});
+  }
   return v;
 }
 
@@ -556,6 +583,16 @@ std::string Trainer::save() const {
   }
   for (double v : {st.reward_shift, st.reward_scale, st.long_reward_shift, st.long_reward_scale}) w.pod(v);
   w.pod<std::uint8_t>(long_rewards_fitted_);
+  // The published weights before the newest (policy_lag > 0; the newest is
+  // exported again from the networks on load).
+  for (const std::deque<Publication>* recent : {&recent_actor_, &recent_long_}) {
+    const std::size_t n = recent->empty() ? 0 : recent->size() - 1;
+    w.pod<std::uint64_t>(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      w.pod((*recent)[i].version);
+      w.str((*recent)[i].blob);
+    }
+  }
   return w.take();
 }
 
@@ -656,7 +693,20 @@ void Trainer::load(const std::string& blob) {
     *v = r.pod<double>();
   }
   long_rewards_fitted_ = r.pod<std::uint8_t>() != 0;
+  const auto read_recent = [&](std::deque<Publication>& recent, const char* policy) {
+    recent.clear();
+    const auto n = r.pod<std::uint64_t>();
+    if (n > static_cast<std::uint64_t>(cfg_.policy_lag)) throw ModelFormatError("trainer checkpoint: weights history of another policy lag");
+    for (std::uint64_t i = 0; i < n; ++i) {
+      const auto version = r.pod<std::uint64_t>();
+      recent.push_back({policy, version, r.str()});
+    }
+  };
+  read_recent(recent_actor_, kShortActorPolicy);
+  read_recent(recent_long_, kLongPolicy);
   if (!r.done()) throw ModelFormatError("trainer checkpoint: trailing bytes");
+  if (train_short_ && stats_.encoder_trained) remember(recent_actor_, {kShortActorPolicy, stats_.short_transitions, td3_.export_actor()});
+  if (train_long_) remember(recent_long_, {kLongPolicy, stats_.long_transitions, dqn_.export_q()});
   out_.clear();
 }
 

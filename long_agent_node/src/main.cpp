@@ -1,5 +1,8 @@
 // long_agent_node: the AIRS placement controller. Answers every LongState of
 // its actor with a LongAction (a grid index) chosen by the configured policy.
+// A learned policy keeps the last learning.policy_lag + 1 DQN versions it
+// received: in lockstep a state names the exact version its action uses
+// (schedule.hpp), outside lockstep it acts with the newest.
 //
 //   long_agent_node --config launch/local.yaml --actor 0
 #include <cstdio>
@@ -17,6 +20,7 @@
 #include "airs/dds/repeated_states.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
+#include "airs/env/node_config.hpp"
 
 namespace {
 
@@ -30,11 +34,16 @@ int run(const airs::dds::NodeCli& cli) {
   const YAML::Node root = airs::config::resolve_launch_file(cli.config);
   const airs::agent::LongPolicyConfig pcfg = airs::agent::parse_long_policy_config(airs::config::child_or_null(root, "long_agent_node"), sc_cfg.seed);
   std::unique_ptr<airs::agent::LongPolicy> policy;
-  airs::agent::LearnedLongPolicy* learned = nullptr;
+  const auto rule = airs::env::parse_env_node_config(airs::config::child_or_null(root, "env_node")).mode == "lockstep"
+                        ? airs::learn::VersionRule::kExact
+                        : airs::learn::VersionRule::kAtLeast;
+  airs::learn::LearningConfig lcfg;
+  using Versions = airs::learn::VersionCache<std::unique_ptr<airs::agent::LearnedLongPolicy>>;
+  std::optional<Versions> versions;  // one policy per DQN version held
   if (pcfg.kind == "learned") {
-    auto p = std::make_unique<airs::agent::LearnedLongPolicy>(airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc), sc, pcfg.seed);
-    learned = p.get();
-    policy = std::move(p);
+    lcfg = airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc);
+    versions.emplace(static_cast<std::size_t>(airs::learn::weights_history_depth(lcfg.policy_lag)));
+    policy = std::make_unique<airs::agent::LearnedLongPolicy>(lcfg, sc, pcfg.seed);  // its name; no weights
   } else {
     policy = airs::agent::make_long_policy(pcfg, sc);
   }
@@ -58,8 +67,9 @@ int run(const airs::dds::NodeCli& cli) {
   std::optional<airs::msg::LongState> pending;  // waits for newer weights
   std::uint64_t weights_loaded = 0;
 
-  // Answers `s`; mu held.
-  auto answer = [&](const airs::msg::LongState& s) {
+  auto newest = [&] { return versions && !versions->empty() ? versions->newest() : 0; };
+  // Answers `s` with `acting` (a learned policy's version held, or the configured policy); mu held.
+  auto answer = [&](const airs::msg::LongState& s, airs::agent::LongPolicy& acting) {
     const auto& h = s.header();
     obs.episode = h.episode();
     obs.long_index = h.long_index();
@@ -73,11 +83,33 @@ int run(const airs::dds::NodeCli& cli) {
     obs.last_long_reward = s.last_long_reward();
     a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), 0, ++seq));
     a.state_seq(h.seq());
-    a.airs_grid_index(policy->act(obs));
-    a.policy_version(policy->version());
+    a.airs_grid_index(acting.act(obs));
+    a.policy_version(acting.version());
     w_action.write(a);
     counters.published.fetch_add(1);
     if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
+  };
+
+  // Answers `s` now if the weights it asks for are here (true), drops it if
+  // they are gone (true: older than every version held, never answered with
+  // other weights; the env's action timeout ends the run), else false. mu held.
+  auto try_answer = [&](const airs::msg::LongState& s) {
+    if (!versions) {
+      answer(s, *policy);
+      return true;
+    }
+    const airs::learn::VersionChoice c = versions->choose(rule, s.min_policy_version(), /*zero_explores=*/false);
+    if (c.kind == airs::learn::VersionChoice::kWait) return false;
+    if (c.kind == airs::learn::VersionChoice::kUse) {
+      answer(s, **versions->find(c.version));
+    } else {
+      rejects.count(airs::dds::Reject::kStale, airs::dds::kLongStateTopic,
+                    "asks for long version " + std::to_string(s.min_policy_version()) + ", no longer held (newest " +
+                        std::to_string(newest()) + ")",
+                    log.get());
+      counters.rejected.store(rejects.total());
+    }
+    return true;
   };
 
   airs::dds::RepeatedStates again;  // states env_node wrote a second time
@@ -92,36 +124,35 @@ int run(const airs::dds::NodeCli& cli) {
           again.answer_again(s.header().seq(), w_action, a);
           return;
         }
-        if (learned != nullptr && (!learned->has_weights() || s.min_policy_version() > learned->version())) {
+        if (!try_answer(s)) {
           pending = s;
-          counters.lag.store(s.min_policy_version() - learned->version());
-          return;
+          counters.lag.store(s.min_policy_version() - newest());
         }
-        answer(s);
       });
 
   std::optional<airs::dds::Reader<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType>> r_weights;
-  if (learned != nullptr) {
+  if (versions) {
     r_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile,
                       [&](airs::msg::PolicyWeights& w, const eprosima::fastdds::dds::SampleInfo&) {
                         if (w.policy() != airs::learn::kLongPolicy && w.header().run_id() == cli.run_id) return;
                         if (!airs::dds::admit(w, expect, nullptr, rejects, counters, airs::dds::kPolicyWeightsTopic, log.get())) return;
                         std::lock_guard<std::mutex> lock(mu);
                         try {
-                          learned->load(w.version(), std::string(reinterpret_cast<const char*>(w.blob().data()), w.blob().size()));
+                          auto p = std::make_unique<airs::agent::LearnedLongPolicy>(lcfg, sc, pcfg.seed);
+                          p->load(w.version(), std::string(reinterpret_cast<const char*>(w.blob().data()), w.blob().size()));
+                          versions->put(w.version(), std::move(p));
                         } catch (const std::exception& e) {
                           rejects.count(airs::dds::Reject::kRange, airs::dds::kPolicyWeightsTopic, e.what(), log.get());
                           counters.rejected.store(rejects.total());
                           return;
                         }
                         ++weights_loaded;
-                        if (pending && learned->has_weights() && pending->min_policy_version() <= learned->version()) {
-                          const airs::msg::LongState s = std::move(*pending);
+                        if (pending && try_answer(*pending)) {
                           pending.reset();
                           counters.lag.store(0);
-                          answer(s);
                         }
-                      });
+                      },
+                      airs::learn::weights_history_depth(lcfg.policy_lag));
   }
 
   log->info("actor {}: placement policy {}, waiting for the environment", cli.actor, policy->name());
@@ -133,7 +164,7 @@ int run(const airs::dds::NodeCli& cli) {
   if (!cli.run_dir.empty()) {
     airs::dds::write_summary(cli.run_dir + "/long_agent_" + std::to_string(cli.actor) + "_summary.yaml",
                              {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()}, {"published", std::to_string(seq)},
-                              {"weights_loaded", std::to_string(weights_loaded)}, {"policy_version", std::to_string(policy->version())},
+                              {"weights_loaded", std::to_string(weights_loaded)}, {"policy_version", std::to_string(versions ? newest() : policy->version())},
                               {"received", std::to_string(counters.received.load())},
                               {"repeated_states", std::to_string(again.repeats())},
                               {"answers_resent", std::to_string(again.answers_resent())}},

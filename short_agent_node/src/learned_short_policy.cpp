@@ -35,7 +35,8 @@ void short_state_of(const ShortObservation& obs, std::vector<float>& out) {
 
 LearnedShortPolicy::LearnedShortPolicy(const learn::LearningConfig& cfg, const env::Scenario& sc, std::string phases,
                                        std::uint64_t seed)
-    : cfg_(cfg), sc_(sc), phases_(std::move(phases)), seed_(seed ^ learn::kShortExploreSalt) {
+    : cfg_(cfg), sc_(sc), phases_(std::move(phases)), seed_(seed ^ learn::kShortExploreSalt),
+      actors_(static_cast<std::size_t>(learn::weights_history_depth(cfg.policy_lag))) {
   if (phases_ != "random" && phases_ != "zero" && phases_ != "coherent") {
     throw env::ConfigError("short_agent_node.phases: expected random, zero or coherent (got '" + phases_ + "')");
   }
@@ -52,8 +53,7 @@ void LearnedShortPolicy::load(const std::string& policy, std::uint64_t version, 
         static_cast<int>(net.k) != cfg_.td3.num_ratios || static_cast<int>(net.n) != cfg_.td3.num_phases) {
       throw learn::ModelFormatError("short actor weights of other sizes");
     }
-    actor_ = std::move(net);
-    actor_version_ = version;
+    actors_.put(version, std::move(net));
   } else if (policy == learn::kShortEncoderPolicy) {
     learn::DenseNet net = learn::parse_dense_net(blob);
     if (net.kind != learn::NetKind::kEncoder || net.in_dim() != cfg_.vae.input_dim ||
@@ -67,10 +67,23 @@ void LearnedShortPolicy::load(const std::string& policy, std::uint64_t version, 
   }
 }
 
+learn::VersionChoice LearnedShortPolicy::choose(learn::VersionRule rule, std::uint64_t required) const {
+  if (encoder_version_ == 0) return learn::choose_version(rule, required, false, 0, false, /*zero_explores=*/true);
+  return actors_.choose(rule, required, /*zero_explores=*/true);
+}
+
 void LearnedShortPolicy::act(const ShortObservation& obs, ShortDecision& out) {
+  act_with(choose(learn::VersionRule::kAtLeast, 0), obs, out);
+}
+
+void LearnedShortPolicy::act_with(const learn::VersionChoice& c, const ShortObservation& obs, ShortDecision& out) {
   const int k = sc_.num_ues(), na = sc_.airs_elements();
   env::Rng rng = env::make_stream(seed_, env::Stream::kAction, obs.step);
-  if (!ready()) {
+  const learn::DenseNet* actor = c.kind == learn::VersionChoice::kUse ? actors_.find(c.version) : nullptr;
+  if (c.kind == learn::VersionChoice::kUse && (actor == nullptr || encoder_version_ == 0)) {
+    throw std::logic_error("short policy: no actor of version " + std::to_string(c.version));
+  }
+  if (actor == nullptr) {
     out.offload_ratio.resize(k);
     for (int i = 0; i < k; ++i) out.offload_ratio[i] = rng.uniform();
     uniform_phases(rng, na, out.airs_phase);
@@ -81,7 +94,7 @@ void LearnedShortPolicy::act(const ShortObservation& obs, ShortDecision& out) {
   latent_ = learn::encoder_mean(encoder_, state_);
   learn::short_obs(cfg_, sc_, latent_, state_, obs_);
   const learn::NormalSource normal = [&rng] { return rng.normal(); };
-  const learn::ContinuousAction a = learn::actor_act(actor_, obs_, cfg_.td3.explore_noise_ratio, cfg_.td3.explore_noise_phase,
+  const learn::ContinuousAction a = learn::actor_act(*actor, obs_, cfg_.td3.explore_noise_ratio, cfg_.td3.explore_noise_phase,
                                                      cfg_.explore ? &normal : nullptr);
   out.offload_ratio = Eigen::Map<const Eigen::VectorXd>(a.ratios.data(), k);
   if (cfg_.learn_phases) {
@@ -94,7 +107,7 @@ void LearnedShortPolicy::act(const ShortObservation& obs, ShortDecision& out) {
   } else {
     out.airs_phase = coherent_phases(obs.h_as, obs.h_ua);
   }
-  out.policy_version = actor_version_;
+  out.policy_version = c.version;
 }
 
 }  // namespace airs::agent

@@ -1,8 +1,10 @@
 // short_agent_node: the AP's fast agent. Answers every ShortState of its
 // actor with a ShortAction chosen by the configured policy (docs/topics.md).
-// A learned policy takes its weights from airs/policy_weights; a state that
-// asks for a newer version than loaded waits (without blocking any DDS
-// thread) and is answered the moment those weights arrive.
+// A learned policy takes its weights from airs/policy_weights. In lockstep a
+// state names the exact actor version its action uses (schedule.hpp), which
+// the agent may hold among its last learning.policy_lag + 1; outside lockstep
+// it acts with the newest. A state that asks for weights not yet arrived
+// waits (without blocking any DDS thread) and is answered the moment they do.
 //
 //   short_agent_node --config launch/local.yaml --actor 0
 #include <algorithm>
@@ -21,6 +23,7 @@
 #include "airs/dds/repeated_states.hpp"
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
+#include "airs/env/node_config.hpp"
 
 namespace {
 
@@ -50,9 +53,14 @@ int run(const airs::dds::NodeCli& cli) {
   const airs::agent::ShortPolicyConfig pcfg = airs::agent::parse_short_policy_config(airs::config::child_or_null(root, "short_agent_node"), sc_cfg.seed);
   std::unique_ptr<airs::agent::ShortPolicy> policy;
   airs::agent::LearnedShortPolicy* learned = nullptr;
+  const auto rule = airs::env::parse_env_node_config(airs::config::child_or_null(root, "env_node")).mode == "lockstep"
+                        ? airs::learn::VersionRule::kExact
+                        : airs::learn::VersionRule::kAtLeast;
+  int weights_depth = 0;  // the weights reader's minimum KEEP_LAST depth
   if (pcfg.kind == "learned") {
-    auto p = std::make_unique<airs::agent::LearnedShortPolicy>(airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc), sc,
-                                                               pcfg.phases, pcfg.seed);
+    const airs::learn::LearningConfig lcfg = airs::learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc);
+    weights_depth = airs::learn::weights_history_depth(lcfg.policy_lag);
+    auto p = std::make_unique<airs::agent::LearnedShortPolicy>(lcfg, sc, pcfg.phases, pcfg.seed);
     learned = p.get();
     policy = std::move(p);
   } else {
@@ -80,8 +88,9 @@ int run(const airs::dds::NodeCli& cli) {
   std::vector<double> select_ns, wait_ns;          // policy selection (with weights); waiting for weights
   select_ns.reserve(1 << 16);
 
-  // Answers `s` (received at t_in; `waited` for weights); mu held.
-  auto answer = [&](const airs::msg::ShortState& s, std::uint64_t t_in, bool waited) {
+  // Answers `s` (received at t_in; `waited` for weights) as `choice` says
+  // (a learned policy's; kUse or kExplore); mu held.
+  auto answer = [&](const airs::msg::ShortState& s, std::uint64_t t_in, bool waited, const airs::learn::VersionChoice& choice) {
     const auto& h = s.header();
     const std::uint64_t t_sel = airs::dds::now_ns();
     if (waited) wait_ns.push_back(static_cast<double>(t_sel - t_in));
@@ -96,7 +105,11 @@ int run(const airs::dds::NodeCli& cli) {
     obs.h_ua = complex_of(s.h_ua(), na, k_ues);
     obs.airs_position = {s.airs_position_m()[0], s.airs_position_m()[1], s.airs_position_m()[2]};
     obs.airs_grid_index = s.airs_grid_index();
-    policy->act(obs, dec);
+    if (learned != nullptr) {
+      learned->act_with(choice, obs, dec);
+    } else {
+      policy->act(obs, dec);
+    }
     a.header(airs::dds::make_header(cli.run_id, cli.actor, h.episode(), h.long_index(), h.short_index(), ++seq));
     a.state_seq(h.seq());
     a.offload_ratio().assign(dec.offload_ratio.data(), dec.offload_ratio.data() + dec.offload_ratio.size());
@@ -105,7 +118,7 @@ int run(const airs::dds::NodeCli& cli) {
     const std::uint64_t t_out = airs::dds::now_ns();
     // Policy selection proper: exploration before the first weights draws
     // uniform actions and is left out.
-    if (learned == nullptr || learned->ready()) select_ns.push_back(static_cast<double>(t_out - t_sel));
+    if (learned == nullptr || choice.kind == airs::learn::VersionChoice::kUse) select_ns.push_back(static_cast<double>(t_out - t_sel));
     a.decide_ns(t_out - t_in);
     w_action.write(a);
     counters.published.fetch_add(1);
@@ -113,6 +126,28 @@ int run(const airs::dds::NodeCli& cli) {
     if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
   };
   auto loaded_version = [&] { return learned != nullptr ? learned->version() : 0; };
+  // A state whose weights are gone (older than every version held): never
+  // answered with other weights; the env's action timeout ends the run.
+  auto gone = [&](const airs::msg::ShortState& s) {
+    rejects.count(airs::dds::Reject::kStale, airs::dds::kShortStateTopic,
+                  "asks for actor version " + std::to_string(s.min_policy_version()) + ", no longer held (newest " +
+                      std::to_string(loaded_version()) + ")",
+                  log.get());
+    counters.rejected.store(rejects.total());
+  };
+  // Answers `s` now if the weights it asks for are here; else keeps it
+  // pending (true) or drops it (weights gone). mu held.
+  auto try_answer = [&](const airs::msg::ShortState& s, std::uint64_t t_in, bool waited) {
+    const airs::learn::VersionChoice c = learned != nullptr ? learned->choose(rule, s.min_policy_version())
+                                                            : airs::learn::VersionChoice{airs::learn::VersionChoice::kExplore, 0};
+    if (c.kind == airs::learn::VersionChoice::kWait) return false;
+    if (c.kind == airs::learn::VersionChoice::kGone) {
+      gone(s);
+    } else {
+      answer(s, t_in, waited, c);
+    }
+    return true;
+  };
 
   airs::dds::RepeatedStates again;  // states env_node wrote a second time
   airs::dds::Reader<airs::msg::ShortState, airs::msg::ShortStatePubSubType> r_state(
@@ -127,13 +162,11 @@ int run(const airs::dds::NodeCli& cli) {
           again.answer_again(s.header().seq(), w_action, a);
           return;
         }
-        if (learned != nullptr && s.min_policy_version() > loaded_version()) {
+        if (!try_answer(s, t_in, false)) {
           pending = s;  // a newer state supersedes an older one still waiting
           pending_in_ns = t_in;
           counters.lag.store(s.min_policy_version() - loaded_version());
-          return;
         }
-        answer(s, t_in, false);
       });
 
   std::optional<airs::dds::Reader<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType>> r_weights;
@@ -152,13 +185,12 @@ int run(const airs::dds::NodeCli& cli) {
                           return;
                         }
                         ++weights_loaded;
-                        if (pending && pending->min_policy_version() <= loaded_version()) {
-                          const airs::msg::ShortState s = std::move(*pending);
+                        if (pending && try_answer(*pending, pending_in_ns, true)) {
                           pending.reset();
                           counters.lag.store(0);
-                          answer(s, pending_in_ns, true);
                         }
-                      });
+                      },
+                      weights_depth);
   }
 
   log->info("actor {}: policy {}, waiting for the environment", cli.actor, policy->name());

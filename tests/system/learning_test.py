@@ -14,6 +14,12 @@ CASE is one of
                a flipped byte in learner.ckpt or the VAE state store, a truncated metrics file):
                exit 2, one line naming the key or file, the run directory byte-identical; a
                second launcher cannot enter a run directory in use; the intact run resumes
+  lag          with learning.policy_lag: 1, lockstep training twice with one seed gives
+               byte-identical metrics, different from the same seed's run with lag 0; every
+               action after the exploration phase was taken with the weights of exactly the
+               transitions up to the one before the previous step (version t - 1), the one
+               state after it explored; a run stopped after 3 episodes and resumed gives the
+               same bytes (the learner publishes the lagging versions again)
   learns       on a reduced scenario (K=2, N_A=16, N_D=64), DDADSO and the Random AIRS scheme
                (random AIRS position and phases, TD3 on the ratios) trained through the nodes
                each more than double the utility of their exploration phase (uniform random
@@ -77,13 +83,15 @@ def fail(msg):
 
 
 def write_launch(path, seed, domain, episodes, exploration=40, long_policy="learned", learn_phases="true", blocked=0,
-                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40, m=4):
+                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40, m=4, policy_lag=None):
     with open(path, "w") as f:
         f.write(SCENARIO.format(seed=seed, blocked=blocked, m=m))
         f.write(LAUNCH.format(domain=domain, episodes=episodes, exploration=exploration, long_policy=long_policy,
                               learn_phases=learn_phases, actor_lr=actor_lr, critic_lr=critic_lr, eps_steps=eps_steps))
         if UPDATE_IMPL:  # the last section is learning:
             f.write(f"  update_impl: {UPDATE_IMPL}\n")
+        if policy_lag is not None:
+            f.write(f"  policy_lag: {policy_lag}\n")
 
 
 def run_launch(args, launch_file, run_dir, extra=(), fresh=True, timeout=600):
@@ -137,6 +145,46 @@ def case_determinism(args):
         fail("the VAE was not pre-trained")
     print(f"learning_test: OK determinism ({len(steps)} steps byte-identical for seed 5, different for seed 6; "
           f"versions follow the lockstep schedule)")
+
+
+def case_lag(args):
+    # Resumed after episode 3 (step 60): its first states ask for versions
+    # 59 (short) and 11 (long) that only the restarted learner's history has.
+    episodes, exploration, first = 4, 40, 3
+    runs = {}
+    for tag, lag in (("a", 1), ("b", 1), ("zero", 0)):
+        lf = os.path.join(args.workdir, f"lag_{tag}.yaml")
+        write_launch(lf, 5, args.domain, episodes, exploration, policy_lag=lag)
+        rd = os.path.join(args.workdir, f"lag_{tag}")
+        run_launch(args, lf, rd)
+        runs[tag] = rd
+    split = os.path.join(args.workdir, "lag_split")
+    lf = os.path.join(args.workdir, "lag_a.yaml")
+    run_launch(args, lf, split, extra=("--episodes", str(first)))
+    run_launch(args, lf, split, extra=("--episodes", str(episodes), "--resume"), fresh=False)
+    for other in ("b", "split"):
+        rd = runs.get(other, split)
+        for fa, fb in zip(metrics(runs["a"]), metrics(rd)):
+            if not filecmp.cmp(fa, fb, shallow=False):
+                fail(f"policy_lag 1, same seed, different metrics: {fa} vs {fb}")
+    if filecmp.cmp(metrics(runs["a"])[0], metrics(runs["zero"])[0], shallow=False):
+        fail("policy_lag 1 and 0 gave identical step metrics")
+    steps = rows(metrics(runs["a"])[0])
+    if len(steps) != episodes * PER_EPISODE:
+        fail(f"expected {episodes * PER_EPISODE} step rows, got {len(steps)}")
+    # Step t acts with the weights of transitions 0 .. t-2 (version t - 1) once
+    # those exist, and explores (version 0) before: one state more than lag 0.
+    for t, r in enumerate(steps):
+        want = t - 1 if t - 1 >= exploration else 0
+        if int(r["policy_version"]) != want:
+            fail(f"policy_lag 1, step {t}: policy_version {r['policy_version']}, expected {want}")
+    for run in (runs["a"], split):
+        summary = open(os.path.join(run, "learner_summary.yaml")).read()
+        if f"short_transitions: {episodes * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
+                "missing: 0}" not in summary:
+            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+    print(f"learning_test: OK lag ({len(steps)} steps with policy_lag 1 byte-identical twice and after a resume, "
+          f"different from lag 0; versions follow the lagged schedule)")
 
 
 def case_resume(args):
@@ -324,7 +372,7 @@ def case_learns(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case", choices=["determinism", "resume", "refuse", "learns"])
+    ap.add_argument("case", choices=["determinism", "lag", "resume", "refuse", "learns"])
     ap.add_argument("--launch", required=True)
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
@@ -335,7 +383,7 @@ def main():
     UPDATE_IMPL = args.update_impl
     os.makedirs(args.workdir, exist_ok=True)
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
-    {"determinism": case_determinism, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
+    {"determinism": case_determinism, "lag": case_lag, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
 
 
 if __name__ == "__main__":

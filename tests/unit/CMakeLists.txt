@@ -14,6 +14,9 @@ airs_add_gtest(unit_scenario unit SOURCES test_scenario.cpp LIBS airs::env_core)
 airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml-cpp)
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
+# The lockstep version schedule with a policy lag, the agents' version cache,
+# the learner's episode gate and learning.policy_lag's checks (no LibTorch).
+airs_add_gtest(unit_schedule unit SOURCES test_schedule.cpp LIBS airs::learning yaml-cpp)
 airs_add_gtest(unit_launch_file unit SOURCES test_launch_file.cpp LIBS airs::config)
 # Run state on disk: CRC-32, writers on a full disk (a tmpfs, root only), the
 # checkpoint manifest, the run's fingerprint, the resume checks, the lock.

@@ -129,10 +129,21 @@ class Participant {
 template <typename T, typename PubSubType>
 class Writer {
  public:
-  Writer(Participant& p, Channel channel, const std::string& topic, const std::string& profile)
+  // `min_history_depth` raises the profile's KEEP_LAST depth to at least that
+  // many samples per instance (the weights topic keeps as many versions as the
+  // policy lag needs, schedule.hpp).
+  Writer(Participant& p, Channel channel, const std::string& topic, const std::string& profile, int min_history_depth = 0)
       : p_(p), channel_(channel) {
     auto* t = p.topic(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
-    writer_ = p.publisher(channel)->create_datawriter_with_profile(t, profile);
+    auto* pub = p.publisher(channel);
+    eprosima::fastdds::dds::DataWriterQos qos;
+    if (min_history_depth > 0 && pub->get_datawriter_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK &&
+        qos.history().depth < min_history_depth) {
+      qos.history().depth = min_history_depth;
+      writer_ = pub->create_datawriter(t, qos);
+    } else {
+      writer_ = pub->create_datawriter_with_profile(t, profile);
+    }
     if (writer_ == nullptr) throw TransportError(p.name() + ": cannot create writer on " + topic + " with profile " + profile);
   }
   ~Writer() {
@@ -161,10 +172,20 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   using Callback = std::function<void(T& sample, const eprosima::fastdds::dds::SampleInfo& info)>;
 
-  Reader(Participant& p, Channel channel, const std::string& topic, const std::string& profile, Callback on_sample)
+  // `min_history_depth` as Writer's.
+  Reader(Participant& p, Channel channel, const std::string& topic, const std::string& profile, Callback on_sample,
+         int min_history_depth = 0)
       : p_(p), channel_(channel), on_sample_(std::move(on_sample)) {
     auto* t = p.topic(topic, eprosima::fastdds::dds::TypeSupport(new PubSubType()));
-    reader_ = p.subscriber(channel)->create_datareader_with_profile(t, profile, this);
+    auto* sub = p.subscriber(channel);
+    eprosima::fastdds::dds::DataReaderQos qos;
+    if (min_history_depth > 0 && sub->get_datareader_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK &&
+        qos.history().depth < min_history_depth) {
+      qos.history().depth = min_history_depth;
+      reader_ = sub->create_datareader(t, qos, this);
+    } else {
+      reader_ = sub->create_datareader_with_profile(t, profile, this);
+    }
     if (reader_ == nullptr) throw TransportError(p.name() + ": cannot create reader on " + topic + " with profile " + profile);
   }
   ~Reader() override {

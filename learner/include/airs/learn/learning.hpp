@@ -42,6 +42,12 @@ struct LearningConfig {
   int updates_per_transition = 1;       // TD3 updates per completed short transition
   int long_updates_per_transition = 1;  // DQN updates per completed long transition
   int long_warmup_transitions = 32;     // DQN updates start with this many long transitions stored
+  // The lockstep policy lag L (schedule.hpp): the state of step t is answered
+  // with exactly the weights of every transition up to t - 1 - L, on both
+  // timescales, so that the learner's update of one step overlaps the
+  // environment's and the agents' work on the next. 0: every transition
+  // before the state (the two never overlap). In [0, kMaxPolicyLag].
+  int policy_lag = 0;
   // Training adds exploration noise (TD3) and epsilon-greedy moves (DQN);
   // false evaluates the deterministic / greedy policies.
   bool explore = true;

@@ -101,10 +101,15 @@ class Trainer {
 
   // Weights produced since the last call, in order.
   std::vector<Publication> take_publications();
-  // The newest weights of each trained policy: published at start (the
-  // DQN's initial weights, version 0) and by a restarted learner. Weights
-  // travel as airs-mlp/1 (inference.hpp).
+  // The newest weights of each trained policy, after the learning.policy_lag
+  // versions before it (oldest first) that a lagging state may still ask for:
+  // published at start (the DQN's initial weights, version 0) and by a
+  // restarted learner. Weights travel as airs-mlp/1 (inference.hpp).
   std::vector<Publication> current_publications() const;
+
+  // Episodes of `actor` whose every short and long transition is complete
+  // (the trainer's state between two episodes; EpisodeGate).
+  std::uint64_t episodes_complete(std::uint32_t actor) const;
 
   const TrainerStats& stats() const { return stats_; }
   // Metrics of the last updates, for the node's log.
@@ -158,6 +163,9 @@ class Trainer {
   void long_updates();
   void publish_short_actor();
   void publish_long();
+  // Keeps `p` among the policy's last weights_history_depth(policy_lag)
+  // publications (nothing with a lag of 0).
+  void remember(std::deque<Publication>& recent, const Publication& p);
   std::uint64_t draw(std::uint64_t n);
 
   LearningConfig cfg_;
@@ -175,6 +183,7 @@ class Trainer {
   TrainerStats stats_;
   Metrics short_metrics_;
   std::vector<Publication> out_;
+  std::deque<Publication> recent_actor_, recent_long_;  // oldest first; the newest last
   std::vector<float> f_, nf_;
   bool long_rewards_fitted_ = false;
 };

@@ -1,0 +1,149 @@
+// The lockstep version schedule with a policy lag (learner/include/airs/learn/
+// schedule.hpp): which weights the state of step t names for L = 0, 1, 2
+// (exploration phase, episode boundaries), how an agent picks among the
+// versions it holds (VersionCache, choose_version), the learner's episode
+// gate (episode_gate.hpp) and learning.policy_lag's checks. The expected
+// versions are written out from the rule "the weights of every transition up
+// to t - 1 - L", not computed by the code under test. No DDS, no LibTorch.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "airs/env/config.hpp"
+#include "airs/env/scenario.hpp"
+#include "airs/learn/episode_gate.hpp"
+#include "airs/learn/learning.hpp"
+#include "airs/learn/schedule.hpp"
+
+namespace airs::learn {
+namespace {
+
+// Exploration of E = 5 states; episodes of 4 steps (boundaries at t = 4, 8).
+constexpr std::uint64_t kE = 5;
+
+TEST(Schedule, ShortStatesNameTheWeightsOfEveryTransitionUpToLBeforeThem) {
+  // required_short_version(E, t, L) for t = 0 .. 11.
+  const std::vector<std::uint64_t> lag0 = {0, 0, 0, 0, 0, 5, 6, 7, 8, 9, 10, 11};
+  const std::vector<std::uint64_t> lag1 = {0, 0, 0, 0, 0, 0, 5, 6, 7, 8, 9, 10};
+  const std::vector<std::uint64_t> lag2 = {0, 0, 0, 0, 0, 0, 0, 5, 6, 7, 8, 9};
+  for (std::uint64_t t = 0; t < lag0.size(); ++t) {
+    EXPECT_EQ(required_short_version(kE, t, 0), lag0[t]) << "L = 0, t = " << t;
+    EXPECT_EQ(required_short_version(kE, t, 1), lag1[t]) << "L = 1, t = " << t;
+    EXPECT_EQ(required_short_version(kE, t, 2), lag2[t]) << "L = 2, t = " << t;
+  }
+  // L = 0 is the schedule before the lag existed (the default argument).
+  for (std::uint64_t t = 0; t < 12; ++t) EXPECT_EQ(required_short_version(kE, t), lag0[t]);
+  // The version count runs on across episodes: the first state of an
+  // episode (t = 8, after the episode 4 .. 7) names the weights of
+  // transition 7 (L = 0), 6 (L = 1) or 5 (L = 2), like any other state.
+  EXPECT_EQ(required_short_version(kE, 8, 0), 8u);
+  EXPECT_EQ(required_short_version(kE, 8, 1), 7u);
+  EXPECT_EQ(required_short_version(kE, 8, 2), 6u);
+  // A lag longer than the run so far: exploring.
+  EXPECT_EQ(required_short_version(1, 2, 3), 0u);
+}
+
+TEST(Schedule, LongStatesNameTheInitialWeightsUntilStepL) {
+  const std::vector<std::uint64_t> lag1 = {0, 0, 1, 2, 3};
+  const std::vector<std::uint64_t> lag2 = {0, 0, 0, 1, 2};
+  for (std::uint64_t i = 0; i < lag1.size(); ++i) {
+    EXPECT_EQ(required_long_version(i, 0), i);
+    EXPECT_EQ(required_long_version(i), i);
+    EXPECT_EQ(required_long_version(i, 1), lag1[i]) << "L = 1, i = " << i;
+    EXPECT_EQ(required_long_version(i, 2), lag2[i]) << "L = 2, i = " << i;
+  }
+  EXPECT_EQ(weights_history_depth(0), 1);
+  EXPECT_EQ(weights_history_depth(2), 3);
+}
+
+TEST(Schedule, ExactRuleUsesTheVersionNamedAndNeverANewerOne) {
+  VersionCache<std::string> c(3);  // L = 2
+  EXPECT_EQ(c.choose(VersionRule::kExact, 0, true).kind, VersionChoice::kExplore);
+  EXPECT_EQ(c.choose(VersionRule::kExact, 5, true).kind, VersionChoice::kWait);
+  EXPECT_EQ(c.choose(VersionRule::kExact, 0, false).kind, VersionChoice::kWait);  // the long agent's version 0
+  for (std::uint64_t v : {5, 6, 7, 8}) c.put(v, "w" + std::to_string(v));
+  EXPECT_EQ(c.size(), 3u);
+  EXPECT_EQ(c.newest(), 8u);
+  EXPECT_EQ(c.find(5), nullptr);  // the oldest went first
+  ASSERT_NE(c.find(6), nullptr);
+  EXPECT_EQ(*c.find(6), "w6");
+  const VersionChoice six = c.choose(VersionRule::kExact, 6, true);
+  EXPECT_EQ(six.kind, VersionChoice::kUse);
+  EXPECT_EQ(six.version, 6u);
+  EXPECT_EQ(c.choose(VersionRule::kExact, 9, true).kind, VersionChoice::kWait);
+  EXPECT_EQ(c.choose(VersionRule::kExact, 5, true).kind, VersionChoice::kGone);
+  // Exploring is asked for even while weights are held (the L states after
+  // the exploration phase whose weights would predate the first ones).
+  EXPECT_EQ(c.choose(VersionRule::kExact, 0, true).kind, VersionChoice::kExplore);
+  // The same version again replaces it; out of order it is kept in order.
+  c.put(7, "w7'");
+  EXPECT_EQ(*c.find(7), "w7'");
+  c.put(4, "w4");  // older than every one held: kept only if there is room
+  EXPECT_EQ(c.find(4), nullptr);
+  EXPECT_EQ(c.newest(), 8u);
+}
+
+TEST(Schedule, AtLeastRuleUsesTheNewest) {
+  VersionCache<int> c(1);
+  EXPECT_EQ(c.choose(VersionRule::kAtLeast, 0, true).kind, VersionChoice::kExplore);
+  EXPECT_EQ(c.choose(VersionRule::kAtLeast, 0, false).kind, VersionChoice::kWait);
+  c.put(0, 0);
+  EXPECT_EQ(c.choose(VersionRule::kAtLeast, 0, false).kind, VersionChoice::kUse);
+  c.put(7, 7);
+  const VersionChoice any = c.choose(VersionRule::kAtLeast, 3, true);
+  EXPECT_EQ(any.kind, VersionChoice::kUse);
+  EXPECT_EQ(any.version, 7u);
+  EXPECT_EQ(c.choose(VersionRule::kAtLeast, 8, true).kind, VersionChoice::kWait);
+}
+
+TEST(EpisodeGate, HoldsTheNextEpisodeUntilTheTrainerCompletesThisOne) {
+  std::vector<std::uint64_t> complete = {0, 0};  // per actor
+  EpisodeGate<int> gate([&](std::uint32_t a) { return complete[a]; });
+  int ev = 10;
+  EXPECT_TRUE(gate.admit(0, 0, ev));
+  ev = 11;
+  EXPECT_FALSE(gate.admit(0, 1, ev));  // episode 1 before episode 0 is complete
+  ev = 12;
+  EXPECT_FALSE(gate.admit(0, 1, ev));
+  ev = 20;
+  EXPECT_TRUE(gate.admit(1, 0, ev));  // another actor is not held by actor 0
+  EXPECT_EQ(gate.held(), 2u);
+  EXPECT_FALSE(gate.release().has_value());
+  complete[0] = 1;
+  auto a = gate.release();
+  auto b = gate.release();
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(*a, 11);  // in arrival order
+  EXPECT_EQ(*b, 12);
+  EXPECT_FALSE(gate.release().has_value());
+  EXPECT_EQ(gate.held(), 0u);
+}
+
+TEST(Schedule, PolicyLagIsANonNegativeIntegerUpToTheBound) {
+  const env::Scenario sc{env::ScenarioConfig{}};
+  auto bad = [&](const char* yaml, const char* why) {
+    try {
+      parse_learning_config(YAML::Load(yaml), sc);
+      ADD_FAILURE() << yaml << " was accepted";
+    } catch (const env::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("learning.policy_lag"), std::string::npos) << what;
+      EXPECT_NE(what.find(why), std::string::npos) << what;
+    }
+  };
+  bad("{policy_lag: -1}", "must be >= 0");
+  bad("{policy_lag: 1.5}", "expected an integer");
+  bad("{policy_lag: one}", "expected an integer");
+  bad("{policy_lag: 17}", "must be <= 16");
+  bad("{policy_lag: ~}", "policy_lag");
+  EXPECT_EQ(parse_learning_config(YAML::Load("{}"), sc).policy_lag, 0);
+  EXPECT_EQ(parse_learning_config(YAML::Load("{policy_lag: 2}"), sc).policy_lag, 2);
+  EXPECT_EQ(parse_learning_config(YAML::Load("{policy_lag: 16}"), sc).policy_lag, kMaxPolicyLag);
+}
+
+}  // namespace
+}  // namespace airs::learn
