@@ -17,8 +17,10 @@
                     BEST_EFFORT, KEEP_ALL, against the RELIABLE writers; the
                     nodes repair a lost state or action (written again).
     airs_weights    policy weights. RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a
-                    late or restarted agent gets the newest weights at once and
-                    older versions are never wanted.
+                    late or restarted agent gets the newest weights at once.
+                    With learning.policy_lag L > 0 the learner and the agents
+                    raise the depth to L + 1 in code: a lagging state asks for
+                    one of the last L + 1 versions.
     airs_heartbeat  heartbeats. BEST_EFFORT, VOLATILE, KEEP_LAST 1: only the
                     newest counters matter and a lost one is replaced a second
                     later.

@@ -12,10 +12,17 @@
 # (bench/update_bench.cpp: TD3 and DQN update times before and after the flat
 # update, interleaved), into the "## Training throughput against the Python
 # peer" section of results/training_speed.md (other sections are kept).
+# With --lags "0 1" each round runs the main job once per learning.policy_lag
+# value (in that order, after the peer) and the "## Policy lag" section gets
+# the medians per lag and their ratio to the first; --no-peer leaves the peer
+# (and its section) out, --update-impl sets learning.update_impl.
 #
 #   bash scripts/bench_training.sh [--rounds 3] [--episodes 300] [--from 40] [--to 120]
 #                                  [--hidden "64 128"] [--peer-steps 3000] [--blas-threads N] [--no-update-bench]
+#                                  [--lags "0 1"] [--update-impl flat|reference|manual] [--no-peer]
 #   bash scripts/bench_training.sh --rounds 1 --episodes 50 --from 25 --to 50 --peer-steps 600   # a quick look
+#   bash scripts/bench_training.sh --no-peer --no-update-bench --hidden 64 --update-impl manual --lags "0 1" \
+#        --episodes 130 --from 40 --to 120    # the policy lag's effect on the steady rate
 #
 # Installs python3-torch and python3-numpy (Debian) for the peer if missing.
 # Multi-process DDS: holds /tmp/airs-systest.lock while it runs, like the
@@ -24,7 +31,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
-rounds=3 episodes=300 from=40 to=120 hidden="64 128" peer_steps=3000 update_bench=1 domain=91 blas=""
+rounds=3 episodes=300 from=40 to=120 hidden="64 128" peer_steps=3000 update_bench=1 domain=91 blas="" lags=0 impl="" run_peer=1
 peer="$(cd .. && pwd)/shared/peers/peer_td3.py"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -38,13 +45,18 @@ while [ $# -gt 0 ]; do
     --domain) domain=$2; shift 2 ;;
     --blas-threads) blas=$2; shift 2 ;;  # learner.blas_threads of the main job (default: launch/local.yaml's)
     --no-update-bench) update_bench=0; shift ;;
+    --lags) lags=$2; shift 2 ;;            # learning.policy_lag values of the main job, each every round
+    --update-impl) impl=$2; shift 2 ;;     # learning.update_impl of the main job (default: launch/local.yaml's)
+    --no-peer) run_peer=0; shift ;;
     *) sed -n '2,/^set -euo/p' "$0" | sed 's/^# \{0,1\}//;$d' >&2; exit 2 ;;
   esac
 done
 [ "$to" -le "$episodes" ] && [ "$from" -lt "$to" ] || { echo "bench_training: need --from < --to <= --episodes" >&2; exit 2; }
-[ -f "$peer" ] || { echo "bench_training: no peer at $peer (--peer FILE)" >&2; exit 2; }
+[ "$run_peer" = 0 ] || [ -f "$peer" ] || { echo "bench_training: no peer at $peer (--peer FILE)" >&2; exit 2; }
+for l in $lags; do [[ "$l" =~ ^[0-9]+$ ]] || { echo "bench_training: --lags takes non-negative integers" >&2; exit 2; }; done
 
 missing=()
+[ "$run_peer" = 0 ] ||
 for p in python3-torch python3-numpy; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
@@ -62,20 +74,31 @@ cmake --build build -j2 --target airs_launch env_node short_agent_node long_agen
 
 work=$(mktemp -d /tmp/airs_bench_training.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-# One launch directory per width: launch/ with the TD3 widths replaced.
+# Sets `key: value` (two-space indent) in the launch file $1, or fails naming the key.
+set_key() {
+  sed -i -E "s/^(  $2: )[^ ]+/\1$3/" "$1"
+  grep -qE "^  $2: $3( |$)" "$1" || { echo "bench_training: could not set $2 in local.yaml" >&2; exit 1; }
+}
+# One launch directory per width and lag: launch/ with the TD3 widths replaced.
 for h in $hidden; do
-  mkdir -p "$work/launch_$h"
-  cp launch/*.yaml launch/*.xml "$work/launch_$h/"
-  sed -i -E "s/^(    (actor|critic)_hidden: )\[[0-9, ]+\]/\1[$h, $h]/" "$work/launch_$h/local.yaml"
-  [ "$(grep -cE "^    (actor|critic)_hidden: \[$h, $h\]" "$work/launch_$h/local.yaml")" -eq 2 ] || {
-    echo "bench_training: could not set the TD3 widths in local.yaml" >&2; exit 1; }
-  if [ -n "$blas" ]; then
-    sed -i -E "s/^(  blas_threads: )[0-9]+/\1$blas/" "$work/launch_$h/local.yaml"
-    grep -qE "^  blas_threads: $blas( |$)" "$work/launch_$h/local.yaml" || {
-      echo "bench_training: could not set learner.blas_threads in local.yaml" >&2; exit 1; }
-  fi
+  for l in $lags; do
+    d="$work/launch_${h}_$l"
+    mkdir -p "$d"
+    cp launch/*.yaml launch/*.xml "$d/"
+    sed -i -E "s/^(    (actor|critic)_hidden: )\[[0-9, ]+\]/\1[$h, $h]/" "$d/local.yaml"
+    [ "$(grep -cE "^    (actor|critic)_hidden: \[$h, $h\]" "$d/local.yaml")" -eq 2 ] || {
+      echo "bench_training: could not set the TD3 widths in local.yaml" >&2; exit 1; }
+    [ -z "$blas" ] || set_key "$d/local.yaml" blas_threads "$blas"
+    [ -z "$impl" ] || set_key "$d/local.yaml" update_impl "$impl"
+    # learning.policy_lag is not in local.yaml (default 0): added after long_warmup_transitions.
+    sed -i -E "s/^(  long_warmup_transitions: .*)$/\1\n  policy_lag: $l/" "$d/local.yaml"
+    [ "$(grep -cE "^  policy_lag: $l$" "$d/local.yaml")" -eq 1 ] || {
+      echo "bench_training: could not set learning.policy_lag in local.yaml" >&2; exit 1; }
+  done
 done
-blas_used=$(sed -nE 's/^  blas_threads: ([0-9]+).*/\1/p' "$work/launch_${hidden%% *}/local.yaml")
+first_dir="$work/launch_${hidden%% *}_${lags%% *}"
+blas_used=$(sed -nE 's/^  blas_threads: ([0-9]+).*/\1/p' "$first_dir/local.yaml")
+impl_used=$(sed -nE 's/^  update_impl: ([a-z]+).*/\1/p' "$first_dir/local.yaml")
 
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -q . && echo " (with uncommitted changes)" || true)
@@ -84,18 +107,22 @@ results="$work/results.tsv"
 exec 9>/tmp/airs-systest.lock
 echo "bench_training: waiting for /tmp/airs-systest.lock" >&2
 flock 9
+load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 for r in $(seq 1 "$rounds"); do
   for h in $hidden; do
-    out=$(/usr/bin/python3 "$peer" "$h" "$peer_steps")
-    rate=$(sed -nE 's/.* ([0-9.]+) steps\/s.*/\1/p' <<<"$out")
-    echo "round $r hidden $h: $out" >&2
-    printf 'peer\t%s\t%s\t%s\t\n' "$r" "$h" "$rate" >>"$results"
-    run_dir="$work/run_${h}_$r"
-    ./build/tools/launch/airs_launch "$work/launch_$h/local.yaml" --run-dir "$run_dir" --episodes "$episodes" \
+    if [ "$run_peer" = 1 ]; then
+      out=$(/usr/bin/python3 "$peer" "$h" "$peer_steps")
+      rate=$(sed -nE 's/.* ([0-9.]+) steps\/s.*/\1/p' <<<"$out")
+      echo "round $r hidden $h: $out" >&2
+      printf 'peer\t%s\t%s\t%s\t\t\n' "$r" "$h" "$rate" >>"$results"
+    fi
+    for l in $lags; do
+    run_dir="$work/run_${h}_${l}_$r"
+    ./build/tools/launch/airs_launch "$work/launch_${h}_$l/local.yaml" --run-dir "$run_dir" --episodes "$episodes" \
       --domain "$domain" --quiet
-    python3 - "$run_dir" "$from" "$to" "$r" "$h" >>"$results" <<'PY'
+    python3 - "$run_dir" "$from" "$to" "$r" "$h" "$l" >>"$results" <<'PY'
 import glob, re, sys
-run_dir, lo, hi, r, h = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5]
+run_dir, lo, hi, r, h, lag = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6]
 t = {}
 for path in glob.glob(f"{run_dir}/logs/env_node_0.log"):
     for line in open(path):
@@ -112,12 +139,14 @@ if lo not in t or hi not in t:
     sys.exit(f"bench_training: no log line of episode {lo} or {hi} in {run_dir}/logs/env_node_0.log")
 per_episode = steps / max(t)
 dt = (t[hi] - t[lo]) % 86400  # across midnight
-print(f"main\t{r}\t{h}\t{(hi - lo) * per_episode / dt:.1f}\t{wall:.1f}")
+print(f"main\t{r}\t{h}\t{(hi - lo) * per_episode / dt:.1f}\t{wall:.1f}\t{lag}")
 PY
-    tail -1 "$results" | awk -F'\t' '{printf "round %s hidden %s: main job steady %s steps/s, training %s s\n", $2, $3, $4, $5}' >&2
+    tail -1 "$results" | awk -F'\t' '{printf "round %s hidden %s lag %s: main job steady %s steps/s, training %s s\n", $2, $3, $6, $4, $5}' >&2
     rm -rf "$run_dir"
+    done
   done
 done
+load_after=$(cut -d' ' -f1-3 /proc/loadavg)
 bench_table=""
 if [ "$update_bench" = 1 ]; then
   echo "bench_training: update benchmark" >&2
@@ -125,19 +154,21 @@ if [ "$update_bench" = 1 ]; then
 fi
 flock -u 9
 
-python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$peer_steps" "$peer" "$blas_used" >"$work/section.md" <<'PY'
+mkdir -p results
+if [ "$run_peer" = 1 ]; then
+python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$peer_steps" "$peer" "$blas_used" "${lags%% *}" >"$work/section.md" <<'PY'
 import statistics, sys
-results, commit, rounds, episodes, lo, hi, peer_steps, peer, blas = sys.argv[1:10]
+results, commit, rounds, episodes, lo, hi, peer_steps, peer, blas, lag = sys.argv[1:11]
 rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
 widths = sorted({int(r[2]) for r in rows})
 def vals(kind, h, col=3):
-    return [float(r[col]) for r in rows if r[0] == kind and int(r[2]) == h]
+    return [float(r[col]) for r in rows if r[0] == kind and int(r[2]) == h and (kind == "peer" or r[5] == lag)]
 print("## Training throughput against the Python peer\n")
 print(f"`bash scripts/bench_training.sh --rounds {rounds} --episodes {episodes} --from {lo} --to {hi} --peer-steps {peer_steps}` "
       f"on commit {commit}: alternately in one run, for each round and width, the peer "
       f"(`{peer.split('/')[-3]}/{peer.split('/')[-2]}/{peer.split('/')[-1]} H {peer_steps}`: numpy environment step and PyTorch TD3 with the "
       f"same sizes, one update per step, one thread) and the main job (launch/local.yaml with TD3 widths H and "
-      f"learner.blas_threads {blas}, lockstep, "
+      f"learner.blas_threads {blas}, learning.policy_lag {lag}, lockstep, "
       f"{episodes} episodes; steady rate between episodes {lo} and {hi}, from the env's per-episode log). "
       f"Medians over {rounds} round(s); the machine is shared, so absolute rates drift, ratios taken in one run less.\n")
 print("| hidden | peer steps/s | main job steady steps/s | ratio | main job training time (s, env wall) | per round (peer / main) |")
@@ -158,6 +189,36 @@ if [ -n "$bench_table" ]; then
     echo "$bench_table"
   } >>"$work/section.md"
 fi
-mkdir -p results
 python3 scripts/md_section.py results/training_speed.md "## Training throughput against the Python peer" <"$work/section.md"
 cat "$work/section.md"
+fi
+
+if [ "$(wc -w <<<"$lags")" -gt 1 ]; then
+python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$blas_used" "$impl_used" "$lags" \
+  "$load_before" "$load_after" "$(nproc)" >"$work/lag.md" <<'PY'
+import statistics, sys
+results, commit, rounds, episodes, lo, hi, blas, impl, lags, load0, load1, cores = sys.argv[1:13]
+lags = lags.split()
+rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
+main = [r for r in rows if r[0] == "main"]
+widths = sorted({int(r[2]) for r in main})
+print("## Policy lag\n")
+print(f"`bash scripts/bench_training.sh --lags \"{' '.join(lags)}\" --rounds {rounds} --episodes {episodes} --from {lo} --to {hi} ...` "
+      f"on commit {commit}: the main job (launch/local.yaml, lockstep, learning.update_impl {impl}, learner.blas_threads {blas}) "
+      f"with each learning.policy_lag in turn, every round; steady rate between episodes {lo} and {hi}, from the env's "
+      f"per-episode log. Medians over {rounds} round(s), ratio to lag {lags[0]}. Load average (1, 5, 15 min) on {cores} "
+      f"cores: {load0} before, {load1} after; the machine is shared, so compare only numbers of one run.\n")
+print("| hidden | policy_lag | steady steps/s (median) | ratio | training time (s, env wall, median) | per round |")
+print("|---|---|---|---|---|---|")
+for h in widths:
+    base = None
+    for lag in lags:
+        v = [float(r[3]) for r in main if int(r[2]) == h and r[5] == lag]
+        w = [float(r[4]) for r in main if int(r[2]) == h and r[5] == lag]
+        m = statistics.median(v)
+        base = m if base is None else base
+        print(f"| {h} | {lag} | {m:.0f} | **{m / base:.2f}x** | {statistics.median(w):.1f} | {', '.join(f'{x:.0f}' for x in v)} |")
+PY
+python3 scripts/md_section.py results/training_speed.md "## Policy lag" <"$work/lag.md"
+cat "$work/lag.md"
+fi

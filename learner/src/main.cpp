@@ -12,6 +12,7 @@
 //   learner --config launch/local.yaml --actors 4 --run-dir runs/x
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <mutex>
 #include <variant>

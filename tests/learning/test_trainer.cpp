@@ -307,6 +307,54 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
 }
 
+// learning.policy_lag 2: a (restarted) learner publishes the newest weights
+// of each policy after the two versions before them, as they were published,
+// and a checkpoint keeps them.
+TEST(Trainer, KeepsTheVersionsALaggingStateMayAskFor) {
+  Fixture f;
+  LearningConfig cfg = f.cfg;
+  cfg.policy_lag = 2;
+  const Inputs in = make_inputs(f, 8);  // 48 short, 16 long transitions
+  const fs::path dir = tmp_dir("lag");
+  Trainer a(cfg, f.sc, true, true, dir.string());
+  // At start: the DQN's initial weights only (version 0).
+  auto start = a.current_publications();
+  ASSERT_EQ(start.size(), 1u);
+  EXPECT_EQ(start[0].policy, kLongPolicy);
+  EXPECT_EQ(start[0].version, 0u);
+  Feed fa;
+  fa.all(a, in, 0, 12, false);  // 6 episodes: 36 short, 12 long transitions
+  auto published = [&](const std::string& policy, std::uint64_t version) {
+    for (const auto& p : fa.pubs) {
+      if (p.policy == policy && p.version == version) return p.blob;
+    }
+    ADD_FAILURE() << policy << " " << version << " was not published";
+    return std::string();
+  };
+  const auto expect_history = [&](const std::vector<Publication>& v) {
+    const std::vector<std::pair<std::string, std::uint64_t>> want = {{kShortEncoderPolicy, 30}, {kShortActorPolicy, 34},
+                                                                     {kShortActorPolicy, 35}, {kShortActorPolicy, 36},
+                                                                     {kLongPolicy, 10}, {kLongPolicy, 11}, {kLongPolicy, 12}};
+    ASSERT_EQ(v.size(), want.size());
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      EXPECT_EQ(v[i].policy, want[i].first) << i;
+      EXPECT_EQ(v[i].version, want[i].second) << i;
+      EXPECT_EQ(first_difference(v[i].blob, published(v[i].policy, v[i].version)), std::string::npos) << i;
+    }
+  };
+  expect_history(a.current_publications());
+  const std::string ckpt = a.save();
+  Trainer b(cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+  b.load(ckpt);
+  expect_history(b.current_publications());
+  EXPECT_EQ(a.episodes_complete(0), 6u);
+  EXPECT_EQ(b.episodes_complete(0), 6u);
+  // A lag of 0 keeps no history: the checkpoint of lag 2 is refused.
+  Trainer c(f.cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+  EXPECT_THROW(c.load(ckpt), ModelFormatError);
+  fs::remove_all(dir);
+}
+
 // learning.update_impl: the reference optimisers publish the same weights, bit
 // for bit, as the flat default (so the lockstep metrics do not depend on it).
 TEST(Trainer, ReferenceAndFlatUpdatesPublishIdenticalWeights) {
