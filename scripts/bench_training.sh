@@ -70,7 +70,8 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 [ -d build ] || bash scripts/build.sh
-cmake --build build -j2 --target airs_launch env_node short_agent_node long_agent_node learner update_bench >/dev/null
+cmake --build build -j2 --target airs_launch env_node short_agent_node long_agent_node learner \
+  $([ "$update_bench" = 1 ] && echo update_bench) >/dev/null
 
 work=$(mktemp -d /tmp/airs_bench_training.XXXXXX)
 trap 'rm -rf "$work"' EXIT

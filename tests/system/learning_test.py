@@ -14,12 +14,12 @@ CASE is one of
                a flipped byte in learner.ckpt or the VAE state store, a truncated metrics file):
                exit 2, one line naming the key or file, the run directory byte-identical; a
                second launcher cannot enter a run directory in use; the intact run resumes
-  lag          with learning.policy_lag: 1, lockstep training twice with one seed gives
-               byte-identical metrics, different from the same seed's run with lag 0; every
-               action after the exploration phase was taken with the weights of exactly the
-               transitions up to the one before the previous step (version t - 1), the one
-               state after it explored; a run stopped after 3 episodes and resumed gives the
-               same bytes (the learner publishes the lagging versions again)
+  lag          with learning.policy_lag: 1, lockstep training twice with one seed, the second
+               run stopped after 3 episodes and resumed (the restarted learner publishes the
+               lagging versions again), gives byte-identical metrics, different from the same
+               seed's run with lag 0; every action after the exploration phase was taken with
+               the weights of exactly the transitions up to the one before the previous step
+               (version t - 1), the one state after it explored
   learns       on a reduced scenario (K=2, N_A=16, N_D=64), DDADSO and the Random AIRS scheme
                (random AIRS position and phases, TD3 on the ratios) trained through the nodes
                each more than double the utility of their exploration phase (uniform random
@@ -152,7 +152,7 @@ def case_lag(args):
     # 59 (short) and 11 (long) that only the restarted learner's history has.
     episodes, exploration, first = 4, 40, 3
     runs = {}
-    for tag, lag in (("a", 1), ("b", 1), ("zero", 0)):
+    for tag, lag in (("a", 1), ("zero", 0)):
         lf = os.path.join(args.workdir, f"lag_{tag}.yaml")
         write_launch(lf, 5, args.domain, episodes, exploration, policy_lag=lag)
         rd = os.path.join(args.workdir, f"lag_{tag}")
@@ -162,11 +162,10 @@ def case_lag(args):
     lf = os.path.join(args.workdir, "lag_a.yaml")
     run_launch(args, lf, split, extra=("--episodes", str(first)))
     run_launch(args, lf, split, extra=("--episodes", str(episodes), "--resume"), fresh=False)
-    for other in ("b", "split"):
-        rd = runs.get(other, split)
-        for fa, fb in zip(metrics(runs["a"]), metrics(rd)):
-            if not filecmp.cmp(fa, fb, shallow=False):
-                fail(f"policy_lag 1, same seed, different metrics: {fa} vs {fb}")
+    # The split run is a second run of the same seed (other processes) and a resumed one.
+    for fa, fb in zip(metrics(runs["a"]), metrics(split)):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            fail(f"policy_lag 1, same seed, different metrics (the second run stopped and resumed): {fa} vs {fb}")
     if filecmp.cmp(metrics(runs["a"])[0], metrics(runs["zero"])[0], shallow=False):
         fail("policy_lag 1 and 0 gave identical step metrics")
     steps = rows(metrics(runs["a"])[0])
@@ -183,7 +182,7 @@ def case_lag(args):
         if f"short_transitions: {episodes * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
                 "missing: 0}" not in summary:
             fail(f"{run}: learner ledger or counts wrong\n{summary}")
-    print(f"learning_test: OK lag ({len(steps)} steps with policy_lag 1 byte-identical twice and after a resume, "
+    print(f"learning_test: OK lag ({len(steps)} steps with policy_lag 1 byte-identical in a second run, stopped and resumed, "
           f"different from lag 0; versions follow the lagged schedule)")
 
 
