@@ -31,6 +31,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 
+cmdline=""  # the arguments as typed, for the report
+for a in "$@"; do case "$a" in *" "*) cmdline+="\"$a\" " ;; *) cmdline+="$a " ;; esac; done
+cmdline=${cmdline% }
 rounds=3 episodes=300 from=40 to=120 hidden="64 128" peer_steps=3000 update_bench=1 domain=91 blas="" lags=0 impl="" run_peer=1
 peer="$(cd .. && pwd)/shared/peers/peer_td3.py"
 while [ $# -gt 0 ]; do
@@ -196,15 +199,15 @@ fi
 
 if [ "$(wc -w <<<"$lags")" -gt 1 ]; then
 python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$blas_used" "$impl_used" "$lags" \
-  "$load_before" "$load_after" "$(nproc)" >"$work/lag.md" <<'PY'
+  "$load_before" "$load_after" "$(nproc)" "$cmdline" >"$work/lag.md" <<'PY'
 import statistics, sys
-results, commit, rounds, episodes, lo, hi, blas, impl, lags, load0, load1, cores = sys.argv[1:13]
+results, commit, rounds, episodes, lo, hi, blas, impl, lags, load0, load1, cores, cmdline = sys.argv[1:14]
 lags = lags.split()
 rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
 main = [r for r in rows if r[0] == "main"]
 widths = sorted({int(r[2]) for r in main})
 print("## Policy lag\n")
-print(f"`bash scripts/bench_training.sh --lags \"{' '.join(lags)}\" --rounds {rounds} --episodes {episodes} --from {lo} --to {hi} ...` "
+print(f"`bash scripts/bench_training.sh {cmdline}` "
       f"on commit {commit}: the main job (launch/local.yaml, lockstep, learning.update_impl {impl}, learner.blas_threads {blas}) "
       f"with each learning.policy_lag in turn, every round; steady rate between episodes {lo} and {hi}, from the env's "
       f"per-episode log. Medians over {rounds} round(s), ratio to lag {lags[0]}. Load average (1, 5, 15 min) on {cores} "
