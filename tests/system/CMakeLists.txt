@@ -176,6 +176,16 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
     set_tests_properties(system.faults.kill_${_node} PROPERTIES LABELS "system;faults" TIMEOUT 900
                          ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   endforeach()
+  # The learner killed with learning.policy_lag 1: the full restart publishes
+  # the version before the newest again, from the checkpoint.
+  airs_test_domain(_domain system.faults.kill_learner_lag1)
+  add_test(NAME system.faults.kill_learner_lag1
+           COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/faults/faults_test.py learner --policy-lag 1
+                   --launch $<TARGET_FILE:airs_launch>
+                   --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/faults_learner_lag1 --domain ${_domain})
+  set_tests_properties(system.faults.kill_learner_lag1 PROPERTIES LABELS "system;faults" TIMEOUT 900
+                       ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
   # The two agents killed 20 times each over two lockstep training runs, at
   # random moments: every run completes byte-identical, nothing left in /dev/shm.
   airs_test_domain(_domain system.faults.agent_kills)

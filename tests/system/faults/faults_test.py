@@ -2,6 +2,7 @@
 """Crash recovery: kill -9 one node in the middle of a lockstep training run.
 
 usage: faults_test.py NODE --launch BIN --profiles XML --workdir DIR --domain N [--hang-on-restart [HUNG]]
+                     [--policy-lag L]
 
 NODE is env_node, short_agent_node, long_agent_node or learner. The launch file
 has `restart: on-failure`. The test runs it once uninterrupted, then again and
@@ -19,6 +20,10 @@ launcher must kill that silent incarnation after restart_heartbeat_timeout_s and
 once more, so HUNG restarts one time more than it otherwise would, and the
 checks above still hold. HUNG other than NODE is the case of a node that does
 not come up in the full restart after env_node or the learner died.
+
+--policy-lag L sets learning.policy_lag (default: none, lag 0): the restarted
+nodes must then find the L versions before the newest again (the learner's
+checkpoint, the weights topic's history).
 """
 import argparse
 import filecmp
@@ -41,8 +46,8 @@ def fail(msg):
     sys.exit(1)
 
 
-def write_launch(path, domain):
-    learning_test.write_launch(path, 13, domain, EPISODES, exploration=40)
+def write_launch(path, domain, policy_lag=None):
+    learning_test.write_launch(path, 13, domain, EPISODES, exploration=40, policy_lag=policy_lag)
     text = open(path).read()
     text = text.replace("  actors: 1\n", "  actors: 1\n  restart: on-failure\n  max_restarts: 2\n  stop_timeout_s: 20\n", 1)
     with open(path, "w") as f:
@@ -138,12 +143,13 @@ def main():
     ap.add_argument("--workdir", required=True)
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--hang-on-restart", nargs="?", const="", default=None, metavar="HUNG")
+    ap.add_argument("--policy-lag", type=int, default=None, help="learning.policy_lag of the run")
     args = ap.parse_args()
     hung = (args.hang_on_restart or args.node) if args.hang_on_restart is not None else None
     os.makedirs(args.workdir, exist_ok=True)
     shutil.copy(args.profiles, os.path.join(args.workdir, "dds_profiles.xml"))
     lf = os.path.join(args.workdir, "faults.yaml")
-    write_launch(lf, args.domain)
+    write_launch(lf, args.domain, args.policy_lag)
 
     whole = os.path.join(args.workdir, "whole")
     learning_test.run_launch(args, lf, whole)
