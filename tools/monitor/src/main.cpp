@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <deque>
 #include <map>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -231,15 +232,27 @@ class RateWindow {
   std::uint64_t total_ = 0;
 };
 
+// How long hz waits for a writer of its topic before its first second starts.
+constexpr auto kHzDiscovery = std::chrono::seconds(10);
+
 int run_hz(const Options& o, const airs::ops::TopicSpec& spec) {
   auto part = subscriber_participant(o, spec);
   RateWindow win(o.window);
+  std::function<int()> matched;
   auto reader = airs::ops::dispatch(spec.name, [&](auto tag) -> std::shared_ptr<void> {
     using Tag = decltype(tag);
-    return std::make_shared<airs::dds::Reader<typename Tag::Sample, typename Tag::PubSub>>(
+    auto r = std::make_shared<airs::dds::Reader<typename Tag::Sample, typename Tag::PubSub>>(
         *part, spec.channel, spec.name, spec.profile,
         [&win](typename Tag::Sample& s, const fdds::SampleInfo&) { win.add(s.header().stamp_ns()); });
+    matched = [r = r.get()] { return r->matched(); };
+    return r;
   });
+  // --duration counts seconds of rates, not of discovery: the first second
+  // starts once a writer matched (or after kHzDiscovery without one).
+  const auto t_discovery = Clock::now();
+  while (!airs::dds::shutdown_requested() && matched() < 1 && Clock::now() - t_discovery < kHzDiscovery) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   const auto t0 = Clock::now();
   auto next = t0 + std::chrono::seconds(1);
   std::uint64_t last_total = 0;
@@ -304,8 +317,12 @@ EXIT STATUS
   for (CLI::App* sub : {echo, hz}) {
     sub->add_option("topic", o.topic, "Topic, e.g. airs/step_outcome (the airs/ prefix may be left out)")->required();
     sub->add_option("--partition", o.partition, "Partition of data topics (default actor_*: every actor)");
-    sub->add_option("--duration", o.duration_s, "Stop after this many seconds (default: until Ctrl-C)")->check(CLI::NonNegativeNumber);
   }
+  echo->add_option("--duration", o.duration_s, "Stop after this many seconds (default: until Ctrl-C)")->check(CLI::NonNegativeNumber);
+  hz->add_option("--duration", o.duration_s,
+                 "Stop after this many seconds of rates, counted from the first matched writer (waiting up to 10 s for "
+                 "one; default: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
   echo->add_option("--count", o.count, "Stop after this many samples");
   echo->add_flag("--full", o.full, "Print every element of long sequences (default: len, min, max, mean, head)");
   hz->add_option("--window", o.window, "Samples the rate and latency are computed over")->check(CLI::Range(2, 10000000));
