@@ -173,9 +173,9 @@ int run(const airs::dds::NodeCli& cli) {
   log->info("actor {}: {} placements, {} samples rejected, peak RSS {} kB", cli.actor, seq, rejects.total(),
             airs::dds::peak_rss_kb());
   // What a stuck placement controller was waiting for (a state, or weights of its version).
-  log->info("actor {}: {} samples received, {} weights loaded (version {}), {}; {} state writers, {} action readers, "
+  log->info("actor {}: {} samples received, {} weights loaded (newest version {}), {}; {} state writers, {} action readers, "
             "{} weights writers matched",
-            cli.actor, counters.received.load(), weights_loaded, policy->version(),
+            cli.actor, counters.received.load(), weights_loaded, versions ? newest() : policy->version(),
             pending ? "state " + std::to_string(pending->header().seq()) + " waiting for weights version " +
                           std::to_string(pending->min_policy_version())
                     : std::string("no state waiting"),
