@@ -312,7 +312,7 @@ void write_secure_profiles(const LaunchConfig& config, const std::filesystem::pa
   std::set<std::string> identities = {launcher_identity};
   for (const auto& n : config.nodes) identities.insert(n.name);
   for (const auto& id : identities) {
-    const std::filesystem::path path = dir / (id + ".xml");
+    const std::filesystem::path path = secure_profiles_path(dir, id);
     std::ofstream out(path);
     out << secure_profiles_xml(base, config.certificates, id);
     if (!out) throw airs::env::ConfigError("cannot write " + path.string());

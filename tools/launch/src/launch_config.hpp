@@ -89,6 +89,10 @@ std::string secure_profiles_xml(const std::string& base_xml, const std::filesyst
 // in `dir`: `config.profiles` with that identity's DDS-Security properties.
 // Throws airs::env::ConfigError naming a file it cannot write.
 void write_secure_profiles(const LaunchConfig& config, const std::filesystem::path& dir, const std::string& launcher_identity);
+// The profiles file of `identity` that write_secure_profiles() writes in `dir`.
+inline std::filesystem::path secure_profiles_path(const std::filesystem::path& dir, const std::string& identity) {
+  return dir / (identity + ".xml");
+}
 
 // One line per node whose executable is missing or not executable, with the
 // target to build.

@@ -147,7 +147,7 @@ class Launcher {
   }
 
   std::string node_profiles(const std::string& identity) const {
-    return config_.security ? (run_dir_ / "security" / (identity + ".xml")).string() : config_.profiles.string();
+    return config_.security ? secure_profiles_path(run_dir_ / "security", identity).string() : config_.profiles.string();
   }
 
   void build_children() {
