@@ -531,7 +531,10 @@ def check_crcs(args, recording):
 
 def monitor(args, *cmd, timeout=120):
     full = [args.monitor, *cmd, "--domain", str(args.domain), "--profiles", args.profiles]
-    res = subprocess.run(full, capture_output=True, text=True, timeout=timeout, env=env())
+    try:
+        res = subprocess.run(full, capture_output=True, text=True, timeout=timeout, env=env())
+    except subprocess.TimeoutExpired:
+        fail(f"{' '.join(full)} printed nothing within {timeout} s: the service stopped stepping")
     if res.returncode != 0:
         fail(f"{' '.join(full)} exited {res.returncode}: {res.stderr[-2000:]}")
     return res.stdout
@@ -568,6 +571,16 @@ def case_monitor(args):
             fail(f"echo: bad sample {o}")
         if not isinstance(o["h_as"], dict) or o["h_as"]["len"] != 2 * na * m or len(o["sinr"]) != k:
             fail(f"echo: h_as should be summarised with len {2 * na * m}: {o['h_as']}")
+        # Monitors come and go while the service runs, each a participant of
+        # its own: the service must go on stepping (with reliable monitors,
+        # Fast DDS 2.9.1 deadlocked env_node within one to four of these).
+        last = seqs[-1]
+        for cycle in range(4):
+            again = json_lines(monitor(args, "echo", "airs/step_outcome", "--count", "5", timeout=30), "echo again")
+            if len(again) != 5 or again[0]["header"]["seq"] <= last:
+                fail(f"echo #{cycle + 2}: the service stopped stepping after a monitor left "
+                     f"(seq {again[0]['header']['seq'] if again else None} after {last})")
+            last = again[-1]["header"]["seq"]
         full = json_lines(monitor(args, "echo", "step_outcome", "--count", "1", "--full"), "echo --full")[0]
         if len(full["h_as"]) != 2 * na * m or len(full["h_ua"]) != 2 * na * k or len(full["airs_phase"]) != na:
             fail("echo --full: sequences not printed in full")

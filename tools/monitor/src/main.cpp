@@ -6,14 +6,17 @@
 //
 // list creates no endpoint: it counts the writers and readers that discovery
 // announces (DomainParticipantListener) for --duration seconds. echo and hz
-// subscribe with the topic's QoS profile, data topics in the partition
-// actor_* (--partition to narrow). hz's latency is the receive time on this
-// host's steady clock minus header.stamp_ns (the sender's steady clock), so
-// it is meaningful only for publishers on the same host.
+// subscribe best-effort (a reliable topic) or with the topic's profile (the
+// rest), data topics in the partition actor_* (--partition to narrow): an
+// observer never makes a writer resend (see observer_profile). hz's latency
+// is the receive time on this host's steady clock minus header.stamp_ns
+// (the sender's steady clock), so it is meaningful only for publishers on
+// the same host.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <map>
 #include <functional>
@@ -154,6 +157,18 @@ int run_list(const Options& o) {
 
 // ---- echo and hz -----------------------------------------------------------
 
+// The reader profile of an observer: best-effort for a topic whose writers
+// are reliable. An observer that falls behind a 5 kHz topic loses samples;
+// reliably, the writer would resend them from Fast DDS's flow-controller
+// thread, and in Fast DDS 2.9.1 a reader leaving while that thread sends
+// deadlocks the writer's process for good (StatefulWriter::matched_reader_remove
+// against the flow controller, fixed upstream after 2.9; seen: env_node stuck
+// in DataWriter::write after airs_monitor echo exited). hz then counts the
+// samples that arrive, which is what this host sees.
+const char* observer_profile(const airs::ops::TopicSpec& spec) {
+  return std::strcmp(spec.profile, airs::dds::kReliableProfile) == 0 ? airs::dds::kStepReaderProfile : spec.profile;
+}
+
 std::unique_ptr<airs::dds::Participant> subscriber_participant(const Options& o, const airs::ops::TopicSpec& spec) {
   return airs::ops::make_tool_participant(o.tool, "airs_monitor", spec.channel == airs::dds::Channel::kData ? o.partition : "");
 }
@@ -165,7 +180,7 @@ int run_echo(const Options& o, const airs::ops::TopicSpec& spec) {
   auto reader = airs::ops::dispatch(spec.name, [&](auto tag) -> std::shared_ptr<void> {
     using Tag = decltype(tag);
     return std::make_shared<airs::dds::Reader<typename Tag::Sample, typename Tag::PubSub>>(
-        *part, spec.channel, spec.name, spec.profile,
+        *part, spec.channel, spec.name, observer_profile(spec),
         [&lines, jo](typename Tag::Sample& s, const fdds::SampleInfo&) { lines.push(airs::ops::to_json(s, jo).dump()); });
   });
   std::uint64_t n = 0;
@@ -242,7 +257,7 @@ int run_hz(const Options& o, const airs::ops::TopicSpec& spec) {
   auto reader = airs::ops::dispatch(spec.name, [&](auto tag) -> std::shared_ptr<void> {
     using Tag = decltype(tag);
     auto r = std::make_shared<airs::dds::Reader<typename Tag::Sample, typename Tag::PubSub>>(
-        *part, spec.channel, spec.name, spec.profile,
+        *part, spec.channel, spec.name, observer_profile(spec),
         [&win](typename Tag::Sample& s, const fdds::SampleInfo&) { win.add(s.header().stamp_ns()); });
     matched = [r = r.get()] { return r->matched(); };
     return r;
@@ -301,6 +316,8 @@ EXAMPLES
   airs_monitor hz short_state --window 500 --json                rate (Hz) and latency (us) once a second
 
   Data topics are read in the partition actor_* (every actor) unless --partition says otherwise.
+  echo and hz read best-effort: a sample this host drops is not resent (and not counted by hz);
+  use airs_record for every sample.
   hz's latency is this host's steady clock at receipt minus header.stamp_ns: same host only.
 
 EXIT STATUS
