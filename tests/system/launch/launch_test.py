@@ -364,6 +364,30 @@ def case_stop_escalation(c):
     assert_no_leftovers(run)
 
 
+def sockets_of(pid):
+    found = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue  # closed meanwhile
+        if target.startswith("socket:"):
+            found.add(target)
+    return found
+
+
+def check_no_inherited_sockets(launcher_pid):
+    """No node holds one of the launcher's sockets (its DDS ports): a child keeps only stdin/out/err."""
+    with open(f"/proc/{launcher_pid}/task/{launcher_pid}/children") as f:
+        children = [int(x) for x in f.read().split()]
+    check(children, "the launcher has node processes")
+    mine = sockets_of(launcher_pid)
+    check(mine, "the launcher has sockets (its DDS participant)")
+    for child in children:
+        shared = mine & sockets_of(child)
+        check(not shared, f"node pid {child} holds {len(shared)} of the launcher's sockets")
+
+
 def run_and_interrupt(c, launch, run, extra=(), max_stop_s=8.0):
     """Starts the launcher, sends SIGINT once it reports running, checks that everything stops."""
     cmd = [c.a.launcher, launch, "--run-dir", run, *extra]
@@ -378,6 +402,7 @@ def run_and_interrupt(c, launch, run, extra=(), max_stop_s=8.0):
         time.sleep(0.1)
     check(proc.poll() is None, "the launcher ended before running")
     time.sleep(1.0)
+    check_no_inherited_sockets(proc.pid)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     try:

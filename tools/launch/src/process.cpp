@@ -71,6 +71,10 @@ void spawn(Child& c) {
     ::dup2(null_fd, STDIN_FILENO);
     ::dup2(log_fd, STDOUT_FILENO);
     ::dup2(log_fd, STDERR_FILENO);
+    // Nothing else of the launcher's survives exec: Fast DDS's sockets are
+    // not close-on-exec, and without this every node held the launcher's
+    // discovery and data ports open.
+    ::close_range(3, ~0U, CLOSE_RANGE_CLOEXEC);
     // `nice` is added to the launcher's own niceness, as nice(1) does. Threads
     // inherit the niceness of the thread that creates them: set before exec,
     // it holds for every thread of the node.
