@@ -30,6 +30,8 @@ env_node:
   mode: lockstep                   # lockstep or async; the launcher overwrites it with launcher.mode
   episodes: 300                    # episodes to run; the launcher overwrites it with launcher.episodes
   action_timeout_s: 30             # fail if an agent has not answered a state within this many seconds
+  # training_timeout_s: 600        # ... a state that waits for trained weights (lockstep learning; the learner
+                                   # may be pre-training the encoder: minutes on a loaded host)
   start_timeout_s: 60              # fail if the agents (and learner) are not matched within this many seconds
   require_learner: true            # wait for a learner reading the outcomes before starting
   spin_us: 0                       # poll this long for an action before sleeping on it (saves a wake-up, burns a core)

@@ -11,6 +11,7 @@ EnvNodeConfig parse_env_node_config(const YAML::Node& section) {
   r.read("mode", c.mode);
   r.read("episodes", c.episodes);
   r.read("action_timeout_s", c.action_timeout_s);
+  r.read("training_timeout_s", c.training_timeout_s);
   r.read("start_timeout_s", c.start_timeout_s);
   r.read("resend_ms", c.resend_ms);
   r.read("require_learner", c.require_learner);
@@ -22,6 +23,7 @@ EnvNodeConfig parse_env_node_config(const YAML::Node& section) {
   }
   if (!(c.start_timeout_s > 0.0 && c.start_timeout_s <= 1e6)) r.fail("start_timeout_s", "must be in (0, 1e6]");
   if (!(c.action_timeout_s > 0.0 && c.action_timeout_s <= 1e6)) r.fail("action_timeout_s", "must be in (0, 1e6]");
+  if (!(c.training_timeout_s > 0.0 && c.training_timeout_s <= 1e6)) r.fail("training_timeout_s", "must be in (0, 1e6]");
   if (!(c.spin_us >= 0.0 && c.spin_us <= 1e6)) r.fail("spin_us", "must be in [0, 1e6]");
   if (!(c.resend_ms > 0.0 && c.resend_ms <= 1000.0)) r.fail("resend_ms", "must be in (0, 1000]");
   return c;

@@ -176,7 +176,11 @@ int run_serve(const ServeOptions& o) {
                  {sc.config().short_per_long, sc.config().long_per_episode});
   }
 
-  const auto wait_ms = std::chrono::milliseconds(static_cast<long>(cfg.action_timeout_s * 1000));
+  // A state that waits for trained weights may wait for the encoder's
+  // pre-training: it has env_node.training_timeout_s.
+  auto timeout_s = [&](const auto& state) {
+    return state.min_policy_version() > 0 ? cfg.training_timeout_s : cfg.action_timeout_s;
+  };
   State st = sc.initial_state();
   int grid_index = grid.nearest_index(sc.config().airs_initial_position);
   set_airs_position(sc, st, grid.position(grid_index));
@@ -215,7 +219,7 @@ int run_serve(const ServeOptions& o) {
                    std::uint64_t& resent) -> std::optional<std::decay_t<decltype(*queue.pop({}))>> {
     int readers = writer.matched();
     const auto start = std::chrono::steady_clock::now();
-    const auto deadline = start + wait_ms;
+    const auto deadline = start + std::chrono::milliseconds(static_cast<long>(timeout_s(state) * 1000));
     auto resend_every = state.min_policy_version() > 0 ? 10 * first_resend : first_resend;
     auto resend_at = start + resend_every;
     auto send_again = [&](std::chrono::steady_clock::time_point t) {
@@ -304,7 +308,7 @@ int run_serve(const ServeOptions& o) {
         if (dds::shutdown_requested() || control.stopped()) return 0;
         log->error("no long action for state {} within {} s ({} placement controllers read the states, {} write "
                    "actions; long states written again {} times in the run)",
-                   seq_long, cfg.action_timeout_s, w_long.matched(), r_long.matched(), long_resent);
+                   seq_long, timeout_s(ls), w_long.matched(), r_long.matched(), long_resent);
         counters.state.store(dds::kFailed);
         return 1;
       }
@@ -363,7 +367,7 @@ int run_serve(const ServeOptions& o) {
           }
           log->error("no short action for state {} within {} s ({} fast agents read the states, {} write actions; "
                      "short states written again {} times in the run)",
-                     seq_short, cfg.action_timeout_s, w_short.matched(), r_short.matched(), short_resent);
+                     seq_short, timeout_s(s_msg), w_short.matched(), r_short.matched(), short_resent);
           counters.state.store(dds::kFailed);
           return 1;
         }

@@ -36,6 +36,7 @@ import argparse
 import csv
 import filecmp
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -148,6 +149,29 @@ def case_determinism(args):
         fail("the VAE was not pre-trained")
     print(f"learning_test: OK determinism ({len(steps)} steps byte-identical for seed 5, different for seed 6; "
           f"versions follow the lockstep schedule)")
+
+
+def case_slow_pretrain(args):
+    # The encoder's pre-training outlasts env_node.action_timeout_s (1 s): the
+    # states that wait for it have training_timeout_s, so the run goes on.
+    episodes, exploration = 12, 200
+    lf = os.path.join(args.workdir, "slow_pretrain.yaml")
+    write_launch(lf, 7, args.domain, episodes, exploration)
+    text = open(lf).read().replace("action_timeout_s: 60", "action_timeout_s: 1").replace("epochs: 3", "epochs: 600")
+    open(lf, "w").write(text)
+    rd = os.path.join(args.workdir, "slow_pretrain")
+    run_launch(args, lf, rd)
+    found = re.search(r"^  vae_pretrain_s: ([0-9.eE+-]+)$", open(os.path.join(rd, "learner_summary.yaml")).read(), re.M)
+    if not found:
+        fail("learner_summary.yaml has no vae_pretrain_s")
+    pretrain_s = float(found.group(1))
+    if pretrain_s <= 1.0:
+        fail(f"pre-training took {pretrain_s:.2f} s, not longer than action_timeout_s: the case tests nothing")
+    steps = rows(metrics(rd)[0])
+    if len(steps) != episodes * PER_EPISODE:
+        fail(f"expected {episodes * PER_EPISODE} step rows, got {len(steps)}")
+    print(f"learning_test: OK slow_pretrain (pre-training {pretrain_s:.1f} s against action_timeout_s 1 s; "
+          f"{len(steps)} steps)")
 
 
 def case_lag(args):
@@ -374,7 +398,7 @@ def case_learns(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case", choices=["determinism", "lag", "resume", "refuse", "learns"])
+    ap.add_argument("case", choices=["determinism", "slow_pretrain", "lag", "resume", "refuse", "learns"])
     ap.add_argument("--launch", required=True)
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
@@ -395,7 +419,8 @@ def main():
         text = text.replace(mark, "").replace(tag, tag[:-1] + mark + ">")
     with open(os.path.join(args.workdir, "dds_profiles.xml"), "w") as f:
         f.write(text)
-    {"determinism": case_determinism, "lag": case_lag, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
+    {"determinism": case_determinism, "slow_pretrain": case_slow_pretrain,
+     "lag": case_lag, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
 
 
 if __name__ == "__main__":

@@ -95,6 +95,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadLaunch{"EnvUnknownKey", "env_node: {action_timeout: 3}\n", "env_node.action_timeout", "unknown key"},
         BadLaunch{"EnvBadMode", "env_node: {mode: fast}\n", "env_node.mode", "lockstep or async"},
         BadLaunch{"EnvNegativeTimeout", "env_node: {action_timeout_s: -1}\n", "env_node.action_timeout_s", "(0, 1e6]"},
+        BadLaunch{"EnvZeroTrainingTimeout", "env_node: {training_timeout_s: 0}\n", "env_node.training_timeout_s", "(0, 1e6]"},
         BadLaunch{"EnvStringForNumber", "env_node: {resend_ms: soon}\n", "env_node.resend_ms", "number"},
         BadLaunch{"EnvResendTooLong", "env_node: {resend_ms: 5000}\n", "env_node.resend_ms", "(0, 1000]"},
         BadLaunch{"EnvNotABool", "env_node: {require_learner: perhaps}\n", "env_node.require_learner", "true or false"},

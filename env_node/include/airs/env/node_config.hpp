@@ -16,6 +16,10 @@ struct EnvNodeConfig {
   std::string mode = "lockstep";  // lockstep | async
   int episodes = 2;               // per actor (the launcher writes its own value)
   double action_timeout_s = 30.0; // an agent's answer to a state within this, seconds
+  // ... and to a state that waits for trained weights (lockstep learning):
+  // the learner may be pre-training the encoder, which on a loaded host
+  // takes minutes (8 s unloaded at N_A = 128).
+  double training_timeout_s = 600.0;
   double start_timeout_s = 60.0;  // the agents (and learner) matched within this, seconds
   bool require_learner = true;    // wait for a learner reading the outcomes
   double spin_us = 0.0;           // polls for an action this long before sleeping on it, microseconds
