@@ -60,6 +60,30 @@ YamlReader::YamlReader(const YAML::Node& node, std::string path)
   }
 }
 
+std::string expected_one_of(const std::vector<std::string>& names) {
+  std::string s = "expected";
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    s += i == 0 ? " " : i + 1 == names.size() ? " or " : ", ";
+    s += names[i];
+  }
+  return s;
+}
+
+void YamlReader::read_choice(const std::string& key, std::string& value, std::initializer_list<const char*> names) {
+  if (!given(key)) return;
+  std::string name;
+  read(key, name);
+  std::vector<std::string> all;
+  for (const char* n : names) {
+    if (name == n) {
+      value = name;
+      return;
+    }
+    all.emplace_back(n);
+  }
+  fail(key, expected_one_of(all));
+}
+
 bool YamlReader::given(const std::string& key) {
   known_.insert(key);
   if (!node_.IsMap() || !node_[key].IsDefined()) return false;

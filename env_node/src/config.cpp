@@ -274,22 +274,15 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path) {
       k.read("AS", c.rician_k_as);
       k.finish();
     }
-    std::string coherence = "short_interval";
-    s.read("fading_coherence", coherence);
-    if (coherence == "short_interval") c.fading_coherence = FadingCoherence::kShortInterval;
-    else if (coherence == "long_interval") c.fading_coherence = FadingCoherence::kLongInterval;
-    else if (coherence == "episode") c.fading_coherence = FadingCoherence::kEpisode;
-    else s.fail("fading_coherence", "expected short_interval, long_interval or episode");
+    s.read_choice("fading_coherence", c.fading_coherence,
+                  {{"short_interval", FadingCoherence::kShortInterval},
+                   {"long_interval", FadingCoherence::kLongInterval},
+                   {"episode", FadingCoherence::kEpisode}});
     s.finish();
   }
   {
     YamlReader s = r.child("attacker");
-    std::string kind = "dirs";
-    s.read("kind", kind);
-    if (kind == "dirs") c.jammer = JammerKind::kDirs;
-    else if (kind == "active") c.jammer = JammerKind::kActive;
-    else if (kind == "none") c.jammer = JammerKind::kNone;
-    else s.fail("kind", "expected dirs, active or none");
+    s.read_choice("kind", c.jammer, {{"dirs", JammerKind::kDirs}, {"active", JammerKind::kActive}, {"none", JammerKind::kNone}});
     const YAML::Node states = s.raw("dirs_states");
     if (states.IsDefined() && !states.IsNull()) {
       if (!states.IsSequence() || states.size() == 0) s.fail("dirs_states", "expected a list of {phase_deg, amplitude}");

@@ -8,7 +8,7 @@ namespace airs::env {
 EnvNodeConfig parse_env_node_config(const YAML::Node& section) {
   EnvNodeConfig c;
   config::YamlReader r(section, "env_node");
-  r.read("mode", c.mode);
+  r.read_choice("mode", c.mode, {"lockstep", "async"});
   r.read("episodes", c.episodes);
   r.read("action_timeout_s", c.action_timeout_s);
   r.read("training_timeout_s", c.training_timeout_s);
@@ -17,7 +17,6 @@ EnvNodeConfig parse_env_node_config(const YAML::Node& section) {
   r.read("require_learner", c.require_learner);
   r.read("spin_us", c.spin_us);
   r.finish();
-  if (c.mode != "lockstep" && c.mode != "async") r.fail("mode", "expected lockstep or async");
   if (c.episodes < 1 || c.episodes > config::limits::kMaxEpisodes) {
     r.fail("episodes", "must be in [1, " + std::to_string(config::limits::kMaxEpisodes) + "]");
   }

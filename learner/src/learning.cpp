@@ -102,42 +102,19 @@ void parse_dqn(config::YamlReader r, DqnConfig& c) {
   r.read("batch_size", c.batch_size);
   r.read("replay_capacity", c.replay_capacity);
   r.read("double_dqn", c.double_dqn);
-  std::string action_space = c.action_space == DqnActionSpace::kGrid ? "grid" : "branching";
-  r.read("action_space", action_space);
-  if (action_space == "grid") {
-    c.action_space = DqnActionSpace::kGrid;
-  } else if (action_space == "branching") {
-    c.action_space = DqnActionSpace::kBranching;
-  } else {
-    r.fail("action_space", "expected grid or branching (got " + action_space + ")");
-  }
-  std::string loss = c.loss == DqnLoss::kHuber ? "huber" : "mse";
-  r.read("loss", loss);
-  if (loss == "huber") {
-    c.loss = DqnLoss::kHuber;
-  } else if (loss == "mse") {
-    c.loss = DqnLoss::kMse;
-  } else {
-    r.fail("loss", "expected huber or mse (got " + loss + ")");
-  }
+  r.read_choice("action_space", c.action_space, {{"grid", DqnActionSpace::kGrid}, {"branching", DqnActionSpace::kBranching}});
+  r.read_choice("loss", c.loss, {{"huber", DqnLoss::kHuber}, {"mse", DqnLoss::kMse}});
   r.read("huber_delta", c.huber_delta);
   r.read("target_period", c.target_period);
   r.read("max_grad_norm", c.max_grad_norm);
   if (r.has("epsilon")) {
     config::YamlReader e = r.child("epsilon");
-    std::string kind = c.epsilon.kind == EpsilonSchedule::Kind::kLinear ? "linear" : "exponential";
-    e.read("kind", kind);
+    e.read_choice("kind", c.epsilon.kind,
+                  {{"linear", EpsilonSchedule::Kind::kLinear}, {"exponential", EpsilonSchedule::Kind::kExponential}});
     e.read("start", c.epsilon.start);
     e.read("end", c.epsilon.end);
     e.read("steps", c.epsilon.steps);
     e.finish();
-    if (kind == "linear") {
-      c.epsilon.kind = EpsilonSchedule::Kind::kLinear;
-    } else if (kind == "exponential") {
-      c.epsilon.kind = EpsilonSchedule::Kind::kExponential;
-    } else {
-      e.fail("kind", "expected linear or exponential (got " + kind + ")");
-    }
     unit_interval(e, "start", c.epsilon.start);
     unit_interval(e, "end", c.epsilon.end);
     positive(e, "steps", c.epsilon.steps);
@@ -164,10 +141,10 @@ void push_grid_position(const env::AirsGrid& b, double x, double y, double z, st
 LearningConfig parse_learning_config(const YAML::Node& section, const env::Scenario& sc) {
   LearningConfig c;
   config::YamlReader r(section, "learning");
-  r.read("short_algorithm", c.short_algorithm);
+  r.read_choice("short_algorithm", c.short_algorithm, {"td3", "ddpg"});
   r.read("learn_phases", c.learn_phases);
-  std::string phase_reference = "none";
-  r.read("phase_reference", phase_reference);
+  r.read_choice("phase_reference", c.phase_reference,
+                {{"none", LearningConfig::PhaseReference::kNone}, {"coherent", LearningConfig::PhaseReference::kCoherent}});
   r.read("exploration_states", c.exploration_states);
   r.read("updates_per_transition", c.updates_per_transition);
   r.read("long_updates_per_transition", c.long_updates_per_transition);
@@ -176,15 +153,13 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   r.read("explore", c.explore);
   r.read("normalize_rewards", c.normalize_rewards);
   r.read("rate_scale_bps", c.rate_scale_bps);
-  std::string update_impl = "flat";
-  r.read("update_impl", update_impl);
+  UpdateImpl impl = UpdateImpl::kFlat;
+  r.read_choice("update_impl", impl,
+                {{"flat", UpdateImpl::kFlat}, {"reference", UpdateImpl::kReference}, {"manual", UpdateImpl::kManual}});
   if (r.has("vae")) parse_vae(r.child("vae"), c.vae);
   if (r.has("td3")) parse_td3(r.child("td3"), c.td3);
   if (r.has("dqn")) parse_dqn(r.child("dqn"), c.dqn);
   r.finish();
-  if (c.short_algorithm != "td3" && c.short_algorithm != "ddpg") {
-    r.fail("short_algorithm", "expected td3 or ddpg (got " + c.short_algorithm + ")");
-  }
   at_least(r, "exploration_states", c.exploration_states, 1);
   at_least(r, "updates_per_transition", c.updates_per_transition, 0);
   at_least(r, "long_updates_per_transition", c.long_updates_per_transition, 0);
@@ -202,18 +177,9 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
                                      std::to_string(short_state_dim(sc)) + " floats each)");
   }
   if (c.short_algorithm == "ddpg") c.td3 = ddpg(c.td3);
-  if (phase_reference == "coherent") {
-    if (!c.learn_phases) r.fail("phase_reference", "coherent needs learn_phases: true (the actor picks no phases)");
-    c.phase_reference = LearningConfig::PhaseReference::kCoherent;
-  } else if (phase_reference != "none") {
-    r.fail("phase_reference", "expected none or coherent (got " + phase_reference + ")");
+  if (c.phase_reference == LearningConfig::PhaseReference::kCoherent && !c.learn_phases) {
+    r.fail("phase_reference", "coherent needs learn_phases: true (the actor picks no phases)");
   }
-  if (update_impl != "flat" && update_impl != "reference" && update_impl != "manual") {
-    r.fail("update_impl", "expected flat, reference or manual (got " + update_impl + ")");
-  }
-  const UpdateImpl impl = update_impl == "flat"     ? UpdateImpl::kFlat
-                          : update_impl == "manual" ? UpdateImpl::kManual
-                                                    : UpdateImpl::kReference;
   c.vae.update_impl = c.td3.update_impl = c.dqn.update_impl = impl;
   if (impl == UpdateImpl::kManual && c.td3.phase_offset_penalty > 0.0) {
     r.fail("update_impl", "manual has no hand-written td3.phase_offset_penalty; use flat with it");

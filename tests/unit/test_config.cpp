@@ -398,5 +398,35 @@ TEST(YamlReader, MarksKeysAndRejectsUnread) {
   EXPECT_NO_THROW(YamlReader(YAML::Node(), "null").finish());
 }
 
+TEST(YamlReader, ReadChoiceMapsNamesAndListsEveryChoice) {
+  enum class Kind { kA, kB, kC };
+  YamlReader r(YAML::Load("k: b\ns: async\nbad: d\nbad_s: fast\nn: ~\n"), "root");
+  Kind k = Kind::kA;
+  r.read_choice("k", k, {{"a", Kind::kA}, {"b", Kind::kB}, {"c", Kind::kC}});
+  EXPECT_EQ(k, Kind::kB);
+  Kind keep = Kind::kC;
+  r.read_choice("absent", keep, {{"a", Kind::kA}, {"b", Kind::kB}});
+  EXPECT_EQ(keep, Kind::kC);  // a missing key keeps the value
+  std::string s = "lockstep";
+  r.read_choice("s", s, {"lockstep", "async"});
+  EXPECT_EQ(s, "async");
+  auto message = [](auto&& f) {
+    try {
+      f();
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no ConfigError");
+  };
+  EXPECT_EQ(message([&] { r.read_choice("bad", k, {{"a", Kind::kA}, {"b", Kind::kB}, {"c", Kind::kC}}); }),
+            "root.bad: expected a, b or c (got 'd')");
+  EXPECT_EQ(k, Kind::kB);  // unchanged by the failed read
+  EXPECT_EQ(message([&] { r.read_choice("bad_s", s, {"lockstep", "async"}); }),
+            "root.bad_s: expected lockstep or async (got 'fast')");
+  EXPECT_NE(message([&] { r.read_choice("n", s, {"lockstep"}); }).find("root.n"), std::string::npos);  // null
+  EXPECT_EQ(config::expected_one_of({"x"}), "expected x");
+  EXPECT_NO_THROW(r.finish());  // every key read, the failed ones included
+}
+
 }  // namespace
 }  // namespace airs::env

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <set>
 #include <string>
 #include <vector>
@@ -22,6 +23,9 @@
 #include "airs/config/error.hpp"
 
 namespace airs::config {
+
+// "expected a", "expected a or b", "expected a, b or c".
+std::string expected_one_of(const std::vector<std::string>& names);
 
 class YamlReader {
  public:
@@ -46,6 +50,28 @@ class YamlReader {
   void read(const std::string& key, std::vector<double>& value);
   // A (possibly empty) sequence of [x, y, z]; each bad entry is named key[i].
   void read(const std::string& key, std::vector<Eigen::Vector3d>& value);
+
+  // One of `choices`, given by name: `value` becomes the named one's; a
+  // missing key keeps it. Any other name fails, listing every choice:
+  // "expected grid or branching (got 'x')".
+  template <typename T>
+  void read_choice(const std::string& key, T& value, std::initializer_list<std::pair<const char*, T>> choices) {
+    if (!given(key)) return;
+    std::string name;
+    read(key, name);
+    std::vector<std::string> names;
+    for (const auto& [n, v] : choices) {
+      if (name == n) {
+        value = v;
+        return;
+      }
+      names.emplace_back(n);
+    }
+    fail(key, expected_one_of(names));
+  }
+
+  // The same for a string that must be one of `names`.
+  void read_choice(const std::string& key, std::string& value, std::initializer_list<const char*> names);
 
   // A nested mapping (null: an empty one); the child must be finished by the caller.
   YamlReader child(const std::string& key);
