@@ -5,9 +5,11 @@
 #include <spdlog/cfg/env.h>
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <system_error>
 
@@ -96,6 +98,22 @@ HeartbeatPublisher::~HeartbeatPublisher() {
   publish_now();
 }
 
+void HeartbeatPublisher::exit_if_a_write_is_stuck() {
+  const double stuck_s = static_cast<double>(WriteWatch::oldest_age_ns(now_ns())) / 1e9;
+  if (stuck_s < kStuckWriteS) return;
+  // The writing thread holds Fast DDS's locks: nothing can unwind it. Fail
+  // loudly (the launcher restarts the run from its last checkpoint) rather
+  // than heartbeat a node that will never step again.
+  spdlog::apply_all([&](const std::shared_ptr<spdlog::logger>& l) {
+    l->critical("a DDS write has not returned for {:.0f} s (a reliable write returns within its max_blocking_time): "
+                "Fast DDS deadlocked this process (docs/recording.md); exiting",
+                stuck_s);
+    l->flush();
+  });
+  std::fflush(stderr);
+  std::_Exit(config::kExitFailed);
+}
+
 void HeartbeatPublisher::publish_now() {
   std::lock_guard<std::mutex> lock(mu_);
   msg::Heartbeat hb;
@@ -120,6 +138,7 @@ void HeartbeatPublisher::loop() {
   while (!stop_.load()) {
     const int s = counters_.state.load();
     if (std::chrono::steady_clock::now() >= next || s != last_state) {
+      exit_if_a_write_is_stuck();
       publish_now();
       last_state = s;
       next = std::chrono::steady_clock::now() + std::chrono::seconds(1);

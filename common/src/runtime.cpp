@@ -62,6 +62,34 @@ void apply_fastdds_log_level() {
 
 }  // namespace
 
+namespace {
+std::atomic<std::uint64_t> g_write_since_ns[WriteWatch::kSlots];  // 0: free
+}  // namespace
+
+WriteWatch::Scope::Scope() {
+  const std::uint64_t t = std::max<std::uint64_t>(now_ns(), 1);
+  for (int i = 0; i < kSlots; ++i) {
+    std::uint64_t free = 0;
+    if (g_write_since_ns[i].compare_exchange_strong(free, t, std::memory_order_relaxed)) {
+      slot_ = i;
+      return;
+    }
+  }
+}
+
+WriteWatch::Scope::~Scope() {
+  if (slot_ >= 0) g_write_since_ns[slot_].store(0, std::memory_order_relaxed);
+}
+
+std::uint64_t WriteWatch::oldest_age_ns(std::uint64_t now) {
+  std::uint64_t age = 0;
+  for (const auto& slot : g_write_since_ns) {
+    const std::uint64_t t = slot.load(std::memory_order_relaxed);
+    if (t != 0 && now > t) age = std::max(age, now - t);
+  }
+  return age;
+}
+
 Participant::Participant(const ParticipantOptions& options) : name_(options.name) {
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (!options.profiles_file.empty()) {

@@ -79,8 +79,12 @@ class HeartbeatPublisher {
   ~HeartbeatPublisher();
   void publish_now();
 
+  // A write in progress this long ends the process (exit 1: a restart may help).
+  static constexpr double kStuckWriteS = 60.0;
+
  private:
   void loop();
+  void exit_if_a_write_is_stuck();
   Writer<msg::Heartbeat, msg::HeartbeatPubSubType> writer_;
   std::string node_;
   std::uint64_t run_id_;

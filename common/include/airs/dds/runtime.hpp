@@ -128,6 +128,29 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };
 
+// The DataWriter::write calls in progress in this process, for a watchdog.
+// A write returns within the profile's max_blocking_time (5 s); one that has
+// not after a minute is stuck for good (Fast DDS 2.9.1 can deadlock a writer
+// whose reliable reader leaves while it resends, docs/recording.md), and the
+// node's heartbeats would go on saying it runs. Lock-free: a write claims one
+// of kSlots slots with its start time (an untracked write when all are taken).
+class WriteWatch {
+ public:
+  static constexpr int kSlots = 64;
+  class Scope {
+   public:
+    Scope();
+    ~Scope();
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
+
+   private:
+    int slot_ = -1;
+  };
+  // Nanoseconds the oldest write still in progress has run at `now_ns`; 0 when none.
+  static std::uint64_t oldest_age_ns(std::uint64_t now_ns);
+};
+
 template <typename T, typename PubSubType>
 class Writer {
  public:
@@ -154,7 +177,10 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  bool write(T& sample) { return writer_->write(&sample); }
+  bool write(T& sample) {
+    WriteWatch::Scope watch;
+    return writer_->write(&sample);
+  }
   int matched() const {
     eprosima::fastdds::dds::PublicationMatchedStatus s;
     writer_->get_publication_matched_status(s);
