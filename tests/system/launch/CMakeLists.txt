@@ -39,6 +39,7 @@ airs_launch_test(bad_key 30)          # unknown launcher / node-entry keys and s
 airs_launch_test(dry_run_local 60)    # launch/local.yaml resolves (scenario_from, overrides) and env_node reads it
 airs_launch_test(node_fails 90)       # /bin/false, a node exiting 4 after RUN_START: exit 1, named, log tail;
                                       # exits 2 and 3 (ENOSPC) are not restarted under restart: on-failure
+airs_launch_test(failed_hangs 60)     # a node reporting 'failed' that never exits is killed kill_timeout_s later
 airs_launch_test(fake_run 60)         # 2 actors on fake nodes: exit 0, run.yaml, RUN_STOP ends the peers
 airs_launch_test(start_timeout 60)    # a node never ready: exit 1 naming it, bounded by start_timeout_s
 airs_launch_test(stop_escalation 60)  # a node ignoring RUN_STOP and SIGTERM gets SIGKILL

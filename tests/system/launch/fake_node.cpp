@@ -58,6 +58,9 @@ int main(int argc, char** argv) {
   app.add_flag("--ignore-stop", ignore_stop, "Ignore RUN_STOP");
   app.add_flag("--ignore-term", ignore_term, "Ignore SIGTERM and SIGINT");
   app.add_flag("--never-ready", never_ready, "Stay in state 'starting'");
+  bool fail_and_hang = false;
+  app.add_flag("--fail-and-hang-after-start", fail_and_hang,
+               "Report state 'failed' after RUN_START, then hang ignoring SIGTERM (a process held by a deadlock)");
   CLI11_PARSE(app, argc, argv);
 
   if (ignore_term) {
@@ -101,6 +104,14 @@ int main(int argc, char** argv) {
   if (!alive() || !control.started()) return 0;
   counters.state.store(dds::kRunning);
   std::fprintf(stderr, "running\n");
+  if (fail_and_hang) {
+    ::signal(SIGTERM, SIG_IGN);
+    ::signal(SIGINT, SIG_IGN);
+    counters.state.store(dds::kFailed);
+    heartbeat.publish_now();
+    std::fprintf(stderr, "failed, hanging\n");
+    while (true) std::this_thread::sleep_for(std::chrono::seconds(1));
+  }
   if (fail_after_start >= 0) {
     for (int i = 1; i <= 12; ++i) std::fprintf(stderr, "fake failure line %d\n", i);
     return fail_after_start;

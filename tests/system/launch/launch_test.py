@@ -249,6 +249,20 @@ def case_node_fails(c):
         assert_no_leftovers(run)
 
 
+def case_failed_hangs(c):
+    """A node that reports 'failed' and never exits (its exit held by a deadlock) is killed kill_timeout_s later."""
+    launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "50"]),
+                            c.fake("short_agent_node", extra=["--fail-and-hang-after-start"])],
+                           launcher_extra="  kill_timeout_s: 1\n")
+    run = os.path.join(c.tmp, "run")
+    p, dt = c.run(launch, "--run-dir", run, timeout=60)
+    check(p.returncode == 1, "a node that failed and hangs must fail the run (exit 1)")
+    check("short_agent_node (actor 0): reported 'failed' and had not exited 1 s later (killed by the launcher)"
+          in p.stderr, "the launcher must say why it killed the node")
+    check(dt < 20, "the launcher must not wait for the hung node")
+    assert_no_leftovers(run)
+
+
 def case_fake_run(c):
     """A complete run on fake nodes: 2 actors, 1 episode of 4 x 5, a learner once."""
     launch = c.launch_file([c.fake("env_node", "env"), c.fake("short_agent_node"),

@@ -58,13 +58,17 @@ class HeartbeatTable {
       Seen& s = seen_[key];
       s.state = state;
       if (state != "starting") s.ready = true;  // ready, running, done and failed all follow ready
-      if (state == "failed") s.failed = true;
+      if (state == "failed" && !s.failed) {
+        s.failed = true;
+        s.failed_at = std::chrono::steady_clock::now();
+      }
     }
   }
   struct Seen {
     std::string state;
     bool ready = false;
     bool failed = false;
+    std::chrono::steady_clock::time_point failed_at{};  // when 'failed' was first heard
   };
   Seen get(const std::string& node, std::optional<int> actor) const {
     std::lock_guard<std::mutex> lock(mu_);

@@ -338,6 +338,11 @@ class Launcher {
         if (restarted_silent && seconds_since(c.started_at) > config_.restart_heartbeat_timeout_s) {
           log_->warn("{}", kill_silent(c));  // reaped as a death on the next pass
         }
+        const auto seen = table_.get(c.name, c.actor);
+        if (c.running && !c.signalled_kill && seen.failed && seen.failed_at > c.started_at &&
+            seconds_since(seen.failed_at) > config_.kill_timeout_s) {
+          log_->warn("{}", kill_failed(c));  // reaped as a death on the next pass
+        }
       }
       const bool env_done = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
         return c.name != "env_node" || !c.running;
@@ -441,6 +446,7 @@ class Launcher {
                  "then reuse a dead node's shared-memory ports)", airs::dds::kMaxParticipantId);
     }
     spawn(c);
+    c.started_at = Clock::now();
     if (id) {
       participant_id_of_[c.pid] = *id;
       shm_.expect(c.pid, default_port_names(config_.domain, *id));
@@ -481,7 +487,6 @@ class Launcher {
     c.killed_because.clear();
     table_.forget(c.name, c.actor);
     start(c);
-    c.started_at = Clock::now();
     log_->debug("restarted {} (pid {})", c.label(), c.pid);
   }
 
@@ -492,6 +497,16 @@ class Launcher {
   std::string kill_silent(Child& c) {
     c.killed_because =
         "no heartbeat within " + fmt_s(config_.restart_heartbeat_timeout_s) + " of its restart (killed by the launcher)";
+    signal_child(c, SIGKILL);
+    return c.label() + ": " + c.killed_because;
+  }
+
+  // A node that reported 'failed' and has not exited kill_timeout_s later
+  // (seen: env_node's exit held by a Fast DDS deadlock) is killed, so that
+  // the restart policy can act on it.
+  std::string kill_failed(Child& c) {
+    c.killed_because = "reported 'failed' and had not exited " + fmt_s(config_.kill_timeout_s) +
+                       " later (killed by the launcher)";
     signal_child(c, SIGKILL);
     return c.label() + ": " + c.killed_because;
   }
