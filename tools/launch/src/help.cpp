@@ -17,7 +17,8 @@ LAUNCH FILE
                              default: env_node.episodes, else 2
     start_timeout_s: 60      every node must report "ready" within this
     stop_timeout_s: 30       after RUN_STOP, nodes must exit within this, else SIGTERM
-    kill_timeout_s: 5        after SIGTERM, before SIGKILL
+    kill_timeout_s: 5        after SIGTERM, before SIGKILL; also how long a node that reported "failed"
+                             may take to exit before it is killed (then a death, as below)
     restart: never           on-failure: a node that dies (non-zero exit but 2 or 3, signal) after RUN_START
                              is started again. An agent alone; for env_node or the learner every node stops and the
                              run resumes from the learner's last checkpoint (checkpoints/learner.yaml),
@@ -92,8 +93,9 @@ RESTARTS (restart: on-failure)
   after it run again, so a lockstep run ends byte-identical to one never interrupted and the
   learner's ledger counts each transition once. A restarted node that has sent no heartbeat on
   airs/heartbeat within restart_heartbeat_timeout_s is killed and counts as one more restart, so a node that
-  hangs on its way up is tried again instead of stalling the run. run.yaml lists each node's
-  restarts and how its earlier incarnations ended.
+  hangs on its way up is tried again instead of stalling the run. A node whose DDS write has not
+  returned for 60 s (Fast DDS 2.9.1 can deadlock a writer) exits 1 by itself. run.yaml lists each
+  node's restarts and how its earlier incarnations ended.
 
 RESUME (--resume --run-dir RUN --episodes TOTAL)
   Before anything in RUN is touched (RUN is locked first: a second launcher gets exit 2), the
