@@ -45,8 +45,9 @@ target_link_libraries(airs_learning PUBLIC airs::env_core PRIVATE yaml-cpp)
 airs_set_warnings(airs_learning)
 
 # airs_trainer: the learner's training core (transitions, VAE pre-training,
-# updates, weights to publish, its checkpoint) on airs_rl.
-add_library(airs_trainer src/trainer.cpp src/trainer_checkpoint.cpp src/trainer_node.cpp)
+# updates, weights to publish, its checkpoint) on airs_rl, and learn::Learner,
+# the learner node's cores together (learner.hpp).
+add_library(airs_trainer src/trainer.cpp src/trainer_checkpoint.cpp src/trainer_node.cpp src/learner.cpp)
 add_library(airs::trainer ALIAS airs_trainer)
 target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning airs::learner_core PRIVATE airs::state spdlog::spdlog)
 airs_set_warnings(airs_trainer)

@@ -2,7 +2,7 @@
 // sequence ledgers prove each arrived exactly once), checkpoints between
 // episodes (learn::Checkpointer), and, when the launch file's agents are
 // learned, trains them (learn::Trainer) and publishes versioned policy
-// weights. This file only wires DDS to those cores.
+// weights. This file only wires DDS to those cores (learn::Learner).
 //
 // DDS listeners only validate and queue; one worker thread ingests, trains,
 // publishes and checkpoints in arrival order (in lockstep with a policy lag,
@@ -10,9 +10,6 @@
 // learn::EpisodeGate), so a checkpoint is always taken between two inputs.
 //
 //   learner --config launch/local.yaml --actors 4 --run-dir runs/x
-#include <unistd.h>
-
-#include <algorithm>
 #include <filesystem>
 #include <mutex>
 #include <variant>
@@ -25,16 +22,11 @@
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/scenario.hpp"
-#include "airs/learn/checkpoint.hpp"
 #include "airs/learn/episode_gate.hpp"
 #include "airs/learn/inference.hpp"
-#include "airs/learn/learner_config.hpp"
+#include "airs/learn/learner.hpp"
 #include "airs/learn/learning.hpp"
-#include "airs/learn/ledger.hpp"
-#include "airs/learn/trainer.hpp"
 #include "airs/learn/trainer_node.hpp"
-#include "airs/learn/weights_repair.hpp"
-#include "airs/state/manifest.hpp"
 
 namespace {
 
@@ -75,40 +67,13 @@ int run(const Options& o) {
   airs::dds::HeartbeatPublisher heartbeat(*part, "learner", cli.run_id, 0, counters);
   const airs::env::Scenario sc(airs::env::load_scenario_file(cli.config, airs::dds::kLaunchSections));
   const YAML::Node root = airs::config::resolve_launch_file(cli.config);
-  const learn::LearnerConfig cfg = learn::parse_learner_config(airs::config::child_or_null(root, "learner"));
-  const bool train_short = learn::short_learned(root), train_long = learn::long_learned(root);
-  const bool training = train_short || train_long;
-  if (!training && cfg.nice_when_storing > 0) {
-    const int n = airs::dds::lower_priority(cfg.nice_when_storing);
-    log->info("nothing to train: {} threads at niceness +{} (learner.nice_when_storing)", n, cfg.nice_when_storing);
+  learn::Learner learner({cli.config, cli.run_dir, o.actors, o.resume}, root, sc, *log);
+  const bool training = learner.training();
+  if (!training && learner.config().nice_when_storing > 0) {
+    const int n = airs::dds::lower_priority(learner.config().nice_when_storing);
+    log->info("nothing to train: {} threads at niceness +{} (learner.nice_when_storing)", n,
+              learner.config().nice_when_storing);
   }
-  learn::Intake intake(sc.config().short_per_long, sc.config().long_per_episode, o.actors);
-  std::unique_ptr<learn::Trainer> trainer;
-  learn::LearningConfig lcfg;
-  if (training) {
-    learn::set_torch_threads(1);
-    if (cfg.blas_threads > 0 && !learn::set_blas_threads(cfg.blas_threads)) {
-      log->warn("learner.blas_threads: the BLAS is not OpenBLAS; left as it is");
-    }
-    lcfg = learn::parse_learning_config(airs::config::child_or_null(root, "learning"), sc);
-    const fs::path store = cli.run_dir.empty() ? fs::temp_directory_path() / ("airs_learner_" + std::to_string(::getpid()))
-                                               : fs::path(cli.run_dir) / "learner";
-    trainer = std::make_unique<learn::Trainer>(lcfg, sc, train_short, train_long, store.string(), o.resume);
-  }
-  // The run this learner's checkpoints belong to (airs_launch --resume and a resumed learner compare it).
-  const airs::state::RunIdentity identity = learn::run_identity(cli.config, o.actors, root);
-  if (o.resume) {
-    const learn::ResumePoint point = learn::read_resume_point(cli.run_dir, identity, root);
-    if (point.renamed_manifest) log->warn("{}: the manifest of learner.ckpt, renamed into place", point.manifest.source.string());
-    learn::restore(point, intake, trainer ? [&](const std::string& s) { trainer->load(s); }
-                                          : std::function<void(const std::string&)>());
-    log->info("resumed from {} ({} steps, {} episodes)", point.ckpt.string(), intake.total_steps(), intake.episodes_done());
-  }
-  learn::Checkpointer checkpoints(cli.run_dir, cfg, identity, intake.episodes_done());
-  auto checkpoint = [&] {
-    checkpoints.write(intake, [&] { return trainer ? trainer->save() : std::string(); },
-                      [&] { return learn::synced_store_check(trainer.get(), cli.run_dir); });
-  };
 
   const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
   airs::dds::RunControlListener control(*part, cli.run_id, "learner");
@@ -119,7 +84,7 @@ int run(const Options& o) {
   // Transient-local with the versions a lagging state may ask for (schedule.hpp).
   if (training) {
     w_weights.emplace(*part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile,
-                      learn::weights_history_depth(lcfg.policy_lag));
+                      learn::weights_history_depth(learner.learning().policy_lag));
   }
   std::uint64_t weights_seq = 0;
   msg::PolicyWeights wmsg;
@@ -133,17 +98,11 @@ int run(const Options& o) {
     w_weights->write(wmsg);
     counters.published.fetch_add(1);
   };
-  // Writes again what a state written twice waits for: any of the versions a
-  // lagging state may ask for.
-  learn::WeightsRepair repair(static_cast<std::size_t>(std::max(4, learn::weights_history_depth(lcfg.policy_lag))));
   auto publish = [&](const std::vector<learn::Publication>& pubs) {
-    for (const auto& p : pubs) {
-      write_weights(p.policy, p.version, p.blob);
-      repair.published(p.policy, p.version, p.blob);
-    }
+    for (const auto& p : pubs) write_weights(p.policy, p.version, p.blob);
   };
   auto repair_for = [&](learn::WeightsRepair::StateKind kind, const msg::SampleHeader& h, std::uint64_t min_version) {
-    for (const auto* held : repair.on_state(kind, h.actor_id(), h.seq(), min_version, std::chrono::steady_clock::now())) {
+    for (const auto* held : learner.repair(kind, key_of(h), min_version, std::chrono::steady_clock::now())) {
       log->info("state {} of actor {} written again: {} weights version {} written again", h.seq(), h.actor_id(),
                 held->policy, held->version);
       write_weights(held->policy, held->version, held->blob);
@@ -164,18 +123,9 @@ int run(const Options& o) {
   };
 
   // In lockstep with a policy lag the env may run into an episode before the
-  // learner has all of the one before: its inputs wait (episode_gate.hpp), and
-  // checkpoints count the episodes the trainer has completed.
+  // learner has all of the one before: its inputs wait (episode_gate.hpp).
   std::optional<learn::EpisodeGate<Event>> gate;
-  if (trainer && airs::state::mode_of(root) == "lockstep" && lcfg.policy_lag > 0) {
-    gate.emplace([&](std::uint32_t actor) { return trainer->episodes_complete(actor); });
-  }
-  auto episodes_done = [&] {
-    if (!gate) return intake.episodes_done();
-    std::uint64_t trained = 0;
-    for (std::uint32_t a = 0; a < static_cast<std::uint32_t>(o.actors); ++a) trained += trainer->episodes_complete(a);
-    return std::min(intake.episodes_done(), trained);
-  };
+  if (learner.gated()) gate.emplace([&](std::uint32_t actor) { return learner.trainer()->episodes_complete(actor); });
 
   // The worker: DDS samples into the intake and the trainer, in arrival order.
   learn::ShortStepIn sin;
@@ -188,27 +138,22 @@ int run(const Options& o) {
       sin.action.insert(sin.action.end(), s->airs_phase().begin(), s->airs_phase().end());
       sin.reward = static_cast<float>(s->reward());
       sin.episode_end = s->episode_end();
-      if (!intake.take(key_of(s->header()), sin)) return;  // a duplicate
-      if (trainer) trainer->on_step_outcome(sin);
+      if (!learner.step_outcome(key_of(s->header()), sin)) return;  // a duplicate
     } else if (auto* st = std::get_if<msg::ShortState>(&ev)) {
       learn::short_state(st->workload_bits(), st->h_as(), st->h_ua(), st->prev_rate_bps(), st->airs_position_m(), buf);
-      trainer->on_short_state(st->header().actor_id(), intake.short_step(key_of(st->header())), buf);
+      learner.short_state(key_of(st->header()), buf);
       repair_for(learn::WeightsRepair::StateKind::kShort, st->header(), st->min_policy_version());
     } else if (auto* lo = std::get_if<msg::LongOutcome>(&ev)) {
       lin.action = lo->airs_grid_index();
       lin.reward = static_cast<float>(lo->reward());
       lin.episode_end = lo->episode_end();
-      if (!intake.take(key_of(lo->header()), lin)) return;
-      if (trainer) trainer->on_long_outcome(lin);
+      if (!learner.long_outcome(key_of(lo->header()), lin)) return;
     } else if (auto* ls = std::get_if<msg::LongState>(&ev)) {
       learn::long_obs(sc, ls->airs_position_m(), ls->g_last().data(), ls->g_last().size(), buf);
-      trainer->on_long_state(ls->header().actor_id(), intake.long_step(key_of(ls->header())), buf);
+      learner.long_state(key_of(ls->header()), buf);
       repair_for(learn::WeightsRepair::StateKind::kLong, ls->header(), ls->min_policy_version());
     }
-    if (trainer) publish(trainer->take_publications());
-    // Checkpoint once every actor's episode has fully arrived (both of its
-    // terminal outcomes): the state between two episodes.
-    if (checkpoints.due(episodes_done(), std::chrono::steady_clock::now())) checkpoint();
+    publish(learner.after_input(std::chrono::steady_clock::now()));
     if (counters.state.load() == airs::dds::kReady) counters.state.store(airs::dds::kRunning);
   };
   auto take_in = [&](Event& ev) {
@@ -231,10 +176,9 @@ int run(const Options& o) {
   auto r_long_state = training ? make_reader<msg::LongState, msg::LongStatePubSubType>(
                                      *part, airs::dds::kLongStateTopic, accept, events)
                                : nullptr;
-  if (trainer) publish(trainer->current_publications());  // a restarted learner's newest weights
+  publish(learner.current_publications());  // a restarted learner's newest weights
 
-  log->info("waiting for {} actor(s){}", o.actors, !training ? "" : fmt::format(" (training{}{})",
-            train_short ? " short " + lcfg.short_algorithm + "-vae" : "", train_long ? " long dqn" : ""));
+  log->info("waiting for {} actor(s){}", o.actors, learner.training_label());
   airs::dds::wait_until([&] { return r_out->matched() >= o.actors && r_long->matched() >= o.actors &&
                                      (!training || (r_short_state->matched() >= o.actors && r_long_state->matched() >= o.actors)) &&
                                      (!cli.wait_start || control.matched() >= 1); },
@@ -251,34 +195,30 @@ int run(const Options& o) {
     }
     if (control.checkpoints() != seen_ckpt_requests) {
       seen_ckpt_requests = control.checkpoints();
-      checkpoint();
+      learner.checkpoint();
     }
     const auto now = std::chrono::steady_clock::now();
-    if (trainer && now - last_log > std::chrono::seconds(10)) {
+    if (training && now - last_log > std::chrono::seconds(10)) {
       last_log = now;
-      counters.steps.store(trainer->stats().short_transitions);
-      log->info("{}", learn::progress_line(trainer->stats()));
+      counters.steps.store(learner.trainer()->stats().short_transitions);
+      log->info("{}", learn::progress_line(learner.trainer()->stats()));
     }
   }
   // What is queued already arrived: take it in before the final checkpoint.
   while (auto ev = events.pop(std::chrono::milliseconds(0))) take_in(*ev);
-  if (intake.at_episode_boundary() && episodes_done() == intake.episodes_done() && (!gate || gate->held() == 0)) {
-    checkpoint();
+  if (learner.between_episodes(gate ? gate->held() : 0)) {
+    learner.checkpoint();
   } else {
-    log->warn("stopped inside an episode: {} keeps the state after episode {}", checkpoints.ckpt_path().string(),
-              checkpoints.last_due_episodes());
+    log->warn("stopped inside an episode: {} keeps the state after episode {}",
+              learner.checkpoints().ckpt_path().string(), learner.checkpoints().last_due_episodes());
   }
   counters.state.store(airs::dds::kDone);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!cli.run_dir.empty()) {
-    std::vector<std::pair<std::string, std::string>> fields = {
-        {"actors", intake.summary_yaml()},
-        {"checkpoints", fmt::format("{{written: {}, ms_total: {:.1f}}}", checkpoints.written(), checkpoints.ms_total())}};
-    if (trainer) fields.push_back({"training", learn::training_summary_yaml(trainer->stats(), wall, checkpoints.ms_total())});
-    fields.push_back({"weights_rewritten", std::to_string(repair.rewritten())});
-    airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), fields, rejects);
+    airs::dds::write_summary((fs::path(cli.run_dir) / "learner_summary.yaml").string(), learner.summary_fields(wall),
+                             rejects);
   }
-  log->info("stopped: {} steps stored, {} events, {} samples rejected, peak RSS {} kB", intake.total_steps(), handled,
+  log->info("stopped: {} steps stored, {} events, {} samples rejected, peak RSS {} kB", learner.intake().total_steps(), handled,
             rejects.total(), airs::dds::peak_rss_kb());
   return 0;
 }

@@ -15,6 +15,9 @@ airs_add_gtest(unit_config unit SOURCES test_config.cpp LIBS airs::env_core yaml
 airs_add_gtest(unit_optimizer unit SOURCES test_optimizer.cpp LIBS airs::env_core)
 airs_add_gtest(unit_ledger unit SOURCES test_ledger.cpp LIBS airs::learner_core)
 airs_add_gtest(unit_weights_repair unit SOURCES test_weights_repair.cpp LIBS airs::learner_core)
+# learn::Learner, the learner node's cores together, without a trainer (links
+# airs_trainer; runs no LibTorch).
+airs_add_gtest(unit_learner unit SOURCES test_learner.cpp LIBS airs::trainer spdlog::spdlog yaml-cpp)
 # The lockstep version schedule with a policy lag, the agents' version cache,
 # the learner's episode gate and learning.policy_lag's checks (no LibTorch).
 airs_add_gtest(unit_schedule unit SOURCES test_schedule.cpp LIBS airs::learning yaml-cpp)
