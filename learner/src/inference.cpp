@@ -244,7 +244,7 @@ int q_act(const DenseNet& q, const std::vector<float>& obs, const EpsilonSchedul
   return static_cast<int>(best);
 }
 
-// Torch-free definitions of rl.hpp's plain helpers, shared with rl.cpp.
+// Torch-free definitions of rl.hpp's plain helpers, shared with the rl_*.cpp TUs.
 double EpsilonSchedule::at(std::uint64_t step) const {
   const double t = static_cast<double>(step);
   if (kind == Kind::kExponential) return end + (start - end) * std::exp(-t / steps);

@@ -15,7 +15,7 @@
 // (AdamStep::loop_step, td3_manual.hpp).
 //
 // Both save and load torch::optim::Adam's archive, so checkpoints do not
-// depend on the implementation. Included by rl.cpp only (LibTorch).
+// depend on the implementation. Included by rl_td3.cpp and rl_dqn.cpp only (LibTorch).
 // Not thread-safe.
 #pragma once
 

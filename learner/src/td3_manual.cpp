@@ -1,5 +1,5 @@
 // The hand-written TD3 / DDPG update (td3_manual.hpp). Every formula follows
-// rl.cpp's autograd update (Td3::Impl::critic_backward / actor_backward) and
+// rl_td3.cpp's autograd update (Td3::Impl::critic_backward / actor_backward) and
 // the derivatives ATen's autograd takes of it; scalar constants are rounded
 // to float where ATen rounds them.
 #include "td3_manual.hpp"
@@ -23,7 +23,7 @@ using Strided = Eigen::Map<const RowMat, 0, Eigen::OuterStride<>>;
 
 float sigmoidf(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
-// rl.cpp's centred(): 2 ratio - 1.
+// rl_td3.cpp's centred(): 2 ratio - 1.
 float centred(float ratio) { return 2.0f * ratio - 1.0f; }
 
 // Hidden activation, and its derivative from the activation's value (its

@@ -4,7 +4,7 @@
 // policy gradient through critic 1 (eq. 32), and Adam, gradient clipping and
 // the soft target update as one loop each over a flat float buffer.
 //
-// It computes what rl.cpp's autograd update computes, in the same order, on
+// It computes what rl_td3.cpp's autograd update computes, in the same order, on
 // the same flat buffers (ParamSet, param_set.hpp): parameters, gradients and
 // Adam moments stay where the autograd version keeps them, so save, load,
 // weights() and the exported actor do not depend on the implementation. The
@@ -51,7 +51,7 @@ struct Dense {
   std::int64_t w = 0, b = 0;
 };
 
-// An MLP of rl.cpp's MlpImpl: the activation after every layer but the last.
+// An MLP of rl_common.cpp's MlpImpl: the activation after every layer but the last.
 struct Net {
   std::vector<Dense> layers;
   Activation activation = Activation::kLeakyReLU;
