@@ -14,7 +14,8 @@ target_link_libraries(learner PRIVATE airs::learner_core airs::trainer airs::env
 airs_set_warnings(learner)
 
 # airs_rl: TD3/DDPG, DQN, VAE and TD3-VAE on LibTorch (no DDS, no env). Its
-# header rl.hpp is LibTorch-free; src/rl.cpp is the only LibTorch TU
+# header rl.hpp is LibTorch-free; src/rl_common.cpp (shared helpers, MLP),
+# src/rl_td3.cpp and src/rl_dqn.cpp (DQN, VAE, TD3-VAE) are its LibTorch TUs
 # (src/td3_manual.cpp, the hand-written TD3 update, is Eigen only).
 # LibTorch's imported targets are made global so that every directory that
 # links airs::rl (tests, nodes) resolves them without its own find_package.
@@ -26,7 +27,7 @@ foreach(_t IN LISTS _airs_imported_after)
     set_target_properties(${_t} PROPERTIES IMPORTED_GLOBAL TRUE)
   endif()
 endforeach()
-add_library(airs_rl src/rl.cpp src/td3_manual.cpp)
+add_library(airs_rl src/rl_common.cpp src/rl_td3.cpp src/rl_dqn.cpp src/td3_manual.cpp)
 # Lets GCC turn the activations' per-entry selects into vector blends
 # (floating-point operations are assumed not to trap; no value changes).
 set_source_files_properties(src/td3_manual.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
@@ -44,8 +45,9 @@ target_link_libraries(airs_learning PUBLIC airs::env_core PRIVATE yaml-cpp)
 airs_set_warnings(airs_learning)
 
 # airs_trainer: the learner's training core (transitions, VAE pre-training,
-# updates, weights to publish) on airs_rl.
-add_library(airs_trainer src/trainer.cpp src/trainer_node.cpp)
+# updates, weights to publish, its checkpoint) on airs_rl, and learn::Learner,
+# the learner node's cores together (learner.hpp).
+add_library(airs_trainer src/trainer.cpp src/trainer_checkpoint.cpp src/trainer_node.cpp src/learner.cpp)
 add_library(airs::trainer ALIAS airs_trainer)
 target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning airs::learner_core PRIVATE airs::state spdlog::spdlog)
 airs_set_warnings(airs_trainer)
