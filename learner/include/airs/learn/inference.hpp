@@ -12,7 +12,7 @@
 // stores them), out f32 biases; an encoder then carries u32 D and D f32 means
 // and D f32 scales of its input normaliser (D = 0: none).
 //
-// The output heads repeat rl.cpp's: ratio = sigmoid(logit + noise), phase =
+// The output heads repeat rl_td3.cpp's: ratio = sigmoid(logit + noise), phase =
 // atan2(sin, cos) + noise wrapped to [0, 2 pi); the encoder's latent mean is
 // the first half of its output; a Q-network's action is the argmax, a
 // branching Q-network's (DqnActionSpace::kBranching) the per-axis argmax.

@@ -1,6 +1,6 @@
 // The multilayer perceptron every network of rl.hpp is built from: Linear
 // layers with a hidden activation, a linear output. Includes LibTorch (only
-// rl.cpp and other LibTorch TUs include this header). Owned by its holder;
+// the rl_*.cpp and other LibTorch TUs include this header). Owned by its holder;
 // not thread-safe.
 #pragma once
 

@@ -4,8 +4,9 @@
 // compresses the short state, and TD3-VAE, their composition.
 //
 // This header is LibTorch-free: every network lives behind a pointer to an
-// implementation in learner/src/rl.cpp, the one TU that includes LibTorch, so
-// the nodes that use these classes compile at normal speed. Observations,
+// implementation in learner/src/rl_common.cpp, rl_td3.cpp and rl_dqn.cpp
+// (with the trainer's, the only TUs that include LibTorch), so the nodes that
+// use these classes compile at normal speed. Observations,
 // actions and batches are plain row-major float arrays.
 //
 // Short actions are in range by construction: ratio = sigmoid(logit) in
