@@ -573,7 +573,7 @@ def case_monitor(args):
             fail(f"echo: h_as should be summarised with len {2 * na * m}: {o['h_as']}")
         # Monitors come and go while the service runs, each a participant of
         # its own: the service must go on stepping (with reliable monitors,
-        # Fast DDS 2.9.1 deadlocked env_node within one to four of these).
+        # Fast DDS 2.9.1 deadlocked env_node within one to five of these).
         last = seqs[-1]
         for cycle in range(4):
             again = json_lines(monitor(args, "echo", "airs/step_outcome", "--count", "5", timeout=30), "echo again")
