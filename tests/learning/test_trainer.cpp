@@ -565,7 +565,9 @@ TEST(Learning, CoherentReferenceAlignsTheStrongestUesCascade) {
       for (int n = 0; n < na; ++n) s += std::norm(h_ua[static_cast<std::size_t>(u * na + n)]);
       if (s > best_norm) best_norm = s, best = u;
     }
-    if (trial % 2 == 1) EXPECT_EQ(best, 1);
+    if (trial % 2 == 1) {
+      EXPECT_EQ(best, 1);
+    }
     std::vector<double> ref;
     coherent_reference_phases(f.sc, state, ref);
     ASSERT_EQ(ref.size(), static_cast<std::size_t>(na));
