@@ -1,5 +1,6 @@
 #include "airs/config/yaml_reader.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -69,19 +70,19 @@ std::string expected_one_of(const std::vector<std::string>& names) {
   return s;
 }
 
-void YamlReader::read_choice(const std::string& key, std::string& value, std::initializer_list<const char*> names) {
-  if (!given(key)) return;
+std::size_t YamlReader::choice_index(const std::string& key, const std::vector<std::string>& names) {
+  if (!given(key)) return names.size();
   std::string name;
   read(key, name);
-  std::vector<std::string> all;
-  for (const char* n : names) {
-    if (name == n) {
-      value = name;
-      return;
-    }
-    all.emplace_back(n);
-  }
-  fail(key, expected_one_of(all));
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) fail(key, expected_one_of(names));
+  return static_cast<std::size_t>(it - names.begin());
+}
+
+void YamlReader::read_choice(const std::string& key, std::string& value, std::initializer_list<const char*> names) {
+  const std::vector<std::string> all(names.begin(), names.end());
+  const std::size_t i = choice_index(key, all);
+  if (i < all.size()) value = all[i];
 }
 
 bool YamlReader::given(const std::string& key) {

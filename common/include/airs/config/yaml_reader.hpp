@@ -56,18 +56,10 @@ class YamlReader {
   // "expected grid or branching (got 'x')".
   template <typename T>
   void read_choice(const std::string& key, T& value, std::initializer_list<std::pair<const char*, T>> choices) {
-    if (!given(key)) return;
-    std::string name;
-    read(key, name);
     std::vector<std::string> names;
-    for (const auto& [n, v] : choices) {
-      if (name == n) {
-        value = v;
-        return;
-      }
-      names.emplace_back(n);
-    }
-    fail(key, expected_one_of(names));
+    for (const auto& c : choices) names.emplace_back(c.first);
+    const std::size_t i = choice_index(key, names);
+    if (i < names.size()) value = (choices.begin() + i)->second;
   }
 
   // The same for a string that must be one of `names`.
@@ -87,6 +79,9 @@ class YamlReader {
  private:
   // False when absent; throws when given as null.
   bool given(const std::string& key);
+  // The index in `names` of the key's value; names.size() when absent.
+  // Throws, listing `names`, for any other value.
+  std::size_t choice_index(const std::string& key, const std::vector<std::string>& names);
 
   YAML::Node node_;
   std::string path_;
