@@ -338,10 +338,13 @@ class Launcher {
         if (restarted_silent && seconds_since(c.started_at) > config_.restart_heartbeat_timeout_s) {
           log_->warn("{}", kill_silent(c));  // reaped as a death on the next pass
         }
+        // Reported 'failed' and still running kill_timeout_s later (seen:
+        // env_node's exit held by a Fast DDS deadlock).
         const auto seen = table_.get(c.name, c.actor);
         if (c.running && !c.signalled_kill && seen.failed && seen.failed_at > c.started_at &&
             seconds_since(seen.failed_at) > config_.kill_timeout_s) {
-          log_->warn("{}", kill_failed(c));  // reaped as a death on the next pass
+          log_->warn("{}", kill_because(c, "reported 'failed' and had not exited " + fmt_s(config_.kill_timeout_s) +
+                                               " later"));  // reaped as a death on the next pass
         }
       }
       const bool env_done = std::all_of(children_.begin(), children_.end(), [](const Child& c) {
@@ -490,25 +493,18 @@ class Launcher {
     log_->debug("restarted {} (pid {})", c.label(), c.pid);
   }
 
-  // A restarted node that has sent no heartbeat at all within
-  // restart_heartbeat_timeout_s (seen once: a restarted agent that never came
-  // up) is killed, so that the restart policy can try again. Returns what
-  // happened, for run.yaml.
-  std::string kill_silent(Child& c) {
-    c.killed_because =
-        "no heartbeat within " + fmt_s(config_.restart_heartbeat_timeout_s) + " of its restart (killed by the launcher)";
+  // SIGKILL, so that the restart policy can act on the node (it is reaped
+  // as a death). Returns what happened, for run.yaml.
+  std::string kill_because(Child& c, const std::string& why) {
+    c.killed_because = why + " (killed by the launcher)";
     signal_child(c, SIGKILL);
     return c.label() + ": " + c.killed_because;
   }
 
-  // A node that reported 'failed' and has not exited kill_timeout_s later
-  // (seen: env_node's exit held by a Fast DDS deadlock) is killed, so that
-  // the restart policy can act on it.
-  std::string kill_failed(Child& c) {
-    c.killed_because = "reported 'failed' and had not exited " + fmt_s(config_.kill_timeout_s) +
-                       " later (killed by the launcher)";
-    signal_child(c, SIGKILL);
-    return c.label() + ": " + c.killed_because;
+  // A restarted node that has sent no heartbeat at all within
+  // restart_heartbeat_timeout_s (seen once: a restarted agent that never came up).
+  std::string kill_silent(Child& c) {
+    return kill_because(c, "no heartbeat within " + fmt_s(config_.restart_heartbeat_timeout_s) + " of its restart");
   }
 
   // Nothing heard on airs/heartbeat from this incarnation yet.
