@@ -12,7 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev zlib1g-dev
   gnuplot-nox
-  python3-numpy
+  python3-numpy python3-yaml
   openssl iproute2
 )
 # A one-node Slurm for the Slurm executor's system test (tests/system/slurm).

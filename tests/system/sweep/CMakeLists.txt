@@ -1,9 +1,11 @@
-# The learning report's statistical rules (experiments/report/rules.py):
-# standard library only, no build targets needed.
+# The learning report's statistical rules (experiments/report/rules.py) and
+# the policy-lag study's table: no build targets needed.
 find_program(AIRS_REPORT_TEST_PYTHON NAMES python3 PATHS /usr/bin /usr/local/bin NO_DEFAULT_PATH)
 if(AIRS_REPORT_TEST_PYTHON)
   add_test(NAME report.rules COMMAND ${AIRS_REPORT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_rules_test.py)
   set_tests_properties(report.rules PROPERTIES LABELS unit TIMEOUT 60)
+  add_test(NAME report.lag_study COMMAND ${AIRS_REPORT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lag_study_test.py)
+  set_tests_properties(report.lag_study PROPERTIES LABELS unit TIMEOUT 60)
 endif()
 
 # System test of airs_sweep: the miniature plan mini_plan.yaml end to end on
