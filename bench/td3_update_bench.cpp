@@ -1,5 +1,5 @@
-// Google Benchmark of one TD3 update per update implementation (UpdateImpl)
-// at the main job's sizes (launch/local.yaml: obs 13 = latent 4 + 2 K + 3,
+// Google Benchmark of one TD3 update and one DQN update (BM_DqnUpdate) per
+// update implementation (UpdateImpl) at the main job's sizes (launch/local.yaml: obs 13 = latent 4 + 2 K + 3,
 // K = 3, N_A = 128, batch 64) for hidden widths 64 and 128, and of one
 // exploring action at the paper's sizes. LibTorch on one thread. Variants:
 //
@@ -111,6 +111,50 @@ void BM_Td3Update(benchmark::State& state) {
 BENCHMARK(BM_Td3Update)
     ->ArgsProduct({{0, 1, 2, 3}, {64, 128}})
     ->ArgNames({"impl", "hidden"})
+    ->Unit(benchmark::kMillisecond);
+
+// One DQN update at the main job's sizes (launch/local.yaml: obs 76 = 3 +
+// 2 M K + 1 with M = 12, K = 3; 847 grid positions = 11 x 11 x 7; hidden 128,
+// 128; batch 64; Huber loss). state.range(0): variant; state.range(1): 0 the
+// grid head (the paper's), 1 the branching head.
+void BM_DqnUpdate(benchmark::State& state) {
+  const Variant& v = kVariants[state.range(0)];
+  const bool branching = state.range(1) == 1;
+  state.SetLabel(std::string(v.name) + (branching ? " branching" : " grid"));
+  airs::learn::set_torch_threads(1, 1);
+  airs::learn::set_blas_threads(v.blas_pool ? blas_pool_threads() : 1);
+  airs::learn::DqnConfig cfg;
+  cfg.obs_dim = 76;
+  cfg.num_actions = 847;
+  cfg.axes = {11, 11, 7};
+  if (branching) cfg.action_space = airs::learn::DqnActionSpace::kBranching;
+  cfg.update_impl = v.impl;
+  airs::learn::Dqn agent(cfg);
+  std::mt19937_64 gen(6);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  std::vector<airs::learn::DiscreteBatch> batches(64);
+  for (auto& b : batches) {
+    b.size = static_cast<std::size_t>(cfg.batch_size);
+    for (std::size_t i = 0; i < b.size; ++i) {
+      for (int j = 0; j < cfg.obs_dim; ++j) b.obs.push_back(normal(gen));
+      for (int j = 0; j < cfg.obs_dim; ++j) b.next_obs.push_back(normal(gen));
+      b.action.push_back(static_cast<std::int64_t>(gen() % 847));
+      b.reward.push_back(normal(gen));
+      b.done.push_back(0.0f);
+    }
+  }
+  for (int i = 0; i < 4; ++i) agent.update(batches[static_cast<std::size_t>(i)]);  // first allocations
+  std::size_t i = 0;
+  for (auto _ : state) {
+    auto m = agent.update(batches[i++ % batches.size()]);
+    benchmark::DoNotOptimize(m);
+  }
+  state.counters["blas_threads"] = v.blas_pool ? blas_pool_threads() : 1;
+  airs::learn::set_blas_threads(blas_pool_threads());
+}
+BENCHMARK(BM_DqnUpdate)
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->ArgNames({"impl", "branching"})
     ->Unit(benchmark::kMillisecond);
 
 void BM_Td3ActExploring(benchmark::State& state) {

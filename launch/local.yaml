@@ -66,8 +66,8 @@ learning:
   rate_scale_bps: 2.0e7            # the actor sees R_prev / 2e7 (rates are ~1e7 bit/s at B = 2 MHz) next to the latent
   update_impl: flat                # flat: Adam and target updates once over one buffer per network set | reference:
                                    # torch::optim::Adam per tensor; the same results bit for bit, flat is faster |
-                                   # manual: TD3's passes written by hand (Eigen), 0.6x to 0.7x flat's update time
-                                   # (results/training_speed.md); equal to flat within float rounding, not bit for bit
+                                   # manual: TD3's and DQN's passes written by hand (Eigen), 0.6x to 0.7x flat's TD3 update
+                                   # time (results/training_speed.md); equal to flat within float rounding, not bit for bit
   vae:
     hidden: [16, 8]                # [paper] encoder widths, the decoder mirrors them
     latent_dim: 4                  # [paper]

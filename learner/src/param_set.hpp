@@ -83,6 +83,27 @@ class ParamSet {
   std::vector<std::int64_t> offset_;
 };
 
+// The MLP `layers` (Linear modules, weight then bias each) whose tensors
+// are those of `set` from index `first` on, as a manual::Net over the set's
+// flat layout (kManual; its gradients and its targets share the layout).
+template <typename Layers>
+manual::Net manual_net(const Layers& layers, const ParamSet& set, std::size_t first, Activation act,
+                       double leaky_slope) {
+  manual::Net n;
+  n.activation = act;
+  n.slope = act == Activation::kReLU ? 0.0f : static_cast<float>(leaky_slope);
+  std::size_t i = first;
+  for (const auto& l : layers) {
+    manual::Dense d;
+    d.in = static_cast<int>(l->weight.size(1));
+    d.out = static_cast<int>(l->weight.size(0));
+    d.w = set.offset(i++);
+    d.b = set.offset(i++);
+    n.layers.push_back(d);
+  }
+  return n;
+}
+
 // dst <- tau * src + (1 - tau) * dst (eq. 32); sets of one layout.
 inline void soft_update(const ParamSet& src, ParamSet& dst, double tau) {
   torch::NoGradGuard ng;

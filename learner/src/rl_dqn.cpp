@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <utility>
 
+#include "dqn_manual.hpp"
 #include "param_set.hpp"
 
 namespace airs::learn {
@@ -83,6 +85,7 @@ struct Dqn::Impl {
   Mlp q{nullptr}, q_target{nullptr};
   ParamSet online, target;
   std::unique_ptr<AdamStep> opt;
+  std::unique_ptr<manual::DqnPasses> passes;  // kManual
   std::uint64_t updates = 0;
 
   explicit Impl(const DqnConfig& c) : cfg(c) {
@@ -95,6 +98,18 @@ struct Dqn::Impl {
     online = ParamSet(q->parameters(), c.update_impl, true);
     target = ParamSet(q_target->parameters(), c.update_impl, false);
     opt = std::make_unique<AdamStep>(online, 0, online.size(), c.lr);
+    if (c.update_impl == UpdateImpl::kManual) {
+      manual::DqnShape sh;
+      sh.obs_dim = c.obs_dim;
+      sh.q = manual_net(q->layers(), online, 0, c.activation, c.leaky_slope);
+      sh.branching = branching();
+      sh.axes = c.axes;
+      sh.gamma = c.gamma;
+      sh.double_dqn = c.double_dqn;
+      sh.huber = c.loss == DqnLoss::kHuber;
+      sh.huber_delta = c.huber_delta;
+      passes = std::make_unique<manual::DqnPasses>(std::move(sh));
+    }
   }
 
   bool branching() const { return cfg.action_space == DqnActionSpace::kBranching; }
@@ -159,7 +174,7 @@ struct Dqn::Impl {
     return {BranchHeads(q->forward(s), cfg.axes).q(idx), y};
   }
 
-  Metrics update(const DiscreteBatch& b) {
+  void check(const DiscreteBatch& b) const {
     const std::size_t B = b.size, D = static_cast<std::size_t>(cfg.obs_dim);
     if (B == 0) throw std::invalid_argument("dqn.update: empty batch");
     check_rows(b.obs, B, D, "dqn.update obs");
@@ -169,6 +184,12 @@ struct Dqn::Impl {
     if (b.action.size() != B) throw std::invalid_argument("dqn.update action: expected one per transition");
     for (auto x : b.action)
       if (x < 0 || x >= cfg.num_actions) throw std::invalid_argument("dqn.update action: out of range");
+  }
+
+  // The loss of eq. 30 on a batch with its gradients in the parameters'
+  // .grad (zeroed first); the Q(s, a) and targets for the metrics.
+  std::tuple<Tensor, Tensor, Tensor> backward(const DiscreteBatch& b) {
+    const std::size_t B = b.size, D = static_cast<std::size_t>(cfg.obs_dim);
     const auto Bi = static_cast<std::int64_t>(B);
     const Tensor s = rows_tensor(b.obs, B, D), r = rows_tensor(b.reward, B, 1);
     const Tensor s2 = rows_tensor(b.next_obs, B, D), done = rows_tensor(b.done, B, 1);
@@ -186,11 +207,45 @@ struct Dqn::Impl {
     }
     opt->zero_grad();
     loss.backward();
+    return {loss, qa, y};
+  }
+
+  Metrics update(const DiscreteBatch& b) {
+    check(b);
+    if (passes) {
+      const manual::DqnStats st = passes->gradients(param_ptr(), target.data().data_ptr<float>(), b, grad_ptr());
+      opt->loop_step(cfg.max_grad_norm);
+      after_step();
+      return {{"loss", st.loss}, {"q_mean", st.q_mean}, {"target_mean", st.target_mean}};
+    }
+    const auto [loss, qa, y] = backward(b);
     opt->clip(cfg.max_grad_norm);
     opt->step();
+    after_step();
+    return {{"loss", loss.item<double>()}, {"q_mean", qa.mean().item<double>()}, {"target_mean", y.mean().item<double>()}};
+  }
+
+  void after_step() {
     ++updates;
     if (updates % static_cast<std::uint64_t>(cfg.target_period) == 0) hard_copy(online, target);
-    return {{"loss", loss.item<double>()}, {"q_mean", qa.mean().item<double>()}, {"target_mean", y.mean().item<double>()}};
+  }
+
+  float* param_ptr() { return online.data().data_ptr<float>(); }
+  float* grad_ptr() { return online.grad().data_ptr<float>(); }
+
+  std::vector<float> gradients(const DiscreteBatch& b) {
+    check(b);
+    if (passes) {
+      passes->gradients(param_ptr(), target.data().data_ptr<float>(), b, grad_ptr());
+    } else {
+      backward(b);
+    }
+    std::vector<float> out;
+    for (const Tensor& p : online.params()) {
+      const std::vector<float> g = to_vector(p.grad());
+      out.insert(out.end(), g.begin(), g.end());
+    }
+    return out;
   }
 
   std::string save(bool full) const {
@@ -237,6 +292,7 @@ int Dqn::act(const std::vector<float>& obs, std::uint64_t step, const UniformSou
 int Dqn::greedy(const std::vector<float>& obs) const { return impl_->greedy(obs); }
 std::vector<float> Dqn::q_values(const std::vector<float>& obs) const { return impl_->q_values(obs); }
 Metrics Dqn::update(const DiscreteBatch& batch) { return impl_->update(batch); }
+std::vector<float> Dqn::gradients(const DiscreteBatch& batch) { return impl_->gradients(batch); }
 std::uint64_t Dqn::updates() const { return impl_->updates; }
 std::vector<float> Dqn::weights() const { return flatten({&impl_->q, &impl_->q_target}); }
 std::string Dqn::save() const { return impl_->save(true); }

@@ -245,22 +245,8 @@ struct Td3::Impl {
 
   // ------------------------------------------------------------- kManual
 
-  // The networks as manual::Net over the online layout (the targets' and
-  // the gradients' are the same).
   manual::Net manual_net(const Mlp& m, std::size_t first) const {
-    manual::Net n;
-    n.activation = cfg.activation;
-    n.slope = cfg.activation == Activation::kReLU ? 0.0f : static_cast<float>(cfg.leaky_slope);
-    std::size_t i = first;
-    for (const auto& l : m->layers()) {
-      manual::Dense d;
-      d.in = static_cast<int>(l->weight.size(1));
-      d.out = static_cast<int>(l->weight.size(0));
-      d.w = online.offset(i++);
-      d.b = online.offset(i++);
-      n.layers.push_back(d);
-    }
-    return n;
+    return airs::learn::manual_net(m->layers(), online, first, cfg.activation, cfg.leaky_slope);
   }
 
   manual::Td3Shape manual_shape() const {

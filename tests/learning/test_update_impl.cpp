@@ -6,7 +6,7 @@
 // states. Tolerance: none (the flat implementation runs the same elementwise
 // ATen kernels over a longer range).
 //
-// kManual (hand-written TD3 / DDPG passes on Eigen, one-loop Adam) rounds
+// kManual (hand-written TD3 / DDPG / DQN passes on Eigen, one-loop Adam) rounds
 // differently, so it is compared within tolerances stated at the tests: its
 // gradients against autograd's for one batch, and its parameters against the
 // reference's after many updates.
@@ -397,6 +397,136 @@ TEST(UpdateImpl, Td3ManualOtherShapes) {
   c.activation = Activation::kLeakyReLU;
   check_gradients(c, "no phases");
   check_manual_run(c, "no phases");
+}
+
+
+// ------------------------------------------------------------ kManual DQN
+
+DqnConfig dqn_config(UpdateImpl impl, bool branching) {
+  DqnConfig c;
+  c.obs_dim = 6;
+  c.hidden = {32, 24};
+  if (branching) {
+    c.action_space = DqnActionSpace::kBranching;
+    c.axes = {5, 4, 3};
+    c.num_actions = 60;
+  } else {
+    c.num_actions = 50;
+  }
+  c.lr = 1e-4;
+  c.max_grad_norm = 0.5;  // clips most steps
+  c.target_period = 7;
+  c.seed = 5;
+  c.update_impl = impl;
+  return c;
+}
+
+DiscreteBatch discrete_batch(std::mt19937_64& g, const DqnConfig& c, std::size_t n) {
+  DiscreteBatch b;
+  b.size = n;
+  b.obs = normal_vec(g, n * static_cast<std::size_t>(c.obs_dim));
+  b.next_obs = normal_vec(g, n * static_cast<std::size_t>(c.obs_dim));
+  for (std::size_t i = 0; i < n; ++i) {
+    b.action.push_back(static_cast<std::int64_t>(g() % static_cast<std::uint64_t>(c.num_actions)));
+    b.reward.push_back(normal_vec(g, 1, 3.0f)[0]);  // large enough that the Huber loss takes both branches
+    b.done.push_back(i % 9 == 0 ? 1.0f : 0.0f);
+  }
+  return b;
+}
+
+std::vector<std::size_t> dqn_tensors(const DqnConfig& c) { return mlp_tensors(c.obs_dim, c.hidden, c.outputs()); }
+
+// Every DQN variant the config offers: grid or branching head, Huber or
+// squared error, plain or double DQN.
+template <typename Check>
+void for_each_dqn(Check check) {
+  for (bool branching : {false, true})
+    for (DqnLoss loss : {DqnLoss::kHuber, DqnLoss::kMse})
+      for (bool double_dqn : {false, true}) {
+        DqnConfig c = dqn_config(UpdateImpl::kReference, branching);
+        c.loss = loss;
+        c.double_dqn = double_dqn;
+        check(c, std::string(branching ? "branching" : "grid") + (loss == DqnLoss::kHuber ? " huber" : " mse") +
+                     (double_dqn ? " double" : ""));
+      }
+}
+
+// The hand-written DQN gradient equals autograd's for one batch within 1e-6
+// of its norm (as for TD3 above), after 60 reference updates at a large rate
+// without a target copy, whose state the manual implementation loaded: the
+// online network's choices then differ from the target's (double DQN).
+TEST(UpdateImpl, DqnManualGradientsMatchAutograd) {
+  for_each_dqn([](DqnConfig cfg, const std::string& what) {
+    cfg.lr = 1e-2;
+    cfg.target_period = 1000;
+    DqnConfig mc = cfg;
+    mc.update_impl = UpdateImpl::kManual;
+    Dqn ref(cfg), man(mc);
+    std::mt19937_64 g(21);
+    for (int u = 0; u < 60; ++u) ref.update(discrete_batch(g, cfg, 32));
+    man.load(ref.save());
+    const DiscreteBatch b = discrete_batch(g, cfg, 32);
+    const std::vector<float> gr = ref.gradients(b), gm = man.gradients(b);
+    std::size_t total = 0;
+    for (std::size_t t : dqn_tensors(cfg)) total += t;
+    const double worst = worst_block(gm, gr, {total});
+    EXPECT_LE(worst, 1e-6) << what;
+    std::printf("dqn %s: hand-written vs autograd gradient, relative difference %.2e\n", what.c_str(), worst);
+    double norm = 0.0;
+    for (float x : gr) norm += static_cast<double>(x) * x;
+    EXPECT_GT(norm, 1e-6) << what << ": a real gradient";
+    // gradients() changed nothing: the next updates are those of a copy that never called it.
+    Dqn untouched(mc);
+    untouched.load(man.save());
+    std::mt19937_64 g2(5);
+    run_both(untouched, man, 2, [&] { return discrete_batch(g2, cfg, 32); }, what + " after gradients()");
+  });
+}
+
+// 300 updates with clipping and target copies: every parameter tensor of
+// the network and its target within 1e-5 of the reference's, every metric
+// within 1e-5 of its largest magnitude over the run, as for TD3 above.
+TEST(UpdateImpl, DqnManualAndReferenceAgreeAfterManyUpdates) {
+  for_each_dqn([](const DqnConfig& cfg, const std::string& what) {
+    DqnConfig mc = cfg;
+    mc.update_impl = UpdateImpl::kManual;
+    Dqn ref(cfg), man(mc);
+    expect_bitwise_equal(ref.weights(), man.weights(), what + " initial");
+    std::mt19937_64 g(3);
+    std::map<std::string, double> scale;
+    std::vector<Metrics> mr, mm;
+    for (int u = 0; u < 300; ++u) {
+      const DiscreteBatch b = discrete_batch(g, cfg, 32);
+      mr.push_back(ref.update(b));
+      mm.push_back(man.update(b));
+      for (const Metric& x : mr.back()) scale[x.name] = std::max(scale[x.name], std::abs(x.value));
+    }
+    EXPECT_EQ(man.updates(), 300u);
+    double worst_metric = 0.0;
+    for (std::size_t u = 0; u < mr.size(); ++u) {
+      ASSERT_EQ(mr[u].size(), mm[u].size()) << what << " update " << u;
+      for (std::size_t i = 0; i < mr[u].size(); ++i) {
+        ASSERT_EQ(mr[u][i].name, mm[u][i].name);
+        const double rel = std::abs(mr[u][i].value - mm[u][i].value) / scale[mr[u][i].name];
+        EXPECT_LE(rel, 1e-5) << what << ": " << mr[u][i].name << " at update " << u;
+        worst_metric = std::max(worst_metric, rel);
+      }
+    }
+    std::vector<std::size_t> tensors = dqn_tensors(cfg);
+    tensors.insert(tensors.end(), tensors.begin(), tensors.end());  // the target's
+    std::size_t t = 0;
+    const double worst = worst_block(man.weights(), ref.weights(), tensors, &t);
+    EXPECT_LE(worst, 1e-5) << what << ": parameter tensor " << t;
+    std::printf("dqn %s: manual vs reference after 300 updates, worst tensor %.2e, worst metric %.2e\n", what.c_str(),
+                worst, worst_metric);
+    Dqn fresh(cfg);
+    EXPECT_GT(worst_block(fresh.weights(), ref.weights(), tensors), 1e-3) << what << ": the weights moved";
+    // Same actions from the trained networks (greedy over the heads).
+    for (int k = 0; k < 20; ++k) {
+      const std::vector<float> obs = normal_vec(g, static_cast<std::size_t>(cfg.obs_dim));
+      EXPECT_EQ(ref.greedy(obs), man.greedy(obs)) << what;
+    }
+  });
 }
 
 }  // namespace

@@ -86,7 +86,8 @@ enum class Activation { kReLU, kLeakyReLU };
 // kManual: kFlat's buffers, and TD3 / DDPG's forward and backward passes
 // written by hand on Eigen products, clipping, Adam and the soft target
 // update one loop each over a buffer: no autograd and no dispatcher call
-// but the smoothing noise's draw. DQN and the VAE run kFlat.
+// but the smoothing noise's draw; DQN's likewise (dqn_manual.hpp). The VAE
+// runs kFlat.
 enum class UpdateImpl { kFlat, kReference, kManual };
 
 // Draws one standard normal / one uniform in [0, 1). The caller owns the
@@ -301,6 +302,10 @@ class Dqn {
   Metrics update(const DiscreteBatch& batch);
   std::uint64_t updates() const;
   std::vector<float> weights() const;  // Q and target network parameters, as Td3::weights
+  // The gradients the next update() on `batch` starts from, unclipped, of
+  // the online network in weights() order. Changes no parameter, moment or
+  // counter. For comparing UpdateImpl.
+  std::vector<float> gradients(const DiscreteBatch& batch);
 
   std::string save() const;
   void load(const std::string& blob);
