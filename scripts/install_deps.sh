@@ -14,6 +14,7 @@ packages=(
   gnuplot-nox
   python3-numpy python3-yaml
   openssl iproute2
+  gdb                  # the launcher saves a hung node's thread stacks before killing it
 )
 # A one-node Slurm for the Slurm executor's system test (tests/system/slurm).
 packages+=(slurmctld slurmd munge slurm-client)

@@ -249,6 +249,18 @@ def case_node_fails(c):
         assert_no_leftovers(run)
 
 
+def check_stacks(run, log_stem, stderr):
+    """The launcher saved the hung node's thread stacks before killing it (with gdb, when it is on PATH)."""
+    path = os.path.join(run, "logs", log_stem + ".stacks.txt")
+    if shutil.which("gdb") is None:
+        check("no stacks (gdb is not on PATH)" in stderr, "without gdb the launcher must say there are no stacks")
+        return
+    check(("stacks in " + path) in stderr, "the launcher must name the stacks file")
+    with open(path) as f:
+        text = f.read()
+    check(re.search(r"Thread \d+ .*LWP", text) and "main" in text, "the stacks must show the node's threads")
+
+
 def case_failed_hangs(c):
     """A node that reports 'failed' and never exits (its exit held by a deadlock) is killed kill_timeout_s later."""
     launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "50"]),
@@ -260,6 +272,7 @@ def case_failed_hangs(c):
     check("short_agent_node (actor 0): reported 'failed' and had not exited 1 s later (killed by the launcher)"
           in p.stderr, "the launcher must say why it killed the node")
     check(dt < 20, "the launcher must not wait for the hung node")
+    check_stacks(run, "short_agent_node_0", p.stderr)
     assert_no_leftovers(run)
 
 
@@ -375,6 +388,7 @@ def case_stop_escalation(c):
     top, nodes = read_run_yaml(os.path.join(run, "run.yaml"))
     learner = [n for n in nodes if n["name"] == "learner"][0]
     check(learner["stopped_by"] == "SIGKILL", "stopped_by SIGKILL")
+    check_stacks(run, "learner", p.stderr)
     assert_no_leftovers(run)
 
 

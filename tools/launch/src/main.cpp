@@ -497,8 +497,14 @@ class Launcher {
   // as a death). Returns what happened, for run.yaml.
   std::string kill_because(Child& c, const std::string& why) {
     c.killed_because = why + " (killed by the launcher)";
+    const std::string stacks = save_stacks(c);
     signal_child(c, SIGKILL);
-    return c.label() + ": " + c.killed_because;
+    return c.label() + ": " + c.killed_because + "; " + stacks;
+  }
+
+  // Before a hung node is killed: where each of its threads is (dump_stacks).
+  std::string save_stacks(const Child& c) {
+    return dump_stacks(c, run_dir_ / "logs" / (c.log.stem().string() + ".stacks.txt"));
   }
 
   // A restarted node that has sent no heartbeat at all within
@@ -578,7 +584,8 @@ class Launcher {
     if (!running()) return;
     for (Child& c : children_) {
       if (!c.running) continue;
-      log_->warn("{} still running {:.0f} s after SIGTERM: SIGKILL", c.label(), config_.kill_timeout_s);
+      const std::string stacks = save_stacks(c);
+      log_->warn("{} still running {:.0f} s after SIGTERM: SIGKILL; {}", c.label(), config_.kill_timeout_s, stacks);
       signal_child(c, SIGKILL);
     }
     const auto until = Clock::now() + std::chrono::seconds(5);

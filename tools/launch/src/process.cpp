@@ -14,6 +14,8 @@
 #include <deque>
 #include <fstream>
 #include <stdexcept>
+#include <thread>
+#include <cstdlib>
 
 namespace airs::launch {
 
@@ -108,6 +110,51 @@ void spawn(Child& c) {
     c.status = ExitStatus{true, 127, 0};
     throw std::runtime_error(c.label() + ": cannot execute " + c.argv[0] + ": " + std::strerror(err));
   }
+}
+
+namespace {
+
+// The first executable `name` in a folder of PATH, or empty.
+std::string find_on_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path != nullptr ? path : "";
+  std::size_t start = 0;
+  while (start <= dirs.size()) {
+    const std::size_t colon = std::min(dirs.find(':', start), dirs.size());
+    const std::string dir = dirs.substr(start, colon - start);
+    if (!dir.empty()) {
+      const std::string candidate = dir + "/" + name;
+      if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+    }
+    start = colon + 1;
+  }
+  return {};
+}
+
+}  // namespace
+
+std::string dump_stacks(const Child& c, const std::filesystem::path& out, double timeout_s) {
+  if (!c.running) return "no stacks (it had exited)";
+  const std::string gdb = find_on_path("gdb");
+  if (gdb.empty()) return "no stacks (gdb is not on PATH)";
+  Child g;
+  g.name = "gdb";
+  g.argv = {gdb, "-nx", "-batch", "-p", std::to_string(c.pid), "-ex", "thread apply all bt"};
+  g.log = out;
+  try {
+    spawn(g);
+  } catch (const std::exception& e) {
+    return std::string("no stacks (") + e.what() + ")";
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  while (!reap(g) && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (g.running) {
+    signal_child(g, SIGKILL);
+    while (!reap(g)) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return "stacks in " + out.string() + " (gdb did not finish within " + std::to_string(static_cast<int>(timeout_s)) +
+           " s)";
+  }
+  return "stacks in " + out.string() + (g.status.ok() ? "" : " (gdb: " + g.status.describe() + ")");
 }
 
 bool reap(Child& c) {

@@ -62,6 +62,13 @@ bool reap(Child& c);
 // Sends `sig` to the child's process group (and the child itself).
 void signal_child(Child& c, int sig);
 
+// Writes the stack of every thread of the running child `c` to `out` with
+// gdb, when gdb is on PATH, waiting for it at most `timeout_s`. For a node the
+// launcher is about to kill because it hangs (seen: inside Fast DDS at exit),
+// so that the kill leaves a trace of where. Returns a phrase for the log:
+// where the stacks are, or why there are none.
+std::string dump_stacks(const Child& c, const std::filesystem::path& out, double timeout_s = 30.0);
+
 // The last `lines` lines of a text file (empty if unreadable).
 std::vector<std::string> tail_lines(const std::filesystem::path& file, std::size_t lines);
 
