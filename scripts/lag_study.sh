@@ -33,6 +33,7 @@ runs=runs/lag_study
 mkdir -p "$runs" results
 bash scripts/calibrated_base.sh "$runs"
 
+status=0
 if [ "$report_only" = 0 ]; then
   for lag in $lags; do
     plan=$runs/lag$lag.plan.yaml
@@ -50,7 +51,9 @@ with open(out + '.part', 'w') as f:
 EOF
     mv "$plan.part" "$plan"
     echo "lag_study: policy_lag $lag ($seeds seeds)"
-    "$sweep" run "$plan" --profile quick --out "$runs/lag$lag" --jobs "$jobs" --domain "$domain" --progress-s 60
+    # A failed run is left for the next call (the sweep reruns it); the other lags still run.
+    "$sweep" run "$plan" --profile quick --out "$runs/lag$lag" --jobs "$jobs" --domain "$domain" --progress-s 60 || status=$?
+    [ "$status" = 130 ] && exit 130
   done
 fi
 
@@ -58,3 +61,4 @@ cmd="bash scripts/lag_study.sh --seeds $seeds --lags \"$lags\""
 python3 experiments/report/lag_study.py "$runs" "$lags" "$cmd" "$(git rev-parse --short HEAD)" > results/policy_lag.md.part
 mv results/policy_lag.md.part results/policy_lag.md
 cat results/policy_lag.md
+exit "$status"
