@@ -9,7 +9,8 @@
 #   bash scripts/lag_study.sh [--seeds N] [--lags "0 1"] [--jobs J] [--report-only]
 #
 # Resumable: the sweeps live in runs/lag_study/lag<L>/ and a rerun skips every
-# finished run. Environment: AIRS_BUILD_DIR (default build).
+# finished run. Environment: AIRS_BUILD_DIR (default build), AIRS_BUILD_COMMIT
+# (the commit its binaries were built from, for the table; default HEAD).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -58,7 +59,8 @@ EOF
 fi
 
 cmd="bash scripts/lag_study.sh --seeds $seeds --lags \"$lags\""
-python3 experiments/report/lag_study.py "$runs" "$lags" "$cmd" "$(git rev-parse --short HEAD)" > results/policy_lag.md.part
+commit=${AIRS_BUILD_COMMIT:-$(git rev-parse --short HEAD)}   # of the binaries, when the build is older than HEAD
+python3 experiments/report/lag_study.py "$runs" "$lags" "$cmd" "$commit" > results/policy_lag.md.part
 mv results/policy_lag.md.part results/policy_lag.md
 cat results/policy_lag.md
 exit "$status"
