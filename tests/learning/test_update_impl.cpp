@@ -73,17 +73,53 @@ Td3Config td3_config(UpdateImpl impl) {
   return c;
 }
 
-ContinuousBatch continuous_batch(std::mt19937_64& g, const Td3Config& c, std::size_t n) {
-  ContinuousBatch b;
+// A batch of n transitions with standard normal observations and successors.
+template <typename Batch>
+Batch with_observations(std::mt19937_64& g, int obs_dim, std::size_t n) {
+  Batch b;
   b.size = n;
-  b.obs = normal_vec(g, n * static_cast<std::size_t>(c.obs_dim));
-  b.next_obs = normal_vec(g, n * static_cast<std::size_t>(c.obs_dim));
+  b.obs = normal_vec(g, n * static_cast<std::size_t>(obs_dim));
+  b.next_obs = normal_vec(g, n * static_cast<std::size_t>(obs_dim));
+  return b;
+}
+
+ContinuousBatch continuous_batch(std::mt19937_64& g, const Td3Config& c, std::size_t n) {
+  ContinuousBatch b = with_observations<ContinuousBatch>(g, c.obs_dim, n);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   for (std::size_t i = 0; i < n; ++i) {
     for (int k = 0; k < c.num_ratios; ++k) b.action.push_back(u(g));
     for (int k = 0; k < c.num_phases; ++k) b.action.push_back(6.28f * u(g));
     b.reward.push_back(u(g) - 0.5f);
     b.done.push_back(i % 17 == 0 ? 1.0f : 0.0f);
+  }
+  return b;
+}
+
+DqnConfig dqn_config(UpdateImpl impl, bool branching) {
+  DqnConfig c;
+  c.obs_dim = 6;
+  c.hidden = {32, 24};
+  if (branching) {
+    c.action_space = DqnActionSpace::kBranching;
+    c.axes = {5, 4, 3};
+    c.num_actions = 60;
+  } else {
+    c.num_actions = 50;
+  }
+  c.lr = 1e-4;
+  c.max_grad_norm = 0.5;  // clips most steps
+  c.target_period = 7;
+  c.seed = 5;
+  c.update_impl = impl;
+  return c;
+}
+
+DiscreteBatch discrete_batch(std::mt19937_64& g, const DqnConfig& c, std::size_t n) {
+  DiscreteBatch b = with_observations<DiscreteBatch>(g, c.obs_dim, n);
+  for (std::size_t i = 0; i < n; ++i) {
+    b.action.push_back(static_cast<std::int64_t>(g() % static_cast<std::uint64_t>(c.num_actions)));
+    b.reward.push_back(normal_vec(g, 1, 3.0f)[0]);  // large enough that the Huber loss takes both branches
+    b.done.push_back(i % 9 == 0 ? 1.0f : 0.0f);
   }
   return b;
 }
@@ -118,36 +154,15 @@ TEST(UpdateImpl, DdpgFlatAndReferenceGiveIdenticalParameters) {
 }
 
 TEST(UpdateImpl, DqnFlatAndReferenceGiveIdenticalParameters) {
-  auto cfg = [](UpdateImpl impl) {
-    DqnConfig c;
-    c.obs_dim = 6;
-    c.num_actions = 50;
-    c.hidden = {32, 32};
-    c.lr = 1e-3;
-    c.max_grad_norm = 0.5;  // clips most steps
-    c.target_period = 7;
-    c.seed = 5;
-    c.update_impl = impl;
-    return c;
-  };
   for (DqnLoss loss : {DqnLoss::kHuber, DqnLoss::kMse}) {
-    DqnConfig rc = cfg(UpdateImpl::kReference), fc = cfg(UpdateImpl::kFlat);
+    DqnConfig rc = dqn_config(UpdateImpl::kReference, /*branching=*/false), fc = dqn_config(UpdateImpl::kFlat, false);
+    rc.lr = fc.lr = 1e-3;  // large steps: differences would grow quickly
     rc.loss = fc.loss = loss;
     rc.double_dqn = fc.double_dqn = loss == DqnLoss::kMse;
     Dqn ref(rc), flat(fc);
     std::mt19937_64 g(9);
-    run_both(ref, flat, 400, [&] {
-      DiscreteBatch b;
-      b.size = 32;
-      b.obs = normal_vec(g, 32 * 6);
-      b.next_obs = normal_vec(g, 32 * 6);
-      for (int i = 0; i < 32; ++i) {
-        b.action.push_back(static_cast<std::int64_t>(g() % 50));
-        b.reward.push_back(normal_vec(g, 1, 3.0f)[0]);
-        b.done.push_back(i % 9 == 0 ? 1.0f : 0.0f);
-      }
-      return b;
-    }, loss == DqnLoss::kHuber ? "dqn huber" : "double dqn mse");
+    run_both(ref, flat, 400, [&] { return discrete_batch(g, rc, 32); },
+             loss == DqnLoss::kHuber ? "dqn huber" : "double dqn mse");
   }
 }
 
@@ -297,6 +312,30 @@ TEST(UpdateImpl, DdpgManualGradientsMatchAutograd) {
   check_gradients(ddpg(td3_config(UpdateImpl::kReference)), "ddpg");
 }
 
+// Every metric of every update of `mm` within 1e-5 of the same metric of
+// `mr` relative to that metric's largest magnitude over the run; `names`
+// metrics in all. Returns the worst relative difference.
+double compare_metrics(const std::vector<Metrics>& mr, const std::vector<Metrics>& mm, std::size_t names,
+                       const std::string& what) {
+  std::map<std::string, double> scale;
+  for (const Metrics& m : mr)
+    for (const Metric& x : m) scale[x.name] = std::max(scale[x.name], std::abs(x.value));
+  EXPECT_EQ(scale.size(), names) << what;
+  EXPECT_EQ(mr.size(), mm.size()) << what;
+  double worst = 0.0;
+  for (std::size_t u = 0; u < std::min(mr.size(), mm.size()); ++u) {
+    EXPECT_EQ(mr[u].size(), mm[u].size()) << what << " update " << u;
+    for (std::size_t i = 0; i < std::min(mr[u].size(), mm[u].size()); ++i) {
+      EXPECT_EQ(mr[u][i].name, mm[u][i].name);
+      const double rel = std::abs(mr[u][i].value - mm[u][i].value) / scale[mr[u][i].name];
+      EXPECT_LE(rel, 1e-5) << what << ": " << mr[u][i].name << " at update " << u << ": " << mr[u][i].value << " vs "
+                           << mm[u][i].value;
+      worst = std::max(worst, rel);
+    }
+  }
+  return worst;
+}
+
 // 200 updates at the paper's learning rates (actor 1e-4, critic 2e-5, what
 // the learner runs) with clipping, smoothing noise and the delayed actor on:
 // every parameter tensor of the networks and their targets ends within 1e-5
@@ -323,21 +362,7 @@ void check_manual_run(Td3Config cfg, const std::string& what) {
     mm.push_back(man.update(b));
   }
   EXPECT_EQ(man.updates(), 200u);
-  std::map<std::string, double> scale;
-  for (const Metrics& m : mr)
-    for (const Metric& x : m) scale[x.name] = std::max(scale[x.name], std::abs(x.value));
-  EXPECT_EQ(scale.size(), 4u) << what << ": critic_loss, q_mean, target_mean, actor_loss";
-  double worst_metric = 0.0;
-  for (std::size_t u = 0; u < mr.size(); ++u) {
-    ASSERT_EQ(mr[u].size(), mm[u].size()) << what << " update " << u;
-    for (std::size_t i = 0; i < mr[u].size(); ++i) {
-      ASSERT_EQ(mr[u][i].name, mm[u][i].name);
-      const double rel = std::abs(mr[u][i].value - mm[u][i].value) / scale[mr[u][i].name];
-      EXPECT_LE(rel, 1e-5) << what << ": " << mr[u][i].name << " at update " << u << ": " << mr[u][i].value << " vs "
-                           << mm[u][i].value;
-      worst_metric = std::max(worst_metric, rel);
-    }
-  }
+  const double worst_metric = compare_metrics(mr, mm, 4, what);  // critic_loss, q_mean, target_mean, actor_loss
   std::vector<std::size_t> tensors;
   for (int copy = 0; copy < 2; ++copy)
     for (const auto& n : td3_nets(cfg)) tensors.insert(tensors.end(), n.begin(), n.end());
@@ -402,38 +427,6 @@ TEST(UpdateImpl, Td3ManualOtherShapes) {
 
 // ------------------------------------------------------------ kManual DQN
 
-DqnConfig dqn_config(UpdateImpl impl, bool branching) {
-  DqnConfig c;
-  c.obs_dim = 6;
-  c.hidden = {32, 24};
-  if (branching) {
-    c.action_space = DqnActionSpace::kBranching;
-    c.axes = {5, 4, 3};
-    c.num_actions = 60;
-  } else {
-    c.num_actions = 50;
-  }
-  c.lr = 1e-4;
-  c.max_grad_norm = 0.5;  // clips most steps
-  c.target_period = 7;
-  c.seed = 5;
-  c.update_impl = impl;
-  return c;
-}
-
-DiscreteBatch discrete_batch(std::mt19937_64& g, const DqnConfig& c, std::size_t n) {
-  DiscreteBatch b;
-  b.size = n;
-  b.obs = normal_vec(g, n * static_cast<std::size_t>(c.obs_dim));
-  b.next_obs = normal_vec(g, n * static_cast<std::size_t>(c.obs_dim));
-  for (std::size_t i = 0; i < n; ++i) {
-    b.action.push_back(static_cast<std::int64_t>(g() % static_cast<std::uint64_t>(c.num_actions)));
-    b.reward.push_back(normal_vec(g, 1, 3.0f)[0]);  // large enough that the Huber loss takes both branches
-    b.done.push_back(i % 9 == 0 ? 1.0f : 0.0f);
-  }
-  return b;
-}
-
 std::vector<std::size_t> dqn_tensors(const DqnConfig& c) { return mlp_tensors(c.obs_dim, c.hidden, c.outputs()); }
 
 // Every DQN variant the config offers: grid or branching head, Huber or
@@ -493,25 +486,14 @@ TEST(UpdateImpl, DqnManualAndReferenceAgreeAfterManyUpdates) {
     Dqn ref(cfg), man(mc);
     expect_bitwise_equal(ref.weights(), man.weights(), what + " initial");
     std::mt19937_64 g(3);
-    std::map<std::string, double> scale;
     std::vector<Metrics> mr, mm;
     for (int u = 0; u < 300; ++u) {
       const DiscreteBatch b = discrete_batch(g, cfg, 32);
       mr.push_back(ref.update(b));
       mm.push_back(man.update(b));
-      for (const Metric& x : mr.back()) scale[x.name] = std::max(scale[x.name], std::abs(x.value));
     }
     EXPECT_EQ(man.updates(), 300u);
-    double worst_metric = 0.0;
-    for (std::size_t u = 0; u < mr.size(); ++u) {
-      ASSERT_EQ(mr[u].size(), mm[u].size()) << what << " update " << u;
-      for (std::size_t i = 0; i < mr[u].size(); ++i) {
-        ASSERT_EQ(mr[u][i].name, mm[u][i].name);
-        const double rel = std::abs(mr[u][i].value - mm[u][i].value) / scale[mr[u][i].name];
-        EXPECT_LE(rel, 1e-5) << what << ": " << mr[u][i].name << " at update " << u;
-        worst_metric = std::max(worst_metric, rel);
-      }
-    }
+    const double worst_metric = compare_metrics(mr, mm, 3, what);  // loss, q_mean, target_mean
     std::vector<std::size_t> tensors = dqn_tensors(cfg);
     tensors.insert(tensors.end(), tensors.begin(), tensors.end());  // the target's
     std::size_t t = 0;
