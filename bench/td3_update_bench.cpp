@@ -28,6 +28,7 @@
 #include <dlfcn.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -74,6 +75,14 @@ int read_blas_threads() {
 const int kBlasPool = read_blas_threads();
 int blas_pool_threads() { return kBlasPool; }
 
+// The learner keeps its heap between updates (keep_heap_for_updates); set
+// AIRS_BENCH_GLIBC_HEAP=1 to time glibc's default trimming instead (the
+// setting holds for the rest of the process once made).
+const bool kKeepHeap = [] {
+  const char* v = std::getenv("AIRS_BENCH_GLIBC_HEAP");
+  return v == nullptr || std::string(v) != "1";
+}();
+
 struct Variant {
   const char* name;
   airs::learn::UpdateImpl impl;
@@ -91,6 +100,7 @@ void BM_Td3Update(benchmark::State& state) {
   state.SetLabel(std::string(v.name) + " h" + std::to_string(hidden));
   airs::learn::set_torch_threads(1, 1);
   airs::learn::set_blas_threads(v.blas_pool ? blas_pool_threads() : 1);
+  if (kKeepHeap) airs::learn::keep_heap_for_updates();
   Td3Config cfg;
   cfg.obs_dim = 13;
   cfg.actor_hidden = cfg.critic_hidden = {hidden, hidden};
@@ -123,6 +133,7 @@ void BM_DqnUpdate(benchmark::State& state) {
   state.SetLabel(std::string(v.name) + (branching ? " branching" : " grid"));
   airs::learn::set_torch_threads(1, 1);
   airs::learn::set_blas_threads(v.blas_pool ? blas_pool_threads() : 1);
+  if (kKeepHeap) airs::learn::keep_heap_for_updates();
   airs::learn::DqnConfig cfg;
   cfg.obs_dim = 76;
   cfg.num_actions = 847;

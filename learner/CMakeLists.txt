@@ -28,7 +28,7 @@ foreach(_t IN LISTS _airs_imported_after)
     set_target_properties(${_t} PROPERTIES IMPORTED_GLOBAL TRUE)
   endif()
 endforeach()
-add_library(airs_rl src/rl_common.cpp src/rl_td3.cpp src/rl_dqn.cpp src/td3_manual.cpp src/dqn_manual.cpp)
+add_library(airs_rl src/rl_common.cpp src/rl_td3.cpp src/rl_dqn.cpp src/td3_manual.cpp src/dqn_manual.cpp src/heap.cpp)
 # Lets GCC turn the activations' per-entry selects into vector blends
 # (floating-point operations are assumed not to trap; no value changes).
 set_source_files_properties(src/td3_manual.cpp src/dqn_manual.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

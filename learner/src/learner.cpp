@@ -39,6 +39,7 @@ Learner::Learner(const Options& o, const YAML::Node& root, const env::Scenario& 
       repair_(static_cast<std::size_t>(std::max(4, weights_history_depth(lcfg_.policy_lag)))) {
   if (train_short_ || train_long_) {
     set_torch_threads(1);
+    if (!keep_heap_for_updates()) log.warn("learner: glibc refused the heap settings for updates (heap.cpp)");
     if (cfg_.blas_threads > 0 && !set_blas_threads(cfg_.blas_threads)) {
       log.warn("learner.blas_threads: the BLAS is not OpenBLAS; left as it is");
     }

@@ -68,6 +68,11 @@ void set_torch_threads(int intra_op, int inter_op = 1);
 // the pool does, so results differ in the last bits from a run with the
 // pool. Returns false if the BLAS is not OpenBLAS (nothing changed).
 bool set_blas_threads(int n);
+// Keeps the heap that updates free for the next update (heap.cpp): glibc
+// otherwise gives the free top of the heap back to the system after each
+// update and faults it in again, page by page, on the next. Changes no
+// result; the peak memory is what it was. Returns false if glibc refused.
+bool keep_heap_for_updates();
 // Seeds LibTorch's global generator (nothing here draws from it after
 // construction; provided for callers that use LibTorch themselves).
 void torch_manual_seed(std::uint64_t seed);
