@@ -192,6 +192,17 @@ void serve_until_stopped(NodeCounters& counters, const RunControlListener& contr
   counters.state.store(kDone);
 }
 
+void exit_if_stop_hangs(std::shared_ptr<spdlog::logger> log, std::chrono::milliseconds limit) {
+  std::thread([log = std::move(log), limit] {
+    std::this_thread::sleep_for(limit);
+    log->warn("stop did not end {:.1f} s after the outputs were complete (stuck in Fast DDS teardown): exiting without it",
+             std::chrono::duration<double>(limit).count());
+    log->flush();
+    std::fflush(nullptr);
+    std::_Exit(0);
+  }).detach();
+}
+
 int exit_code_for(const std::exception& e) {
   if (dynamic_cast<const config::ConfigError*>(&e) != nullptr) return config::kExitUsage;
   if (dynamic_cast<const state::StateError*>(&e) != nullptr) return config::kExitNoRestart;

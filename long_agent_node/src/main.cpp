@@ -160,7 +160,10 @@ int run(const airs::dds::NodeCli& cli) {
     return r_state.matched() >= 1 && w_action.matched() >= 1 && (!cli.wait_start || control.matched() >= 1) &&
            (!r_weights || r_weights->matched() >= 1);
   });
-  std::lock_guard<std::mutex> lock(mu);
+  // mu is released before the DDS status reads below: a listener holds its
+  // reader's lock while it waits for mu, and a status read waits for that
+  // lock (a deadlock seen at RUN_STOP when a late sample arrived).
+  std::unique_lock<std::mutex> lock(mu);
   if (!cli.run_dir.empty()) {
     airs::dds::write_summary(cli.run_dir + "/long_agent_" + std::to_string(cli.actor) + "_summary.yaml",
                              {{"actor", std::to_string(cli.actor)}, {"policy", policy->name()}, {"published", std::to_string(seq)},
@@ -173,12 +176,16 @@ int run(const airs::dds::NodeCli& cli) {
   log->info("actor {}: {} placements, {} samples rejected, peak RSS {} kB", cli.actor, seq, rejects.total(),
             airs::dds::peak_rss_kb());
   // What a stuck placement controller was waiting for (a state, or weights of its version).
+  const std::string waiting = pending ? "state " + std::to_string(pending->header().seq()) +
+                                            " waiting for weights version " + std::to_string(pending->min_policy_version())
+                                      : std::string("no state waiting");
+  const std::uint64_t loaded = weights_loaded, version = versions ? newest() : policy->version();
+  lock.unlock();
+  airs::dds::exit_if_stop_hangs(log);
   log->info("actor {}: {} samples received, {} weights loaded (newest version {}), {}; {} state writers, {} action readers, "
             "{} weights writers matched",
-            cli.actor, counters.received.load(), weights_loaded, versions ? newest() : policy->version(),
-            pending ? "state " + std::to_string(pending->header().seq()) + " waiting for weights version " +
-                          std::to_string(pending->min_policy_version())
-                    : std::string("no state waiting"),
+            cli.actor, counters.received.load(), loaded, version,
+            waiting,
             r_state.matched(), w_action.matched(), r_weights ? r_weights->matched() : 0);
   return 0;
 }

@@ -34,6 +34,7 @@ endif()
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
 # The watchdog's record of writes in progress (runtime.hpp WriteWatch).
 airs_add_gtest(unit_write_watch unit SOURCES test_write_watch.cpp LIBS airs::dds)
+airs_add_gtest(unit_stop_hang unit SOURCES test_stop_hang.cpp LIBS airs::dds)
 # The telemetry bridge's bounded line reading (airs_telemetry_core).
 if(TARGET airs_telemetry_core)
   airs_add_gtest(unit_telemetry unit SOURCES test_telemetry.cpp LIBS airs::telemetry_core)

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -132,6 +133,17 @@ bool admit(const T& s, const Expected& e, SeqTracker* fresh, RejectCounter& reje
 // The life of a node that answers samples from its listeners (the agents):
 // "ready" once `matched` holds, then serve until RUN_STOP or a signal, then "done".
 void serve_until_stopped(NodeCounters& counters, const RunControlListener& control, const std::function<bool()>& matched);
+
+// Called once a node's outputs are complete (its summary written): if the
+// rest of its stop (status reads, entity and participant teardown) has not
+// ended `limit` later, logs that it gives up on it, flushes the log and ends
+// the process with exit code 0 without the rest. Seen three times in 50 agent
+// runs on a loaded host: an agent that had written its summary never returned
+// from Fast DDS 2.9.1 after RUN_STOP (the launcher then killed it and failed a
+// finished run). Whatever is left undone is the operating system's to reclaim;
+// the peers see the participant's lease expire.
+inline constexpr std::chrono::milliseconds kStopHangLimit{10000};
+void exit_if_stop_hangs(std::shared_ptr<spdlog::logger> log, std::chrono::milliseconds limit = kStopHangLimit);
 
 // What every receiver of this run expects of a sample: the run id and the
 // scenario's sizes, grid and clock.
