@@ -59,6 +59,10 @@ learning:
   updates_per_transition: 1        # TD3 updates per short transition (DESIGN §2.2 lockstep: a fixed number)
   long_updates_per_transition: 1   # DQN updates per long transition
   long_warmup_transitions: 32      # DQN updates start once this many long transitions are stored (half a batch)
+  # policy_lag: 0                  # lockstep: a state of step t acts with the weights of every transition up to t-1-L
+  # publish_every: 1               # publish the short actor and the DQN after every N-th transition and each episode's
+                                   # last; a lockstep state asks for the newest of those versions (schedule.hpp).
+                                   # (Comments, so that the sweeps' derived launch files, compared as text, stay as they were.)
   explore: true                    # training: exploration noise and epsilon-greedy; false evaluates the policies
   normalize_rewards: true          # standardise the rewards the critics learn from (short: the exploration phase's mean and spread; long: the first
                                    # long_warmup_transitions'); the penalty part of the reward does not depend on the ratios and grows with K

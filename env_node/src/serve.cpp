@@ -78,7 +78,8 @@ int run_serve(const ServeOptions& o) {
                       std::to_string(cfg.episodes));
   }
   // Lockstep with learned policies: each state names the exact weights its
-  // action uses, those of every transition up to policy_lag before it
+  // action uses, those of every transition up to policy_lag before it, or
+  // with learning.publish_every > 1 the newest published before that
   // (schedule.hpp's version schedule).
   const bool sync = cfg.mode == "lockstep";
   const bool sync_short = sync && learn::short_learned(root);
@@ -86,6 +87,9 @@ int run_serve(const ServeOptions& o) {
   const learn::LearningConfig lcfg = learn::parse_learning_config(config::child_or_null(root, "learning"), sc);
   const auto exploration_states = static_cast<std::uint64_t>(lcfg.exploration_states);
   const auto policy_lag = static_cast<std::uint64_t>(lcfg.policy_lag);
+  const auto publish_every = static_cast<std::uint64_t>(lcfg.publish_every);
+  const auto long_per_episode = static_cast<std::uint64_t>(sc.config().long_per_episode);
+  const auto short_per_episode = long_per_episode * static_cast<std::uint64_t>(sc.config().short_per_long);
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
   const AirsGrid& grid = sc.config().grid;
 
@@ -300,7 +304,7 @@ int run_serve(const ServeOptions& o) {
       ls.grid_size(grid.size());
       put_complex(g_last, ls.g_last());
       ls.last_long_reward(last_long_reward);
-      ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1, policy_lag) : 0);
+      ls.min_policy_version(sync_long ? learn::required_long_version(seq_long - 1, policy_lag, publish_every, long_per_episode) : 0);
       w_long.write(ls);
       counters.published.fetch_add(1);
       auto la_in = await(long_actions, seq_long, dds::kLongActionTopic, w_long, ls, long_resent);
@@ -339,7 +343,8 @@ int run_serve(const ServeOptions& o) {
         put_vec(st.prev_rate_bps, s_msg.prev_rate_bps());
         s_msg.airs_position_m(arr(st.airs.position));
         s_msg.airs_grid_index(grid_index);
-        s_msg.min_policy_version(sync_short ? learn::required_short_version(exploration_states, seq_short - 1, policy_lag) : 0);
+        s_msg.min_policy_version(sync_short ? learn::required_short_version(exploration_states, seq_short - 1, policy_lag,
+                                                                          publish_every, short_per_episode) : 0);
         const std::uint64_t t_pub = dds::now_ns();
         env_ns += static_cast<double>(t_pub - t_env0);
         w_short.write(s_msg);

@@ -56,7 +56,9 @@ Learner::Learner(const Options& o, const YAML::Node& root, const env::Scenario& 
     log.info("resumed from {} ({} steps, {} episodes)", point.ckpt.string(), intake_.total_steps(), intake_.episodes_done());
   }
   checkpoints_.emplace(run_dir_, cfg_, identity, intake_.episodes_done());
-  gated_ = trainer_ && state::mode_of(root) == "lockstep" && lcfg_.policy_lag > 0;
+  // With a lag, or weights published every N > 1 transitions, the env no
+  // longer waits for every transition and can run into the next episode.
+  gated_ = trainer_ && state::mode_of(root) == "lockstep" && (lcfg_.policy_lag > 0 || lcfg_.publish_every > 1);
 }
 
 std::string Learner::training_label() const {

@@ -150,6 +150,7 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   r.read("long_updates_per_transition", c.long_updates_per_transition);
   r.read("long_warmup_transitions", c.long_warmup_transitions);
   r.read("policy_lag", c.policy_lag);
+  r.read("publish_every", c.publish_every);
   r.read("explore", c.explore);
   r.read("normalize_rewards", c.normalize_rewards);
   r.read("rate_scale_bps", c.rate_scale_bps);
@@ -166,6 +167,8 @@ LearningConfig parse_learning_config(const YAML::Node& section, const env::Scena
   at_least(r, "long_warmup_transitions", c.long_warmup_transitions, 1);
   at_least(r, "policy_lag", c.policy_lag, 0);
   at_most(r, "policy_lag", c.policy_lag, kMaxPolicyLag);
+  at_least(r, "publish_every", c.publish_every, 1);
+  at_most(r, "publish_every", c.publish_every, kMaxPublishEvery);
   positive(r, "rate_scale_bps", c.rate_scale_bps);
   if (c.exploration_states < c.td3.batch_size) {
     r.fail("exploration_states", "must be >= td3.batch_size (" + std::to_string(c.td3.batch_size) + ")");

@@ -258,7 +258,8 @@ void Trainer::complete_short(const ShortStepIn& o, const std::vector<float>* nex
   const std::vector<float> a = td3_action(o.state, o.action);
   short_ring_.push(f_.data(), a.data(), o.reward, nf_.data(), next_state == nullptr);
   short_updates();
-  publish_short_actor();
+  const auto per_episode = static_cast<std::uint64_t>(sc_.config().short_per_long) * sc_.config().long_per_episode;
+  if (publishes_after(stats_.short_transitions, static_cast<std::uint64_t>(cfg_.publish_every), per_episode)) publish_short_actor();
 }
 
 void Trainer::pretrain_encoder() {
@@ -362,7 +363,8 @@ void Trainer::complete_long(const LongStepIn& o, const std::vector<float>& obs, 
   const float a = static_cast<float>(o.action);
   long_ring_.push(obs.data(), &a, o.reward, next_obs != nullptr ? next_obs->data() : obs.data(), next_obs == nullptr);
   long_updates();
-  publish_long();
+  const auto per_episode = static_cast<std::uint64_t>(sc_.config().long_per_episode);
+  if (publishes_after(stats_.long_transitions, static_cast<std::uint64_t>(cfg_.publish_every), per_episode)) publish_long();
 }
 
 void Trainer::long_updates() {

@@ -355,6 +355,75 @@ TEST(Trainer, KeepsTheVersionsALaggingStateMayAskFor) {
   fs::remove_all(dir);
 }
 
+// learning.publish_every: the same updates as N = 1, published only after
+// every N-th transition and the last of each episode, and the versions the
+// environment's states ask for are among them. Between two episodes the
+// networks are the newest publication, so a checkpoint there resumes with the
+// weights the states ask for.
+TEST(Trainer, PublishEveryPublishesASubsetOfTheSameWeights) {
+  Fixture f;  // exploration 30; episodes of 6 short and 2 long transitions
+  LearningConfig cfg = f.cfg;
+  cfg.publish_every = 4;
+  const Inputs in = make_inputs(f, 8);  // 48 short, 16 long transitions
+  const fs::path dir_all = tmp_dir("every1"), dir_some = tmp_dir("every4");
+  Trainer all(f.cfg, f.sc, true, true, dir_all.string());
+  Trainer some(cfg, f.sc, true, true, dir_some.string());
+  Feed fa, fs4;
+  fa.all(all, in, 0, in.long_outcomes.size(), false);
+  fs4.all(some, in, 0, 12, false);  // 6 episodes
+  const std::vector<Publication> at_boundary = some.current_publications();
+  const std::string ckpt = some.save();
+  fs4.all(some, in, 12, in.long_outcomes.size(), false);
+  expect_same_state(all, some);
+  std::vector<std::uint64_t> actor, lng;
+  for (const auto& p : fs4.pubs) {
+    if (p.policy == kShortActorPolicy) actor.push_back(p.version);
+    if (p.policy == kLongPolicy) lng.push_back(p.version);
+    bool found = false;  // the same bytes as the N = 1 trainer's publication of that version
+    for (const auto& q : fa.pubs) {
+      if (q.policy == p.policy && q.version == p.version) {
+        found = true;
+        EXPECT_EQ(first_difference(p.blob, q.blob), std::string::npos) << p.policy << " " << p.version;
+      }
+    }
+    EXPECT_TRUE(found) << p.policy << " " << p.version;
+  }
+  EXPECT_EQ(actor, (std::vector<std::uint64_t>{30, 32, 36, 40, 42, 44, 48}));
+  EXPECT_EQ(lng, (std::vector<std::uint64_t>{2, 4, 6, 8, 10, 12, 14, 16}));  // episodes of 2: every second
+  const auto was_published = [&](const std::vector<std::uint64_t>& v, std::uint64_t x) {
+    return std::find(v.begin(), v.end(), x) != v.end();
+  };
+  for (std::uint64_t t = 0; t < 48; ++t) {
+    const std::uint64_t want = required_short_version(30, t, 0, 4, 6);
+    EXPECT_TRUE(want == 0 || was_published(actor, want)) << "short state " << t << " asks for " << want;
+  }
+  for (std::uint64_t i = 0; i < 16; ++i) {
+    const std::uint64_t want = required_long_version(i, 0, 4, 2);
+    EXPECT_TRUE(want == 0 || was_published(lng, want)) << "long state " << i << " asks for " << want;
+  }
+  // After 6 episodes (36 short, 12 long transitions): the networks as
+  // published at 36 and 12, also from the checkpoint.
+  Trainer resumed(cfg, f.sc, true, true, dir_some.string(), /*resume=*/true);
+  resumed.load(ckpt);
+  for (const auto& v : {at_boundary, resumed.current_publications()}) {
+    ASSERT_EQ(v.size(), 3u);
+    for (const auto& p : v) {
+      if (p.policy == kShortEncoderPolicy) continue;
+      EXPECT_EQ(p.version, p.policy == kShortActorPolicy ? 36u : 12u);
+      bool found = false;
+      for (const auto& q : fs4.pubs) {
+        if (q.policy == p.policy && q.version == p.version) {
+          found = true;
+          EXPECT_EQ(first_difference(p.blob, q.blob), std::string::npos) << p.policy;
+        }
+      }
+      EXPECT_TRUE(found) << p.policy << " " << p.version;
+    }
+  }
+  fs::remove_all(dir_all);
+  fs::remove_all(dir_some);
+}
+
 // learning.update_impl: the reference optimisers publish the same weights, bit
 // for bit, as the flat default (so the lockstep metrics do not depend on it).
 TEST(Trainer, ReferenceAndFlatUpdatesPublishIdenticalWeights) {

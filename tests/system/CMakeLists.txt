@@ -143,7 +143,7 @@ endif()
 # schedule, resume from a checkpoint, learning on a reduced scenario, and the
 # resumes that must be refused.
 if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET long_agent_node)
-  foreach(_case determinism slow_pretrain lag resume learns refuse)
+  foreach(_case determinism slow_pretrain lag publish resume learns refuse)
     airs_test_domain(_domain system.learning.${_case})
     add_test(NAME system.learning.${_case}
              COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py ${_case}

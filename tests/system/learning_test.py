@@ -15,6 +15,10 @@ CASE is one of
                a flipped byte in learner.ckpt or the VAE state store, a truncated metrics file):
                exit 2, one line naming the key or file, the run directory byte-identical; a
                second launcher cannot enter a run directory in use; the intact run resumes
+  publish      with learning.publish_every: 7, lockstep training twice with one seed, the
+               second run stopped after 3 episodes and resumed, gives byte-identical metrics,
+               and every action after the exploration phase was taken with the newest weights
+               published (after every 7th transition and each episode's last) up to its step
   lag          with learning.policy_lag: 1, lockstep training twice with one seed, the second
                run stopped after 3 episodes and resumed (the restarted learner publishes the
                lagging versions again), gives byte-identical metrics, different from the same
@@ -87,7 +91,7 @@ def fail(msg):
 
 
 def write_launch(path, seed, domain, episodes, exploration=40, long_policy="learned", learn_phases="true", blocked=0,
-                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40, m=4, policy_lag=None):
+                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40, m=4, policy_lag=None, publish_every=None):
     with open(path, "w") as f:
         f.write(SCENARIO.format(seed=seed, blocked=blocked, m=m))
         f.write(LAUNCH.format(domain=domain, episodes=episodes, exploration=exploration, long_policy=long_policy,
@@ -96,6 +100,8 @@ def write_launch(path, seed, domain, episodes, exploration=40, long_policy="lear
             f.write(f"  update_impl: {UPDATE_IMPL}\n")
         if policy_lag is not None:
             f.write(f"  policy_lag: {policy_lag}\n")
+        if publish_every is not None:
+            f.write(f"  publish_every: {publish_every}\n")
 
 
 def run_launch(args, launch_file, run_dir, extra=(), fresh=True, timeout=600):
@@ -211,6 +217,40 @@ def case_lag(args):
             fail(f"{run}: learner ledger or counts wrong\n{summary}")
     print(f"learning_test: OK lag ({len(steps)} steps with policy_lag 1 byte-identical in a second run, stopped and resumed, "
           f"different from lag 0; versions follow the lagged schedule)")
+
+
+def case_publish(args):
+    # learning.publish_every 7 with episodes of 20 steps (4 long intervals):
+    # short actor versions 40 (after pre-training), 42, 49, 56, 60, 63, 70, 77,
+    # 80; the resumed run starts at step 60 and long step 12, which only the
+    # episode rule publishes.
+    episodes, exploration, first, every = 4, 40, 3, 7
+    lf = os.path.join(args.workdir, "publish.yaml")
+    write_launch(lf, 5, args.domain, episodes, exploration, publish_every=every)
+    whole = os.path.join(args.workdir, "publish_whole")
+    run_launch(args, lf, whole)
+    split = os.path.join(args.workdir, "publish_split")
+    run_launch(args, lf, split, extra=("--episodes", str(first)))
+    run_launch(args, lf, split, extra=("--episodes", str(episodes), "--resume"), fresh=False)
+    for fa, fb in zip(metrics(whole), metrics(split)):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            fail(f"publish_every {every}, same seed, different metrics (the second run stopped and resumed): {fa} vs {fb}")
+    steps = rows(metrics(whole)[0])
+    if len(steps) != episodes * PER_EPISODE:
+        fail(f"expected {episodes * PER_EPISODE} step rows, got {len(steps)}")
+    published = [exploration] + [c for c in range(exploration + 1, episodes * PER_EPISODE + 1)
+                                 if c % every == 0 or c % PER_EPISODE == 0]
+    for t, r in enumerate(steps):
+        want = max([v for v in published if v <= t], default=0)
+        if int(r["policy_version"]) != want:
+            fail(f"publish_every {every}, step {t}: policy_version {r['policy_version']}, expected {want}")
+    for run in (whole, split):
+        summary = open(os.path.join(run, "learner_summary.yaml")).read()
+        if f"short_transitions: {episodes * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
+                "missing: 0}" not in summary:
+            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+    print(f"learning_test: OK publish ({len(steps)} steps with publish_every {every} byte-identical in a second run, "
+          f"stopped and resumed; versions follow the schedule of every {every}th transition and each episode's last)")
 
 
 def case_resume(args):
@@ -398,7 +438,7 @@ def case_learns(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case", choices=["determinism", "slow_pretrain", "lag", "resume", "refuse", "learns"])
+    ap.add_argument("case", choices=["determinism", "slow_pretrain", "lag", "publish", "resume", "refuse", "learns"])
     ap.add_argument("--launch", required=True)
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
@@ -420,7 +460,7 @@ def main():
     with open(os.path.join(args.workdir, "dds_profiles.xml"), "w") as f:
         f.write(text)
     {"determinism": case_determinism, "slow_pretrain": case_slow_pretrain,
-     "lag": case_lag, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
+     "lag": case_lag, "publish": case_publish, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
 
 
 if __name__ == "__main__":

@@ -2,11 +2,13 @@
 // schedule.hpp): which weights the state of step t names for L = 0, 1, 2
 // (exploration phase, episode boundaries), how an agent picks among the
 // versions it holds (VersionCache, choose_version), the learner's episode
-// gate (episode_gate.hpp) and learning.policy_lag's checks. The expected
+// gate (episode_gate.hpp), learning.policy_lag's and learning.publish_every's
+// checks, and the schedule with publish_every > 1. The expected
 // versions are written out from the rule "the weights of every transition up
 // to t - 1 - L", not computed by the code under test. No DDS, no LibTorch.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -58,6 +60,69 @@ TEST(Schedule, LongStatesNameTheInitialWeightsUntilStepL) {
   }
   EXPECT_EQ(weights_history_depth(0), 1);
   EXPECT_EQ(weights_history_depth(2), 3);
+}
+
+// learning.publish_every N = 4 with episodes of S = 6 transitions (E = 5):
+// the learner publishes the short actor at E and after every count above E
+// that is a multiple of 4 or of 6; a state asks for the newest of those at or
+// before t - L.
+TEST(Schedule, PublishEveryNamesTheNewestVersionPublishedAtOrBeforeTMinusL) {
+  const std::vector<std::uint64_t> lag0 = {0, 0, 0, 0, 0, 5, 6, 6, 8, 8, 8, 8, 12, 12, 12, 12, 16, 16, 18, 18, 20};
+  const std::vector<std::uint64_t> lag1 = {0, 0, 0, 0, 0, 0, 5, 6, 6, 8, 8, 8, 8, 12, 12, 12, 12, 16, 16, 18, 18};
+  for (std::uint64_t t = 0; t < lag0.size(); ++t) {
+    EXPECT_EQ(required_short_version(kE, t, 0, 4, 6), lag0[t]) << "L = 0, t = " << t;
+    EXPECT_EQ(required_short_version(kE, t, 1, 4, 6), lag1[t]) << "L = 1, t = " << t;
+  }
+  const std::vector<std::uint64_t> published = {4, 6, 8, 12, 16, 18, 20};
+  for (std::uint64_t c = 1; c <= 20; ++c) {
+    const bool want = std::find(published.begin(), published.end(), c) != published.end();
+    EXPECT_EQ(publishes_after(c, 4, 6), want) << "count " << c;
+    EXPECT_TRUE(publishes_after(c, 1, 6)) << "count " << c;
+  }
+  // Without the episode rule: multiples of N only.
+  EXPECT_EQ(newest_published(7, 4, 0), 4u);
+  EXPECT_EQ(newest_published(3, 4, 0), 0u);
+  // N = 1 is the schedule without the key, for any episode length.
+  for (std::uint64_t t = 0; t < 30; ++t) {
+    for (std::uint64_t lag : {0, 1, 2}) {
+      EXPECT_EQ(required_short_version(kE, t, lag, 1, 6), required_short_version(kE, t, lag)) << t << " " << lag;
+      EXPECT_EQ(required_long_version(t, lag, 1, 6), required_long_version(t, lag)) << t << " " << lag;
+    }
+  }
+}
+
+// Against the learner's publications counted one by one: every version a
+// state asks for is one the learner publishes (E, or a count where
+// publishes_after holds), and none published later is older than t - L.
+TEST(Schedule, PublishEveryAsksOnlyForVersionsTheLearnerPublishes) {
+  for (std::uint64_t n : {2, 3, 4, 7}) {
+    for (std::uint64_t per_episode : {6, 10}) {
+      for (std::uint64_t lag : {0, 1, 3}) {
+        std::vector<std::uint64_t> versions = {kE};  // the learner's short actor publications
+        for (std::uint64_t c = kE + 1; c <= 60; ++c) {
+          if (publishes_after(c, n, per_episode)) versions.push_back(c);
+        }
+        for (std::uint64_t t = 0; t <= 60; ++t) {
+          std::uint64_t want = 0;
+          for (std::uint64_t v : versions) {
+            if (t >= lag && v <= t - lag) want = v;
+          }
+          EXPECT_EQ(required_short_version(kE, t, lag, n, per_episode), want)
+              << "N " << n << " S " << per_episode << " L " << lag << " t " << t;
+        }
+      }
+    }
+  }
+}
+
+TEST(Schedule, PublishEveryLongStatesNameTheInitialWeightsUntilAPublication) {
+  // N = 3, episodes of I = 4 long transitions: published after 3, 4, 6, 8, 9, 12.
+  const std::vector<std::uint64_t> lag0 = {0, 0, 0, 3, 4, 4, 6, 6, 8, 9, 9, 9, 12};
+  const std::vector<std::uint64_t> lag1 = {0, 0, 0, 0, 3, 4, 4, 6, 6, 8, 9, 9, 9};
+  for (std::uint64_t i = 0; i < lag0.size(); ++i) {
+    EXPECT_EQ(required_long_version(i, 0, 3, 4), lag0[i]) << "L = 0, i = " << i;
+    EXPECT_EQ(required_long_version(i, 1, 3, 4), lag1[i]) << "L = 1, i = " << i;
+  }
 }
 
 TEST(Schedule, ExactRuleUsesTheVersionNamedAndNeverANewerOne) {
@@ -143,6 +208,27 @@ TEST(Schedule, PolicyLagIsANonNegativeIntegerUpToTheBound) {
   EXPECT_EQ(parse_learning_config(YAML::Load("{}"), sc).policy_lag, 0);
   EXPECT_EQ(parse_learning_config(YAML::Load("{policy_lag: 2}"), sc).policy_lag, 2);
   EXPECT_EQ(parse_learning_config(YAML::Load("{policy_lag: 16}"), sc).policy_lag, kMaxPolicyLag);
+}
+
+TEST(Schedule, PublishEveryIsAPositiveIntegerUpToTheBound) {
+  const env::Scenario sc{env::ScenarioConfig{}};
+  auto bad = [&](const char* yaml, const char* why) {
+    try {
+      parse_learning_config(YAML::Load(yaml), sc);
+      ADD_FAILURE() << yaml << " was accepted";
+    } catch (const env::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("learning.publish_every"), std::string::npos) << what;
+      EXPECT_NE(what.find(why), std::string::npos) << what;
+    }
+  };
+  bad("{publish_every: 0}", "must be >= 1");
+  bad("{publish_every: -2}", "must be >= 1");
+  bad("{publish_every: 2.5}", "expected an integer");
+  bad("{publish_every: 1001}", "must be <= 1000");
+  EXPECT_EQ(parse_learning_config(YAML::Load("{}"), sc).publish_every, 1);
+  EXPECT_EQ(parse_learning_config(YAML::Load("{publish_every: 4}"), sc).publish_every, 4);
+  EXPECT_EQ(parse_learning_config(YAML::Load("{publish_every: 1000}"), sc).publish_every, kMaxPublishEvery);
 }
 
 }  // namespace

@@ -48,6 +48,13 @@ struct LearningConfig {
   // environment's and the agents' work on the next. 0: every transition
   // before the state (the two never overlap). In [0, kMaxPolicyLag].
   int policy_lag = 0;
+  // learning.publish_every N (schedule.hpp): the short actor and the DQN are
+  // published after every N-th completed transition of their timescale and
+  // after the last of each episode, and a lockstep state asks for the newest
+  // of those versions at or before t - L. Between two publications an agent
+  // acts without waiting for the learner. 1: after every transition. In
+  // [1, kMaxPublishEvery].
+  int publish_every = 1;
   // Training adds exploration noise (TD3) and epsilon-greedy moves (DQN);
   // false evaluates the deterministic / greedy policies.
   bool explore = true;

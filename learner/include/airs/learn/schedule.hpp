@@ -21,6 +21,15 @@
 // DQN's initial weights, version 0, which learner and agent build
 // identically from the seed; it acts epsilon-greedily from its first step.
 //
+// With learning.publish_every N > 1 the learner publishes the short actor
+// and the DQN only after every N-th completed transition of their timescale
+// and after the last one of each episode (the short actor also once after
+// pre-training, at exploration_states); a state then asks for the newest
+// version of that schedule at or before t - L. The episode's publication keeps
+// a checkpoint, taken between two episodes, at weights that were published
+// (a restarted learner publishes its networks as they are). N = 1 is the
+// schedule above.
+//
 // An agent may hold newer weights than a state names (the learner runs up to
 // L versions ahead of the environment), so it keeps the last L + 1 versions
 // (VersionCache) and the weights topic keeps as many per policy
@@ -47,19 +56,46 @@ inline constexpr int kDefaultExplorationStates = 2000;
 // of every policy (a DQN's is about 0.5 MB at the paper's sizes).
 inline constexpr int kMaxPolicyLag = 16;
 
+// learning.publish_every's upper bound.
+inline constexpr int kMaxPublishEvery = 1000;
+
+// Whether the learner publishes a policy after the `count`-th transition of
+// its timescale with learning.publish_every `every`: after every `every`-th
+// and after the last of each episode of `per_episode` transitions (0: no
+// episode rule). Every count when `every` <= 1.
+inline bool publishes_after(std::uint64_t count, std::uint64_t every, std::uint64_t per_episode) {
+  return every <= 1 || count % every == 0 || (per_episode > 0 && count % per_episode == 0);
+}
+
+// The newest count at or before `count` after which publishes_after holds (0
+// when none does).
+inline std::uint64_t newest_published(std::uint64_t count, std::uint64_t every, std::uint64_t per_episode) {
+  if (every <= 1) return count;
+  const std::uint64_t by_every = count / every * every;
+  const std::uint64_t by_episode = per_episode > 0 ? count / per_episode * per_episode : 0;
+  return by_every > by_episode ? by_every : by_episode;
+}
+
 // The version a state's action must use in lockstep, given how many short
-// (long) transitions of the run came before the state (its step index t) and
-// the policy lag L: t - L; for a short state 0 (explore, no weights) while
-// t - L is below exploration_states, for a long state 0 (the initial
-// weights) while t < L.
+// (long) transitions of the run came before the state (its step index t),
+// the policy lag L and learning.publish_every N with `per_episode`
+// transitions per episode: the newest version published at or before t - L;
+// for a short state 0 (explore, no weights) while t - L is below
+// exploration_states (whose publication always counts), for a long state 0
+// (the initial weights) while t < L.
 inline std::uint64_t required_short_version(std::uint64_t exploration_states, std::uint64_t short_transitions_done,
-                                            std::uint64_t policy_lag = 0) {
+                                            std::uint64_t policy_lag = 0, std::uint64_t publish_every = 1,
+                                            std::uint64_t per_episode = 0) {
   if (short_transitions_done < policy_lag) return 0;
   const std::uint64_t v = short_transitions_done - policy_lag;
-  return v >= exploration_states ? v : 0;
+  if (v < exploration_states) return 0;
+  const std::uint64_t p = newest_published(v, publish_every, per_episode);
+  return p > exploration_states ? p : exploration_states;
 }
-inline std::uint64_t required_long_version(std::uint64_t long_transitions_done, std::uint64_t policy_lag = 0) {
-  return long_transitions_done >= policy_lag ? long_transitions_done - policy_lag : 0;
+inline std::uint64_t required_long_version(std::uint64_t long_transitions_done, std::uint64_t policy_lag = 0,
+                                           std::uint64_t publish_every = 1, std::uint64_t per_episode = 0) {
+  const std::uint64_t v = long_transitions_done >= policy_lag ? long_transitions_done - policy_lag : 0;
+  return newest_published(v, publish_every, per_episode);
 }
 
 // Versions of each policy that the weights topic keeps (its KEEP_LAST depth

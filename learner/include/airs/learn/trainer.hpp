@@ -104,7 +104,9 @@ class Trainer {
   // The newest weights of each trained policy, after the learning.policy_lag
   // versions before it (oldest first) that a lagging state may still ask for:
   // published at start (the DQN's initial weights, version 0) and by a
-  // restarted learner. Weights travel as airs-mlp/1 (inference.hpp).
+  // restarted learner. Weights travel as airs-mlp/1 (inference.hpp). The
+  // networks as they are: with learning.publish_every > 1 that is a
+  // published version only between two episodes (where checkpoints are).
   std::vector<Publication> current_publications() const;
 
   // Episodes of `actor` whose every short and long transition is complete
