@@ -16,10 +16,16 @@
 # value (in that order, after the peer) and the "## Policy lag" section gets
 # the medians per lag and their ratio to the first; --no-peer leaves the peer
 # (and its section) out, --update-impl sets learning.update_impl.
+# With --variants "A B" each round also runs the main job once per variant, a
+# comma-separated list of section.key=value settings of the launch file (e.g.
+# "learner.ingest=queue learner.ingest=listener"), and the section named by
+# --section (default "Variants") gets the medians per variant and their ratio
+# to the first.
 #
 #   bash scripts/bench_training.sh [--rounds 3] [--episodes 300] [--from 40] [--to 120]
 #                                  [--hidden "64 128"] [--peer-steps 3000] [--blas-threads N] [--no-update-bench]
 #                                  [--lags "0 1"] [--update-impl flat|reference|manual] [--no-peer]
+#                                  [--variants "learner.ingest=queue learner.ingest=listener"] [--section NAME]
 #   bash scripts/bench_training.sh --rounds 1 --episodes 50 --from 25 --to 50 --peer-steps 600   # a quick look
 #   bash scripts/bench_training.sh --no-peer --no-update-bench --hidden 64 --update-impl manual --lags "0 1" \
 #        --episodes 130 --from 40 --to 120    # the policy lag's effect on the steady rate
@@ -35,6 +41,7 @@ cmdline=""  # the arguments as typed, for the report
 for a in "$@"; do case "$a" in *" "*) cmdline+="\"$a\" " ;; *) cmdline+="$a " ;; esac; done
 cmdline=${cmdline% }
 rounds=3 episodes=300 from=40 to=120 hidden="64 128" peer_steps=3000 update_bench=1 domain=91 blas="" lags=0 impl="" run_peer=1
+variants="-" section="Variants"
 peer="$(cd .. && pwd)/shared/peers/peer_td3.py"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -51,12 +58,18 @@ while [ $# -gt 0 ]; do
     --lags) lags=$2; shift 2 ;;            # learning.policy_lag values of the main job, each every round
     --update-impl) impl=$2; shift 2 ;;     # learning.update_impl of the main job (default: launch/local.yaml's)
     --no-peer) run_peer=0; shift ;;
+    --variants) variants=$2; shift 2 ;;    # launch file settings section.key=value[,...], each every round
+    --section) section=$2; shift 2 ;;      # heading of the variants' section in results/training_speed.md
     *) sed -n '2,/^set -euo/p' "$0" | sed 's/^# \{0,1\}//;$d' >&2; exit 2 ;;
   esac
 done
 [ "$to" -le "$episodes" ] && [ "$from" -lt "$to" ] || { echo "bench_training: need --from < --to <= --episodes" >&2; exit 2; }
 [ "$run_peer" = 0 ] || [ -f "$peer" ] || { echo "bench_training: no peer at $peer (--peer FILE)" >&2; exit 2; }
 for l in $lags; do [[ "$l" =~ ^[0-9]+$ ]] || { echo "bench_training: --lags takes non-negative integers" >&2; exit 2; }; done
+for v in $variants; do
+  [ "$v" = - ] || [[ "$v" =~ ^([a-z_]+\.[a-z_]+=[A-Za-z0-9_.-]+,?)+$ ]] || {
+    echo "bench_training: --variants takes section.key=value[,section.key=value] words" >&2; exit 2; }
+done
 
 missing=()
 [ "$run_peer" = 0 ] ||
@@ -83,10 +96,38 @@ set_key() {
   sed -i -E "s/^(  $2: )[^ ]+/\1$3/" "$1"
   grep -qE "^  $2: $3( |$)" "$1" || { echo "bench_training: could not set $2 in local.yaml" >&2; exit 1; }
 }
-# One launch directory per width and lag: launch/ with the TD3 widths replaced.
+# Sets section.key=value pairs (comma-separated, "-": none) in the launch file
+# $1: the key's line inside its top-level section, or a new line after the
+# section's heading; fails naming a section the file lacks.
+set_variant() {
+  [ "$2" = - ] && return 0
+  python3 - "$1" "$2" <<'PY'
+import re, sys
+path, pairs = sys.argv[1], sys.argv[2]
+lines = open(path).read().split("\n")
+for pair in pairs.split(","):
+    dotted, value = pair.split("=", 1)
+    sec, key = dotted.split(".", 1)
+    try:
+        start = lines.index(sec + ":")
+    except ValueError:
+        sys.exit(f"bench_training: no top-level '{sec}:' in {path}")
+    end = next((i for i in range(start + 1, len(lines)) if re.match(r"^[A-Za-z_]", lines[i])), len(lines))
+    at = next((i for i in range(start + 1, end) if re.match(rf"^  {re.escape(key)}:", lines[i])), None)
+    if at is None:
+        lines.insert(start + 1, f"  {key}: {value}")
+    else:
+        lines[at] = re.sub(rf"^(  {re.escape(key)}: )\S+", rf"\g<1>{value}", lines[at])
+open(path, "w").write("\n".join(lines))
+PY
+}
+# One launch directory per width, lag and variant: launch/ with the TD3 widths replaced.
 for h in $hidden; do
   for l in $lags; do
-    d="$work/launch_${h}_$l"
+   vi=0
+   for v in $variants; do
+    vi=$((vi + 1))
+    d="$work/launch_${h}_${l}_$vi"
     mkdir -p "$d"
     cp launch/*.yaml launch/*.xml "$d/"
     sed -i -E "s/^(    (actor|critic)_hidden: )\[[0-9, ]+\]/\1[$h, $h]/" "$d/local.yaml"
@@ -98,9 +139,11 @@ for h in $hidden; do
     sed -i -E "s/^(  long_warmup_transitions: .*)$/\1\n  policy_lag: $l/" "$d/local.yaml"
     [ "$(grep -cE "^  policy_lag: $l$" "$d/local.yaml")" -eq 1 ] || {
       echo "bench_training: could not set learning.policy_lag in local.yaml" >&2; exit 1; }
+    set_variant "$d/local.yaml" "$v"
+   done
   done
 done
-first_dir="$work/launch_${hidden%% *}_${lags%% *}"
+first_dir="$work/launch_${hidden%% *}_${lags%% *}_1"
 blas_used=$(sed -nE 's/^  blas_threads: ([0-9]+).*/\1/p' "$first_dir/local.yaml")
 impl_used=$(sed -nE 's/^  update_impl: ([a-z]+).*/\1/p' "$first_dir/local.yaml")
 
@@ -118,15 +161,18 @@ for r in $(seq 1 "$rounds"); do
       out=$(/usr/bin/python3 "$peer" "$h" "$peer_steps")
       rate=$(sed -nE 's/.* ([0-9.]+) steps\/s.*/\1/p' <<<"$out")
       echo "round $r hidden $h: $out" >&2
-      printf 'peer\t%s\t%s\t%s\t\t\n' "$r" "$h" "$rate" >>"$results"
+      printf 'peer\t%s\t%s\t%s\t\t\t\n' "$r" "$h" "$rate" >>"$results"
     fi
     for l in $lags; do
-    run_dir="$work/run_${h}_${l}_$r"
-    ./build/tools/launch/airs_launch "$work/launch_${h}_$l/local.yaml" --run-dir "$run_dir" --episodes "$episodes" \
+    vi=0
+    for v in $variants; do
+    vi=$((vi + 1))
+    run_dir="$work/run_${h}_${l}_${vi}_$r"
+    ./build/tools/launch/airs_launch "$work/launch_${h}_${l}_$vi/local.yaml" --run-dir "$run_dir" --episodes "$episodes" \
       --domain "$domain" --quiet
-    python3 - "$run_dir" "$from" "$to" "$r" "$h" "$l" >>"$results" <<'PY'
+    python3 - "$run_dir" "$from" "$to" "$r" "$h" "$l" "$v" >>"$results" <<'PY'
 import glob, re, sys
-run_dir, lo, hi, r, h, lag = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6]
+run_dir, lo, hi, r, h, lag, variant = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6], sys.argv[7]
 t = {}
 for path in glob.glob(f"{run_dir}/logs/env_node_0.log"):
     for line in open(path):
@@ -143,10 +189,11 @@ if lo not in t or hi not in t:
     sys.exit(f"bench_training: no log line of episode {lo} or {hi} in {run_dir}/logs/env_node_0.log")
 per_episode = steps / max(t)
 dt = (t[hi] - t[lo]) % 86400  # across midnight
-print(f"main\t{r}\t{h}\t{(hi - lo) * per_episode / dt:.1f}\t{wall:.1f}\t{lag}")
+print(f"main\t{r}\t{h}\t{(hi - lo) * per_episode / dt:.1f}\t{wall:.1f}\t{lag}\t{variant}")
 PY
-    tail -1 "$results" | awk -F'\t' '{printf "round %s hidden %s lag %s: main job steady %s steps/s, training %s s\n", $2, $3, $6, $4, $5}' >&2
+    tail -1 "$results" | awk -F'\t' '{printf "round %s hidden %s lag %s variant %s: main job steady %s steps/s, training %s s\n", $2, $3, $6, $7, $4, $5}' >&2
     rm -rf "$run_dir"
+    done
     done
   done
 done
@@ -160,13 +207,15 @@ flock -u 9
 
 mkdir -p results
 if [ "$run_peer" = 1 ]; then
-python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$peer_steps" "$peer" "$blas_used" "${lags%% *}" >"$work/section.md" <<'PY'
+python3 - "$results" "$commit$dirty" "$rounds" "$episodes" "$from" "$to" "$peer_steps" "$peer" "$blas_used" "${lags%% *}" \
+  "${variants%% *}" >"$work/section.md" <<'PY'
 import statistics, sys
-results, commit, rounds, episodes, lo, hi, peer_steps, peer, blas, lag = sys.argv[1:11]
+results, commit, rounds, episodes, lo, hi, peer_steps, peer, blas, lag, variant = sys.argv[1:12]
 rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
 widths = sorted({int(r[2]) for r in rows})
 def vals(kind, h, col=3):
-    return [float(r[col]) for r in rows if r[0] == kind and int(r[2]) == h and (kind == "peer" or r[5] == lag)]
+    return [float(r[col]) for r in rows
+            if r[0] == kind and int(r[2]) == h and (kind == "peer" or (r[5] == lag and r[6] == variant))]
 print("## Training throughput against the Python peer\n")
 print(f"`bash scripts/bench_training.sh --rounds {rounds} --episodes {episodes} --from {lo} --to {hi} --peer-steps {peer_steps}` "
       f"on commit {commit}: alternately in one run, for each round and width, the peer "
@@ -217,12 +266,46 @@ print("|---|---|---|---|---|---|")
 for h in widths:
     base = None
     for lag in lags:
-        v = [float(r[3]) for r in main if int(r[2]) == h and r[5] == lag]
-        w = [float(r[4]) for r in main if int(r[2]) == h and r[5] == lag]
+        v = [float(r[3]) for r in main if int(r[2]) == h and r[5] == lag and r[6] == main[0][6]]
+        w = [float(r[4]) for r in main if int(r[2]) == h and r[5] == lag and r[6] == main[0][6]]
         m = statistics.median(v)
         base = m if base is None else base
         print(f"| {h} | {lag} | {m:.0f} | **{m / base:.2f}x** | {statistics.median(w):.1f} | {', '.join(f'{x:.0f}' for x in v)} |")
 PY
 python3 scripts/md_section.py results/training_speed.md "## Policy lag" <"$work/lag.md"
 cat "$work/lag.md"
+fi
+
+if [ "$(wc -w <<<"$variants")" -gt 1 ]; then
+python3 - "$results" "$commit$dirty" "$rounds" "$from" "$to" "$blas_used" "$impl_used" "${lags%% *}" "$variants" \
+  "$load_before" "$load_after" "$(nproc)" "$cmdline" "$section" >"$work/variants.md" <<'PY'
+import statistics, sys
+results, commit, rounds, lo, hi, blas, impl, lag, variants, load0, load1, cores, cmdline, section = sys.argv[1:15]
+variants = variants.split()
+rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
+main = [r for r in rows if r[0] == "main" and r[5] == lag]
+widths = sorted({int(r[2]) for r in main})
+print(f"## {section}\n")
+print(f"`bash scripts/bench_training.sh {cmdline}` "
+      f"on commit {commit}: the main job (launch/local.yaml, lockstep, learning.update_impl {impl}, learner.blas_threads {blas}, "
+      f"learning.policy_lag {lag}) with each variant's settings in turn, every round; steady rate between episodes {lo} and "
+      f"{hi}, from the env's per-episode log. Medians over {rounds} round(s), ratio to the first variant; per round, each "
+      f"variant's rate over the first's in that round. Load average (1, 5, 15 min) on {cores} cores: {load0} before, "
+      f"{load1} after; the machine is shared, so compare only numbers of one run.\n")
+print("| hidden | variant | steady steps/s (median) | ratio | training time (s, env wall, median) | per round | per-round ratio (median) |")
+print("|---|---|---|---|---|---|---|")
+for h in widths:
+    base, base_v = None, None
+    for var in variants:
+        v = [float(r[3]) for r in main if int(r[2]) == h and r[6] == var]
+        w = [float(r[4]) for r in main if int(r[2]) == h and r[6] == var]
+        m = statistics.median(v)
+        if base is None:
+            base, base_v = m, v
+        pr = statistics.median([a / b for a, b in zip(v, base_v)])
+        print(f"| {h} | {var} | {m:.0f} | **{m / base:.2f}x** | {statistics.median(w):.1f} | "
+              f"{', '.join(f'{x:.0f}' for x in v)} | {pr:.2f}x |")
+PY
+python3 scripts/md_section.py results/training_speed.md "## $section" <"$work/variants.md"
+cat "$work/variants.md"
 fi
