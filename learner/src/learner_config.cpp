@@ -11,6 +11,7 @@ LearnerConfig parse_learner_config(const YAML::Node& section) {
   r.read("checkpoint_min_interval_s", c.checkpoint_min_interval_s);
   r.read("nice_when_storing", c.nice_when_storing);
   r.read("blas_threads", c.blas_threads);
+  r.read_choice("ingest", c.ingest, {{"listener", LearnerConfig::Ingest::kListener}, {"queue", LearnerConfig::Ingest::kQueue}});
   r.finish();
   if (c.checkpoint_every_episodes < 0) r.fail("checkpoint_every_episodes", "must be >= 0");
   if (!(c.checkpoint_min_interval_s >= 0.0 && c.checkpoint_min_interval_s <= 1e6)) {

@@ -4,14 +4,32 @@
 // learned, trains them (learn::Trainer) and publishes versioned policy
 // weights. This file only wires DDS to those cores (learn::Learner).
 //
-// DDS listeners only validate and queue; one worker thread ingests, trains,
-// publishes and checkpoints in arrival order (in lockstep with a policy lag,
-// an input of an actor's next episode waits until its episode is complete:
-// learn::EpisodeGate), so a checkpoint is always taken between two inputs.
+// DDS listeners validate each sample and take it in on their own thread, one
+// input at a time under one mutex (learner.ingest: listener): the learner
+// ingests, trains, publishes and checkpoints in arrival order (in lockstep
+// with a policy lag, an input of an actor's next episode waits until its
+// episode is complete: learn::EpisodeGate), so a checkpoint is always taken
+// between two inputs. learner.ingest: queue, the reference, hands each sample
+// to the main thread instead (one more thread wake-up per sample). The main
+// thread serves checkpoint requests, the progress line and shutdown.
+//
+// Writing the weights from a listener adds no lock-order cycle: a listener
+// holds Fast DDS's receive-side locks (its receiver's, its DataReader's)
+// and then the ingest mutex and the weights writer's; no thread of Fast DDS
+// 2.9 takes a writer's or its flow controller's locks and then waits for a
+// receive-side lock of this participant's readers (the weights writer has no
+// reader in this process), and this file never holds the ingest mutex while
+// it creates or deletes an entity. Should the weights writer deadlock on its
+// own (2.9.1's StatefulWriter::matched_reader_remove against the flow
+// controller), the write blocks as it would on the main thread, and the
+// heartbeat thread's watchdog ends the node after 60 s.
 //
 //   learner --config launch/local.yaml --actors 4 --run-dir runs/x
+#include <atomic>
+#include <exception>
 #include <filesystem>
 #include <mutex>
+#include <thread>
 #include <variant>
 
 #include <CLI/CLI.hpp>
@@ -47,13 +65,13 @@ learn::SampleKey key_of(const msg::SampleHeader& h) {
   return {h.actor_id(), h.seq(), h.episode(), h.long_index(), h.short_index()};
 }
 
-// A reliable reader of a data topic: admitted samples go to the worker's queue.
-template <typename T, typename PubSubType, typename Accept>
+// A reliable reader of a data topic: admitted samples go to `deliver` (on the listener's thread).
+template <typename T, typename PubSubType, typename Accept, typename Deliver>
 std::unique_ptr<airs::dds::Reader<T, PubSubType>> make_reader(airs::dds::Participant& p, const char* topic, Accept& accept,
-                                                              airs::dds::BlockingQueue<Event>& events) {
+                                                              Deliver& deliver) {
   return std::make_unique<airs::dds::Reader<T, PubSubType>>(
-      p, Channel::kData, topic, airs::dds::kReliableProfile, [&accept, &events, topic](T& s, const eprosima::fastdds::dds::SampleInfo&) {
-        if (accept(s, topic)) events.push(std::move(s));
+      p, Channel::kData, topic, airs::dds::kReliableProfile, [&accept, &deliver, topic](T& s, const eprosima::fastdds::dds::SampleInfo&) {
+        if (accept(s, topic)) deliver(Event(std::move(s)));
       });
 }
 
@@ -167,16 +185,47 @@ int run(const Options& o) {
     }
   };
 
-  auto r_out = make_reader<msg::StepOutcome, msg::StepOutcomePubSubType>(*part, airs::dds::kStepOutcomeTopic, accept, events);
-  auto r_long = make_reader<msg::LongOutcome, msg::LongOutcomePubSubType>(*part, airs::dds::kLongOutcomeTopic, accept, events);
+  // One input at a time, whichever thread delivers it: `ingest_mu` guards
+  // the learner, the gate and `handled`. Closed at shutdown: later samples
+  // are dropped (the final checkpoint holds what came before). An exception
+  // of the cores (a full disk, say) closes it too and ends the node.
+  std::mutex ingest_mu;
+  bool ingest_open = true;
+  std::exception_ptr ingest_error;
+  std::atomic<bool> ingest_failed{false};
+  std::uint64_t handled = 0;
+  auto ingest = [&](Event& ev) {
+    std::lock_guard<std::mutex> lock(ingest_mu);
+    if (!ingest_open) return;
+    try {
+      take_in(ev);
+      ++handled;
+      if (gate) counters.lag.store(gate->held());
+    } catch (...) {
+      ingest_error = std::current_exception();
+      ingest_open = false;
+      ingest_failed.store(true);
+    }
+  };
+  const bool in_listener = learner.config().ingest == learn::LearnerConfig::Ingest::kListener;
+  auto deliver = [&](Event&& ev) {
+    if (in_listener) {
+      ingest(ev);
+    } else {
+      events.push(std::move(ev));
+    }
+  };
+
+  publish(learner.current_publications());  // a restarted learner's newest weights, before any input
+  auto r_out = make_reader<msg::StepOutcome, msg::StepOutcomePubSubType>(*part, airs::dds::kStepOutcomeTopic, accept, deliver);
+  auto r_long = make_reader<msg::LongOutcome, msg::LongOutcomePubSubType>(*part, airs::dds::kLongOutcomeTopic, accept, deliver);
   // Successor states, needed only to train.
   auto r_short_state = training ? make_reader<msg::ShortState, msg::ShortStatePubSubType>(
-                                      *part, airs::dds::kShortStateTopic, accept, events)
+                                      *part, airs::dds::kShortStateTopic, accept, deliver)
                                 : nullptr;
   auto r_long_state = training ? make_reader<msg::LongState, msg::LongStatePubSubType>(
-                                     *part, airs::dds::kLongStateTopic, accept, events)
+                                     *part, airs::dds::kLongStateTopic, accept, deliver)
                                : nullptr;
-  publish(learner.current_publications());  // a restarted learner's newest weights
 
   log->info("waiting for {} actor(s){}", o.actors, learner.training_label());
   airs::dds::wait_until([&] { return r_out->matched() >= o.actors && r_long->matched() >= o.actors &&
@@ -184,28 +233,34 @@ int run(const Options& o) {
                                      (!cli.wait_start || control.matched() >= 1); },
                         std::chrono::hours(24));
   if (!airs::dds::shutdown_requested()) counters.state.store(airs::dds::kReady);
-  std::uint64_t seen_ckpt_requests = 0, handled = 0;
+  std::uint64_t seen_ckpt_requests = 0;
   const auto t0 = std::chrono::steady_clock::now();
   auto last_log = t0;
-  while (!airs::dds::shutdown_requested() && !control.stopped()) {
-    if (auto ev = events.pop(std::chrono::milliseconds(20))) {
-      take_in(*ev);
-      ++handled;
+  while (!airs::dds::shutdown_requested() && !control.stopped() && !ingest_failed.load()) {
+    if (in_listener) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    } else if (auto ev = events.pop(std::chrono::milliseconds(20))) {
+      ingest(*ev);
       counters.lag.store(events.size());
     }
     if (control.checkpoints() != seen_ckpt_requests) {
       seen_ckpt_requests = control.checkpoints();
+      std::lock_guard<std::mutex> lock(ingest_mu);
       learner.checkpoint();
     }
     const auto now = std::chrono::steady_clock::now();
     if (training && now - last_log > std::chrono::seconds(10)) {
       last_log = now;
+      std::lock_guard<std::mutex> lock(ingest_mu);
       counters.steps.store(learner.trainer()->stats().short_transitions);
       log->info("{}", learn::progress_line(learner.trainer()->stats()));
     }
   }
   // What is queued already arrived: take it in before the final checkpoint.
-  while (auto ev = events.pop(std::chrono::milliseconds(0))) take_in(*ev);
+  while (auto ev = events.pop(std::chrono::milliseconds(0))) ingest(*ev);
+  std::unique_lock<std::mutex> closing(ingest_mu);
+  ingest_open = false;
+  if (ingest_error) std::rethrow_exception(ingest_error);
   if (learner.between_episodes(gate ? gate->held() : 0)) {
     learner.checkpoint();
   } else {
@@ -220,6 +275,7 @@ int run(const Options& o) {
   }
   log->info("stopped: {} steps stored, {} events, {} samples rejected, peak RSS {} kB", learner.intake().total_steps(), handled,
             rejects.total(), airs::dds::peak_rss_kb());
+  closing.unlock();  // before the readers go: a listener waiting for it returns
   return 0;
 }
 

@@ -124,6 +124,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadLaunch{"LearnerRawReplayIsGone", "learner: {replay_capacity: 100}\n", "learner.replay_capacity", "unknown key"},
         BadLaunch{"LearnerBadNice", "learner: {nice_when_storing: 25}\n", "learner.nice_when_storing", "0 to 19"},
         BadLaunch{"LearnerUnknownKey", "learner: {replay: 10}\n", "learner.replay", "unknown key"},
+        BadLaunch{"LearnerBadIngest", "learner: {ingest: thread}\n", "learner.ingest", "expected listener or queue"},
         // physics: (airs_physics's section, experiments/physics_config.hpp)
         BadLaunch{"PhysicsUnknownKey", "physics: {realisation: 10}\n", "physics.realisation", "unknown key"},
         BadLaunch{"PhysicsNullKey", "physics: {realisations: ~}\n", "physics.realisations", "null"},

@@ -23,6 +23,15 @@ struct LearnerConfig {
   // OpenBLAS threads for the updates' matrix products (set_blas_threads);
   // 0 keeps OpenBLAS's default pool of one thread per core.
   int blas_threads = 0;
+  // How samples reach the learner's cores (learner.ingest).
+  //  kListener: each sample is taken in on the DDS thread that delivers it,
+  //   one at a time under the node's ingest mutex (several listeners may
+  //   fire on different threads): no hand-off to another thread on a step's
+  //   path.
+  //  kQueue: the listeners queue samples for the node's worker thread (the
+  //   reference: the same inputs in the same order, one more thread wake-up
+  //   per sample).
+  enum class Ingest { kListener, kQueue } ingest = Ingest::kListener;
 };
 
 // Reads the learner: mapping (null: the defaults) strictly. Throws
