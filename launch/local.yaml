@@ -117,8 +117,8 @@ learner:
   checkpoint_min_interval_s: 2     # but skip an episode's checkpoint while the last one is younger than this
   nice_when_storing: 10            # a learner with nothing to train (no learned agent) lowers its threads' priority
                                    # by this much, leaving the cores to the step's critical path (0: keep it)
-  # ingest: listener               # take each sample in on the DDS listener's thread | queue: hand it to the main
-                                   # thread (the reference; one more wake-up per sample). A comment, like publish_every.
+  # ingest: queue                  # queue: hand each sample to the main thread (the reference; one more wake-up per
+                                   # sample) | listener: take it in on the DDS listener's thread. A comment, like publish_every.
   blas_threads: 0                  # OpenBLAS threads for the updates' matrix products; 0: OpenBLAS's pool, one per core.
                                    # 1 is faster here (results/training_speed.md) but sums some products in another
                                    # order, so metrics differ in the last bits from runs with the pool

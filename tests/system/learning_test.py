@@ -16,7 +16,8 @@ CASE is one of
                exit 2, one line naming the key or file, the run directory byte-identical; a
                second launcher cannot enter a run directory in use; the intact run resumes
   publish      with learning.publish_every: 7, lockstep training twice with one seed, the
-               second run stopped after 3 episodes and resumed, gives byte-identical metrics,
+               second run stopped after 3 episodes and resumed, and taking samples in on
+               the listeners' threads (the first: learner.ingest queue), gives byte-identical metrics,
                and every action after the exploration phase was taken with the newest weights
                published (after every 7th transition and each episode's last) up to its step
   lag          with learning.policy_lag: 1, lockstep training twice with one seed, the second
@@ -91,11 +92,15 @@ def fail(msg):
 
 
 def write_launch(path, seed, domain, episodes, exploration=40, long_policy="learned", learn_phases="true", blocked=0,
-                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40, m=4, policy_lag=None, publish_every=None):
+                 actor_lr=1e-4, critic_lr=2e-5, eps_steps=40, m=4, policy_lag=None, publish_every=None, ingest=None):
+    launch = LAUNCH.format(domain=domain, episodes=episodes, exploration=exploration, long_policy=long_policy,
+                           learn_phases=learn_phases, actor_lr=actor_lr, critic_lr=critic_lr, eps_steps=eps_steps)
+    if ingest is not None:
+        launch = launch.replace("checkpoint_min_interval_s: 0}", f"checkpoint_min_interval_s: 0, ingest: {ingest}}}")
+        assert f"ingest: {ingest}" in launch
     with open(path, "w") as f:
         f.write(SCENARIO.format(seed=seed, blocked=blocked, m=m))
-        f.write(LAUNCH.format(domain=domain, episodes=episodes, exploration=exploration, long_policy=long_policy,
-                              learn_phases=learn_phases, actor_lr=actor_lr, critic_lr=critic_lr, eps_steps=eps_steps))
+        f.write(launch)
         if UPDATE_IMPL:  # the last section is learning:
             f.write(f"  update_impl: {UPDATE_IMPL}\n")
         if policy_lag is not None:
@@ -224,11 +229,16 @@ def case_publish(args):
     # short actor versions 40 (after pre-training), 42, 49, 56, 60, 63, 70, 77,
     # 80; the resumed run starts at step 60 and long step 12, which only the
     # episode rule publishes.
+    # The whole run takes samples in through the queue, the stopped and
+    # resumed one on the listeners' threads (learner.ingest): the metrics must
+    # not tell them apart.
     episodes, exploration, first, every = 4, 40, 3, 7
     lf = os.path.join(args.workdir, "publish.yaml")
-    write_launch(lf, 5, args.domain, episodes, exploration, publish_every=every)
+    write_launch(lf, 5, args.domain, episodes, exploration, publish_every=every, ingest="queue")
     whole = os.path.join(args.workdir, "publish_whole")
     run_launch(args, lf, whole)
+    lf = os.path.join(args.workdir, "publish_listener.yaml")
+    write_launch(lf, 5, args.domain, episodes, exploration, publish_every=every, ingest="listener")
     split = os.path.join(args.workdir, "publish_split")
     run_launch(args, lf, split, extra=("--episodes", str(first)))
     run_launch(args, lf, split, extra=("--episodes", str(episodes), "--resume"), fresh=False)

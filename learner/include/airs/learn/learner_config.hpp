@@ -30,8 +30,9 @@ struct LearnerConfig {
   //   path.
   //  kQueue: the listeners queue samples for the node's worker thread (the
   //   reference: the same inputs in the same order, one more thread wake-up
-  //   per sample).
-  enum class Ingest { kListener, kQueue } ingest = Ingest::kListener;
+  //   per sample). The default: the one measurement so far had the listener
+  //   path at 0.86x of it (one round on a loaded host, results/training_speed.md).
+  enum class Ingest { kListener, kQueue } ingest = Ingest::kQueue;
 };
 
 // Reads the learner: mapping (null: the defaults) strictly. Throws
