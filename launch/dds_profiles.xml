@@ -107,6 +107,13 @@
       </rtps>
     </participant>
 
+    <!-- Data sharing is OFF in every endpoint profile: Fast DDS 2.9 turns it on
+         by itself between processes of one host (the IDL types are bounded),
+         and a process killed while it held a data-sharing segment's
+         interprocess mutex made its reader throw
+         "Interprocess mutex timeout when locking" from a Fast DDS thread and
+         abort (seen: env_node, when system.faults.agent_kills SIGKILLed an
+         agent). Samples take the participant's transports instead. -->
     <data_writer profile_name="airs_reliable">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
@@ -124,6 +131,7 @@
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
@@ -143,6 +151,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -168,6 +177,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -180,6 +190,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
@@ -190,6 +201,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -201,6 +213,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="airs_heartbeat">
@@ -210,6 +223,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
   </profiles>

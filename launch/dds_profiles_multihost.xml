@@ -77,6 +77,7 @@
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
@@ -96,6 +97,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -121,6 +123,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -132,6 +135,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
@@ -142,6 +146,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -152,6 +157,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
     <data_reader profile_name="airs_heartbeat">
@@ -161,6 +167,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
   </profiles>
