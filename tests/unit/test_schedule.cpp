@@ -188,23 +188,26 @@ TEST(EpisodeGate, HoldsTheNextEpisodeUntilTheTrainerCompletesThisOne) {
   EXPECT_EQ(gate.held(), 0u);
 }
 
+// parse_learning_config rejects `yaml`, naming learning.<key> and `why`.
+void expect_rejected(const char* yaml, const char* key, const char* why) {
+  const env::Scenario sc{env::ScenarioConfig{}};
+  try {
+    parse_learning_config(YAML::Load(yaml), sc);
+    ADD_FAILURE() << yaml << " was accepted";
+  } catch (const env::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(std::string("learning.") + key), std::string::npos) << what;
+    EXPECT_NE(what.find(why), std::string::npos) << what;
+  }
+}
+
 TEST(Schedule, PolicyLagIsANonNegativeIntegerUpToTheBound) {
   const env::Scenario sc{env::ScenarioConfig{}};
-  auto bad = [&](const char* yaml, const char* why) {
-    try {
-      parse_learning_config(YAML::Load(yaml), sc);
-      ADD_FAILURE() << yaml << " was accepted";
-    } catch (const env::ConfigError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("learning.policy_lag"), std::string::npos) << what;
-      EXPECT_NE(what.find(why), std::string::npos) << what;
-    }
-  };
-  bad("{policy_lag: -1}", "must be >= 0");
-  bad("{policy_lag: 1.5}", "expected an integer");
-  bad("{policy_lag: one}", "expected an integer");
-  bad("{policy_lag: 17}", "must be <= 16");
-  bad("{policy_lag: ~}", "policy_lag");
+  expect_rejected("{policy_lag: -1}", "policy_lag", "must be >= 0");
+  expect_rejected("{policy_lag: 1.5}", "policy_lag", "expected an integer");
+  expect_rejected("{policy_lag: one}", "policy_lag", "expected an integer");
+  expect_rejected("{policy_lag: 17}", "policy_lag", "must be <= 16");
+  expect_rejected("{policy_lag: ~}", "policy_lag", "policy_lag");
   EXPECT_EQ(parse_learning_config(YAML::Load("{}"), sc).policy_lag, 0);
   EXPECT_EQ(parse_learning_config(YAML::Load("{policy_lag: 2}"), sc).policy_lag, 2);
   EXPECT_EQ(parse_learning_config(YAML::Load("{policy_lag: 16}"), sc).policy_lag, kMaxPolicyLag);
@@ -212,20 +215,10 @@ TEST(Schedule, PolicyLagIsANonNegativeIntegerUpToTheBound) {
 
 TEST(Schedule, PublishEveryIsAPositiveIntegerUpToTheBound) {
   const env::Scenario sc{env::ScenarioConfig{}};
-  auto bad = [&](const char* yaml, const char* why) {
-    try {
-      parse_learning_config(YAML::Load(yaml), sc);
-      ADD_FAILURE() << yaml << " was accepted";
-    } catch (const env::ConfigError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("learning.publish_every"), std::string::npos) << what;
-      EXPECT_NE(what.find(why), std::string::npos) << what;
-    }
-  };
-  bad("{publish_every: 0}", "must be >= 1");
-  bad("{publish_every: -2}", "must be >= 1");
-  bad("{publish_every: 2.5}", "expected an integer");
-  bad("{publish_every: 1001}", "must be <= 1000");
+  expect_rejected("{publish_every: 0}", "publish_every", "must be >= 1");
+  expect_rejected("{publish_every: -2}", "publish_every", "must be >= 1");
+  expect_rejected("{publish_every: 2.5}", "publish_every", "expected an integer");
+  expect_rejected("{publish_every: 1001}", "publish_every", "must be <= 1000");
   EXPECT_EQ(parse_learning_config(YAML::Load("{}"), sc).publish_every, 1);
   EXPECT_EQ(parse_learning_config(YAML::Load("{publish_every: 4}"), sc).publish_every, 4);
   EXPECT_EQ(parse_learning_config(YAML::Load("{publish_every: 1000}"), sc).publish_every, kMaxPublishEvery);
