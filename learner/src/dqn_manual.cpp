@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <utility>
 
 namespace airs::learn::manual {
@@ -15,18 +14,12 @@ namespace {
 // Index of the first maximum of n floats (torch.argmax's choice).
 int first_max(const float* x, int n) { return static_cast<int>(std::max_element(x, x + n) - x); }
 
-double mean(const Buffer& v) {
-  double s = 0.0;
-  for (float x : v) s += x;
-  return s / static_cast<double>(v.size());
-}
-
 }  // namespace
 
 DqnPasses::DqnPasses(DqnShape shape) : s_(std::move(shape)) {}
 
 void DqnPasses::centre(const float* out, int rows) {
-  const int outputs = s_.q.out(), width = s_.axes[0] + s_.axes[1] + s_.axes[2];
+  const int outputs = s_.q.out(), width = adv_width();
   adv_.resize(static_cast<std::size_t>(rows) * static_cast<std::size_t>(width));
   for (int i = 0; i < rows; ++i) {
     const float* o = out + static_cast<std::ptrdiff_t>(i) * outputs + 1;
@@ -56,7 +49,7 @@ void DqnPasses::next_values(const float* target_out, const float* online_out, in
   }
   // The online network's centred advantages pick the per-axis actions
   // (double DQN); the target's give the values.
-  const int width = s_.axes[0] + s_.axes[1] + s_.axes[2];
+  const int width = adv_width();
   if (s_.double_dqn) {
     centre(online_out, rows);
     adv_online_.swap(adv_);
@@ -91,7 +84,7 @@ DqnStats DqnPasses::gradients(const float* online, const float* target, const Di
   // Q(s, a) of the stored actions.
   in_.assign(b.obs.begin(), b.obs.end());
   const float* out = online_pass_.forward(s_.q, online, in_.data(), B);
-  const int width = s_.axes[0] + s_.axes[1] + s_.axes[2];
+  const int width = adv_width();
   if (s_.branching) centre(out, B);
   choice_.resize(rows * (s_.branching ? 3 : 1));
   Buffer& qa = next_;  // the next-state values are folded into y_

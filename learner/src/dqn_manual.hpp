@@ -51,6 +51,8 @@ class DqnPasses {
   // Per row: the value of eq. 30's next state, the max over actions of the
   // target network (or its value at the online network's argmax).
   void next_values(const float* target_out, const float* online_out, int rows);
+  // The branching head's advantage outputs per row (the sum of the axes).
+  int adv_width() const { return s_.axes[0] + s_.axes[1] + s_.axes[2]; }
 
   DqnShape s_;
   MlpPass online_pass_, target_pass_;

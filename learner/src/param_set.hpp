@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "airs/learn/rl.hpp"
+#include "rl_internal.hpp"
 #include "td3_manual.hpp"
 
 namespace airs::learn {
@@ -102,6 +103,17 @@ manual::Net manual_net(const Layers& layers, const ParamSet& set, std::size_t fi
     n.layers.push_back(d);
   }
   return n;
+}
+
+// The gradients of a set's tensors, in order, as one vector (what
+// Td3::gradients and Dqn::gradients return).
+inline std::vector<float> gradient_values(const ParamSet& set) {
+  std::vector<float> out;
+  for (const torch::Tensor& p : set.params()) {
+    const std::vector<float> g = detail::to_vector(p.grad());
+    out.insert(out.end(), g.begin(), g.end());
+  }
+  return out;
 }
 
 // dst <- tau * src + (1 - tau) * dst (eq. 32); sets of one layout.

@@ -240,12 +240,7 @@ struct Dqn::Impl {
     } else {
       backward(b);
     }
-    std::vector<float> out;
-    for (const Tensor& p : online.params()) {
-      const std::vector<float> g = to_vector(p.grad());
-      out.insert(out.end(), g.begin(), g.end());
-    }
-    return out;
+    return gradient_values(online);
   }
 
   std::string save(bool full) const {

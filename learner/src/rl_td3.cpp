@@ -318,12 +318,7 @@ struct Td3::Impl {
       std::lock_guard<std::mutex> lock(gen.mutex());
       gen.set_state(saved);
     }
-    std::vector<float> out;
-    for (const Tensor& p : online.params()) {
-      const std::vector<float> g = to_vector(p.grad());
-      out.insert(out.end(), g.begin(), g.end());
-    }
-    return out;
+    return gradient_values(online);
   }
 
   std::string save(bool full) const {

@@ -55,13 +55,13 @@ void sincos(const float* angle, std::size_t n, float* c, float* s) {
   Eigen::Map<Eigen::ArrayXf>(s, len) = a.sin();
 }
 
+}  // namespace
+
 double mean(const Buffer& v) {
   double s = 0.0;
   for (float x : v) s += x;
   return s / static_cast<double>(v.size());
 }
-
-}  // namespace
 
 // ------------------------------------------------------------------ MlpPass
 

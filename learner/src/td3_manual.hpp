@@ -125,6 +125,9 @@ class Td3Passes {
 // Sum of squares of n floats (for the gradient-norm clip), in double.
 double sum_squares(const float* g, std::size_t n);
 
+// Mean of a buffer's floats, summed in double (the metrics' means).
+double mean(const Buffer& v);
+
 // torch::optim::Adam's step (no weight decay) on n floats, with the
 // gradient scaled by `grad_scale` (the clip factor); `step` counts from 1.
 struct AdamHyper {

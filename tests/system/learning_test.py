@@ -109,6 +109,15 @@ def write_launch(path, seed, domain, episodes, exploration=40, long_policy="lear
             f.write(f"  publish_every: {publish_every}\n")
 
 
+def check_ledgers(run_dirs, transitions):
+    """Each run's learner took every short transition once: none missing, none twice."""
+    for run in run_dirs:
+        summary = open(os.path.join(run, "learner_summary.yaml")).read()
+        if f"short_transitions: {transitions}\n" not in summary or "duplicates: 0," not in summary or \
+                "missing: 0}" not in summary:
+            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+
+
 def run_launch(args, launch_file, run_dir, extra=(), fresh=True, timeout=600):
     if fresh:
         shutil.rmtree(run_dir, ignore_errors=True)
@@ -215,11 +224,7 @@ def case_lag(args):
         want = t - 1 if t - 1 >= exploration else 0
         if int(r["policy_version"]) != want:
             fail(f"policy_lag 1, step {t}: policy_version {r['policy_version']}, expected {want}")
-    for run in (runs["a"], split):
-        summary = open(os.path.join(run, "learner_summary.yaml")).read()
-        if f"short_transitions: {episodes * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
-                "missing: 0}" not in summary:
-            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+    check_ledgers((runs["a"], split), episodes * PER_EPISODE)
     print(f"learning_test: OK lag ({len(steps)} steps with policy_lag 1 byte-identical in a second run, stopped and resumed, "
           f"different from lag 0; versions follow the lagged schedule)")
 
@@ -254,11 +259,7 @@ def case_publish(args):
         want = max([v for v in published if v <= t], default=0)
         if int(r["policy_version"]) != want:
             fail(f"publish_every {every}, step {t}: policy_version {r['policy_version']}, expected {want}")
-    for run in (whole, split):
-        summary = open(os.path.join(run, "learner_summary.yaml")).read()
-        if f"short_transitions: {episodes * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
-                "missing: 0}" not in summary:
-            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+    check_ledgers((whole, split), episodes * PER_EPISODE)
     print(f"learning_test: OK publish ({len(steps)} steps with publish_every {every} byte-identical in a second run, "
           f"stopped and resumed; versions follow the schedule of every {every}th transition and each episode's last)")
 
@@ -278,11 +279,7 @@ def case_resume(args):
     for fa, fb in zip(metrics(whole), metrics(split)):
         if not filecmp.cmp(fa, fb, shallow=False):
             fail(f"resumed run differs from the uninterrupted one: {fa} vs {fb}")
-    for run in (whole, split):
-        summary = open(os.path.join(run, "learner_summary.yaml")).read()
-        if f"short_transitions: {total * PER_EPISODE}\n" not in summary or "duplicates: 0," not in summary or \
-                "missing: 0}" not in summary:
-            fail(f"{run}: learner ledger or counts wrong\n{summary}")
+    check_ledgers((whole, split), total * PER_EPISODE)
     n = len(rows(metrics(whole)[0]))
     print(f"learning_test: OK resume ({first} + {total - first} episodes = {n} steps, byte-identical to an "
           f"uninterrupted run; no transition lost or counted twice)")

@@ -10,12 +10,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <fstream>
 #include <stdexcept>
 #include <thread>
-#include <cstdlib>
 
 namespace airs::launch {
 
