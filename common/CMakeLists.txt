@@ -16,6 +16,14 @@ target_include_directories(airs_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(airs_state PUBLIC yaml-cpp PRIVATE ZLIB::ZLIB)
 airs_set_warnings(airs_state)
 
+# airs_tensors: the safetensors container (a JSON header and raw
+# little-endian tensors) for the policies the learner publishes. No DDS.
+add_library(airs_tensors src/safetensors.cpp)
+add_library(airs::tensors ALIAS airs_tensors)
+target_include_directories(airs_tensors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(airs_tensors PRIVATE nlohmann_json::nlohmann_json)
+airs_set_warnings(airs_tensors)
+
 # airs_dds: DDS plumbing and sample validation shared by every node.
 add_library(airs_dds src/node.cpp src/runtime.cpp src/validate.cpp src/fastdds_security_race.cpp)
 add_library(airs::dds ALIAS airs_dds)
