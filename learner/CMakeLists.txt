@@ -41,7 +41,7 @@ airs_set_warnings(airs_rl)
 add_library(airs_learning src/learning.cpp src/inference.cpp)
 add_library(airs::learning ALIAS airs_learning)
 target_include_directories(airs_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_learning PUBLIC airs::env_core PRIVATE yaml-cpp)
+target_link_libraries(airs_learning PUBLIC airs::env_core airs::tensors PRIVATE yaml-cpp)
 airs_set_warnings(airs_learning)
 
 # airs_trainer: the learner's training core (transitions, VAE pre-training,

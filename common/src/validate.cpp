@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "airs/state/files.hpp"
+#include "airs/tensors/policy_format.hpp"
 
 #include "airs/config/limits.hpp"
 
@@ -200,6 +201,9 @@ std::uint32_t crc32_of(const std::vector<std::uint8_t>& bytes) { return state::c
 Verdict check(const msg::PolicyWeights& w, const Expected& e) {
   AIRS_CHECK(check_header(w.header(), e));
   if (w.policy() != "short_actor" && w.policy() != "short_encoder" && w.policy() != "long") return bad(Reject::kRange, "unknown policy '" + w.policy() + "'");
+  if (w.format() != tensors::kPolicyFormat) {
+    return bad(Reject::kRange, "weights format '" + w.format() + "', this build reads " + tensors::kPolicyFormat + " only");
+  }
   if (crc32_of(w.blob()) != w.crc32()) return bad(Reject::kRange, "weights checksum mismatch");
   return {};
 }

@@ -2,13 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
+#include <cstdio>
+#include <cstdlib>
+#include <initializer_list>
+#include <map>
+
+#include "airs/tensors/safetensors.hpp"
 
 namespace airs::learn {
 
 namespace {
 
-constexpr std::uint32_t kMagic = 0x504c4d41;  // "AMLP"
 constexpr double kTwoPi = 6.283185307179586476925286766559;
 
 double wrap(double a) {
@@ -17,43 +21,6 @@ double wrap(double a) {
   if (w >= kTwoPi) w = 0.0;
   return w;
 }
-
-template <typename T>
-void put(std::string& s, const T& v) {
-  s.append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-void put_floats(std::string& s, const float* p, std::size_t n) { s.append(reinterpret_cast<const char*>(p), n * sizeof(float)); }
-
-class Reader {
- public:
-  explicit Reader(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
-  template <typename T>
-  T get() {
-    need(sizeof(T));
-    T v;
-    std::memcpy(&v, p_, sizeof(T));
-    p_ += sizeof(T);
-    return v;
-  }
-  void floats(float* out, std::size_t n) {
-    if (n == 0) return;
-    need(n * sizeof(float));
-    std::memcpy(out, p_, n * sizeof(float));
-    p_ += n * sizeof(float);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!std::isfinite(out[i])) throw ModelFormatError(std::string(kMlpFormat) + ": non-finite weight");
-    }
-  }
-  bool done() const { return p_ == end_; }
-  std::size_t left() const { return static_cast<std::size_t>(end_ - p_); }
-
- private:
-  void need(std::size_t n) const {
-    if (static_cast<std::size_t>(end_ - p_) < n) throw ModelFormatError(std::string(kMlpFormat) + ": truncated");
-  }
-  const char* p_;
-  const char* end_;
-};
 
 double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
@@ -75,83 +42,195 @@ Eigen::VectorXf DenseNet::forward(const Eigen::VectorXf& x) const {
   return h;
 }
 
+namespace {
+
+using tensors::SafetensorsError;
+using tensors::TensorFile;
+using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+constexpr std::uint32_t kMaxLayers = 64;
+constexpr std::uint64_t kMaxWidth = 1u << 20;
+
+struct KindName {
+  NetKind kind;
+  const char* name;
+};
+constexpr KindName kKinds[] = {
+    {NetKind::kActor, "actor"}, {NetKind::kEncoder, "encoder"}, {NetKind::kQ, "q"}, {NetKind::kBranchingQ, "branching_q"}};
+
+const char* kind_name(NetKind k) {
+  for (const KindName& e : kKinds) {
+    if (e.kind == k) return e.name;
+  }
+  throw std::invalid_argument("unknown network kind");
+}
+
+std::string layer_key(std::size_t i, const char* what) { return "layers." + std::to_string(i) + "." + what; }
+
+std::string decimal(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// The policy's metadata entries, each read once; what() names the format.
+class Meta {
+ public:
+  explicit Meta(const std::map<std::string, std::string>& m) : m_(m) {}
+  [[noreturn]] static void fail(const std::string& why) {
+    throw ModelFormatError(std::string(tensors::kPolicyFormat) + ": " + why);
+  }
+  const std::string& text(const std::string& key) {
+    const auto it = m_.find(key);
+    if (it == m_.end()) fail("no metadata '" + key + "'");
+    used_.push_back(key);
+    return it->second;
+  }
+  std::uint32_t count(const std::string& key) {
+    const std::string& v = text(key);
+    if (v.empty() || v.size() > 7 || v.find_first_not_of("0123456789") != std::string::npos || (v.size() > 1 && v[0] == '0')) {
+      fail("metadata '" + key + "' is '" + v + "', not a count");
+    }
+    const std::uint64_t n = std::stoull(v);
+    if (n > kMaxWidth) fail("metadata '" + key + "' is " + v + ", above " + std::to_string(kMaxWidth));
+    return static_cast<std::uint32_t>(n);
+  }
+  double real(const std::string& key) {
+    const std::string& v = text(key);
+    char* end = nullptr;
+    const double d = v.empty() ? 0.0 : std::strtod(v.c_str(), &end);
+    if (v.empty() || end != v.c_str() + v.size() || !std::isfinite(d)) fail("metadata '" + key + "' is '" + v + "', not a finite number");
+    return d;
+  }
+  // The value of `key`, which must be one of `choices`.
+  std::size_t choice(const std::string& key, std::initializer_list<const char*> choices) {
+    const std::string& v = text(key);
+    std::size_t i = 0;
+    for (const char* c : choices) {
+      if (v == c) return i;
+      ++i;
+    }
+    fail("metadata '" + key + "' is '" + v + "'");
+  }
+  void no_others() const {
+    for (const auto& [key, value] : m_) {
+      if (std::find(used_.begin(), used_.end(), key) == used_.end()) fail("unknown metadata '" + key + "'");
+    }
+  }
+
+ private:
+  const std::map<std::string, std::string>& m_;
+  std::vector<std::string> used_;
+};
+
+// A tensor of `t` by name, removed from it, as finite floats of `rank` dimensions.
+std::vector<float> take(TensorFile& t, const std::string& name, std::size_t rank, std::vector<std::uint64_t>& shape) {
+  const auto it = t.tensors.find(name);
+  if (it == t.tensors.end()) Meta::fail("no tensor '" + name + "'");
+  if (it->second.dtype != tensors::Dtype::kF32) Meta::fail("tensor '" + name + "' is not F32");
+  shape = it->second.shape;
+  if (shape.size() != rank) Meta::fail("tensor '" + name + "' has " + std::to_string(shape.size()) + " dimensions");
+  for (std::uint64_t d : shape) {
+    if (d < 1 || d > kMaxWidth) Meta::fail("tensor '" + name + "' has a dimension of " + std::to_string(d));
+  }
+  std::vector<float> v = tensors::f32_values(it->second);
+  t.tensors.erase(it);
+  for (float x : v) {
+    if (!std::isfinite(x)) Meta::fail("non-finite value in '" + name + "'");
+  }
+  return v;
+}
+
+Eigen::VectorXf vector_of(const std::vector<float>& v) {
+  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+}  // namespace
+
 std::string serialise(const DenseNet& net) {
-  std::string s;
-  put(s, kMagic);
-  put<std::uint32_t>(s, 1);
-  put(s, static_cast<std::uint32_t>(net.kind));
-  put(s, static_cast<std::uint32_t>(net.activation == Activation::kReLU ? 0 : 1));
-  put(s, net.leaky_slope);
-  put<std::uint32_t>(s, net.activate_output ? 1 : 0);
-  put(s, net.k);
-  put(s, net.n);
-  put(s, static_cast<std::uint32_t>(net.layers.size()));
-  for (const DenseLayer& l : net.layers) {
-    put(s, static_cast<std::uint32_t>(l.w.rows()));
-    put(s, static_cast<std::uint32_t>(l.w.cols()));
-    const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w = l.w;
-    put_floats(s, w.data(), static_cast<std::size_t>(w.size()));
-    put_floats(s, l.b.data(), static_cast<std::size_t>(l.b.size()));
+  TensorFile f;
+  f.metadata = {{"format", tensors::kPolicyFormat},
+                {"kind", kind_name(net.kind)},
+                {"activation", net.activation == Activation::kReLU ? "relu" : "leaky_relu"},
+                {"leaky_slope", decimal(net.leaky_slope)},
+                {"activate_output", net.activate_output ? "true" : "false"}};
+  if (net.kind == NetKind::kActor) {
+    f.metadata["ratios"] = std::to_string(net.k);
+    f.metadata["phases"] = std::to_string(net.n);
+  } else if (net.kind == NetKind::kEncoder) {
+    f.metadata["latent"] = std::to_string(net.n);
+  } else if (net.kind == NetKind::kBranchingQ) {
+    f.metadata["nx"] = std::to_string(net.k);
+    f.metadata["ny"] = std::to_string(net.n);
+    f.metadata["nz"] = std::to_string(net.out_dim() - 1 - static_cast<int>(net.k) - static_cast<int>(net.n));
   }
-  if (net.kind == NetKind::kEncoder) {
-    put(s, static_cast<std::uint32_t>(net.in_mean.size()));
-    put_floats(s, net.in_mean.data(), static_cast<std::size_t>(net.in_mean.size()));
-    put_floats(s, net.in_scale.data(), static_cast<std::size_t>(net.in_scale.size()));
+  for (std::size_t i = 0; i < net.layers.size(); ++i) {
+    const DenseLayer& l = net.layers[i];
+    const RowMajor w = l.w;
+    f.tensors[layer_key(i, "weight")] =
+        tensors::f32_tensor({static_cast<std::uint64_t>(w.rows()), static_cast<std::uint64_t>(w.cols())}, w.data());
+    f.tensors[layer_key(i, "bias")] = tensors::f32_tensor({static_cast<std::uint64_t>(l.b.size())}, l.b.data());
   }
-  return s;
+  if (net.kind == NetKind::kEncoder && net.in_mean.size() > 0) {
+    const auto d = static_cast<std::uint64_t>(net.in_mean.size());
+    f.tensors["normaliser.mean"] = tensors::f32_tensor({d}, net.in_mean.data());
+    f.tensors["normaliser.scale"] = tensors::f32_tensor({d}, net.in_scale.data());
+  }
+  return tensors::write_safetensors(f);
 }
 
 DenseNet parse_dense_net(const std::string& blob) {
-  Reader r(blob);
-  const std::string f = kMlpFormat;
-  if (r.get<std::uint32_t>() != kMagic) throw ModelFormatError(f + ": bad magic");
-  if (r.get<std::uint32_t>() != 1) throw ModelFormatError(f + ": unknown version");
+  TensorFile f;
+  try {
+    f = tensors::read_safetensors(blob);
+  } catch (const SafetensorsError& e) {
+    Meta::fail(e.what());
+  }
+  Meta meta(f.metadata);
+  const std::string& format = meta.text("format");
+  if (format != tensors::kPolicyFormat) Meta::fail("the format label is '" + format + "'");
   DenseNet net;
-  const auto kind = r.get<std::uint32_t>();
-  if (kind < 1 || kind > 4) throw ModelFormatError(f + ": unknown network kind " + std::to_string(kind));
-  net.kind = static_cast<NetKind>(kind);
-  const auto act = r.get<std::uint32_t>();
-  if (act > 1) throw ModelFormatError(f + ": unknown activation");
-  net.activation = act == 0 ? Activation::kReLU : Activation::kLeakyReLU;
-  net.leaky_slope = r.get<double>();
-  net.activate_output = r.get<std::uint32_t>() != 0;
-  net.k = r.get<std::uint32_t>();
-  net.n = r.get<std::uint32_t>();
-  const auto layers = r.get<std::uint32_t>();
-  if (layers < 1 || layers > 64) throw ModelFormatError(f + ": " + std::to_string(layers) + " layers");
-  for (std::uint32_t i = 0; i < layers; ++i) {
-    const auto out = r.get<std::uint32_t>(), in = r.get<std::uint32_t>();
-    if (out < 1 || in < 1 || out > (1u << 20) || in > (1u << 20)) throw ModelFormatError(f + ": bad layer shape");
-    if (i > 0 && static_cast<int>(in) != net.layers.back().w.rows()) throw ModelFormatError(f + ": layer shapes do not chain");
-    // The bytes must be there before anything of that size is allocated.
-    if (r.left() / sizeof(float) < static_cast<std::uint64_t>(out) * in + out) throw ModelFormatError(f + ": truncated");
-    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w(out, in);
-    r.floats(w.data(), static_cast<std::size_t>(w.size()));
+  net.kind = kKinds[meta.choice("kind", {"actor", "encoder", "q", "branching_q"})].kind;
+  net.activation = meta.choice("activation", {"relu", "leaky_relu"}) == 0 ? Activation::kReLU : Activation::kLeakyReLU;
+  net.leaky_slope = meta.real("leaky_slope");
+  net.activate_output = meta.choice("activate_output", {"false", "true"}) == 1;
+  std::uint32_t nz = 0;
+  if (net.kind == NetKind::kActor) {
+    net.k = meta.count("ratios");
+    net.n = meta.count("phases");
+  } else if (net.kind == NetKind::kEncoder) {
+    net.n = meta.count("latent");
+  } else if (net.kind == NetKind::kBranchingQ) {
+    net.k = meta.count("nx");
+    net.n = meta.count("ny");
+    nz = meta.count("nz");
+  }
+  meta.no_others();
+  std::vector<std::uint64_t> shape;
+  for (std::size_t i = 0; f.tensors.count(layer_key(i, "weight")) != 0; ++i) {
+    if (i == kMaxLayers) Meta::fail("more than " + std::to_string(kMaxLayers) + " layers");
+    const std::vector<float> w = take(f, layer_key(i, "weight"), 2, shape);
     DenseLayer l;
-    l.w = w;
-    l.b.resize(out);
-    r.floats(l.b.data(), out);
+    l.w = Eigen::Map<const RowMajor>(w.data(), static_cast<Eigen::Index>(shape[0]), static_cast<Eigen::Index>(shape[1]));
+    if (i > 0 && l.w.cols() != net.layers.back().w.rows()) Meta::fail("layer shapes do not chain at layer " + std::to_string(i));
+    l.b = vector_of(take(f, layer_key(i, "bias"), 1, shape));
+    if (l.b.size() != l.w.rows()) Meta::fail("bias of layer " + std::to_string(i) + " is not its output size");
     net.layers.push_back(std::move(l));
   }
-  if (net.kind == NetKind::kEncoder) {
-    const auto d = r.get<std::uint32_t>();
-    if (d != 0 && static_cast<int>(d) != net.in_dim()) throw ModelFormatError(f + ": normaliser of another size");
-    if (r.left() / sizeof(float) < 2ULL * d) throw ModelFormatError(f + ": truncated");
-    net.in_mean.resize(d);
-    net.in_scale.resize(d);
-    r.floats(net.in_mean.data(), d);
-    r.floats(net.in_scale.data(), d);
-    if (d > 0 && (net.in_scale.array() == 0.0f).any()) throw ModelFormatError(f + ": zero normaliser scale");
-    if (static_cast<std::uint64_t>(net.out_dim()) != 2ULL * net.n) throw ModelFormatError(f + ": encoder output is not 2 x latent");
+  if (net.layers.empty()) Meta::fail("no tensor 'layers.0.weight'");
+  if (net.kind == NetKind::kEncoder && f.tensors.count("normaliser.mean") + f.tensors.count("normaliser.scale") > 0) {
+    net.in_mean = vector_of(take(f, "normaliser.mean", 1, shape));
+    net.in_scale = vector_of(take(f, "normaliser.scale", 1, shape));
+    if (net.in_mean.size() != net.in_dim() || net.in_scale.size() != net.in_dim()) Meta::fail("normaliser of another size");
+    if ((net.in_scale.array() == 0.0f).any()) Meta::fail("zero normaliser scale");
   }
-  if (net.kind == NetKind::kActor && static_cast<std::uint64_t>(net.out_dim()) != std::uint64_t{net.k} + 2ULL * net.n) {
-    throw ModelFormatError(f + ": actor output is not K + 2N");
+  if (!f.tensors.empty()) Meta::fail("unknown tensor '" + f.tensors.begin()->first + "'");
+  const auto out = static_cast<std::uint64_t>(net.out_dim());
+  if (net.kind == NetKind::kEncoder && out != 2ULL * net.n) Meta::fail("encoder output is not 2 x latent");
+  if (net.kind == NetKind::kActor && out != std::uint64_t{net.k} + 2ULL * net.n) Meta::fail("actor output is not K + 2N");
+  if (net.kind == NetKind::kBranchingQ && (net.k < 1 || net.n < 1 || nz < 1 || out != 1ULL + net.k + net.n + nz)) {
+    Meta::fail("branching q output is not 1 + nx + ny + nz");
   }
-  if (net.kind == NetKind::kBranchingQ &&
-      (net.k < 1 || net.n < 1 || static_cast<std::uint64_t>(net.out_dim()) < std::uint64_t{net.k} + net.n + 2)) {
-    throw ModelFormatError(f + ": branching q output is not 1 + nx + ny + nz");
-  }
-  if (!r.done()) throw ModelFormatError(f + ": trailing bytes");
   return net;
 }
 

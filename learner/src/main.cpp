@@ -92,7 +92,7 @@ int run(const Options& o) {
     wmsg.header(airs::dds::make_header(cli.run_id, 0, 0, 0, 0, ++weights_seq));
     wmsg.policy(policy);
     wmsg.version(version);
-    wmsg.format(airs::learn::kMlpFormat);  // the blob is an airs-mlp/1 network (inference.hpp)
+    wmsg.format(airs::tensors::kPolicyFormat);  // the blob is an airs-policy/2 network (inference.hpp)
     wmsg.blob().assign(blob.begin(), blob.end());
     wmsg.crc32(airs::dds::crc32_of(wmsg.blob()));
     w_weights->write(wmsg);

@@ -76,7 +76,7 @@ class SeededInit {
 at::Generator private_generator(std::uint64_t seed);
 Mlp make_mlp(int in, int out, const std::vector<int>& hidden, Activation act, double slope,
              bool activate_output = false);
-// The network as an airs-mlp/1 DenseNet (inference.hpp).
+// The network as a DenseNet (inference.hpp), the agents' airs-policy/2.
 DenseNet to_dense(const Mlp& m, NetKind kind, std::uint32_t k, std::uint32_t n);
 // Every parameter of `nets`, in order, as one vector.
 std::vector<float> flatten(const std::vector<const Mlp*>& nets);

@@ -118,12 +118,12 @@ TEST(Inference, CorruptWeightsAreRejected) {
   EXPECT_NO_THROW(parse_dense_net(good));
   EXPECT_THROW(parse_dense_net(good.substr(0, good.size() - 1)), ModelFormatError);
   EXPECT_THROW(parse_dense_net(good + "x"), ModelFormatError);
-  std::string bad_magic = good;
-  bad_magic[0] ^= 1;
-  EXPECT_THROW(parse_dense_net(bad_magic), ModelFormatError);
+  std::string bad_length = good;
+  bad_length[0] ^= 1;  // the safetensors header's length
+  EXPECT_THROW(parse_dense_net(bad_length), ModelFormatError);
   std::string nan = good;
   const float qnan = std::numeric_limits<float>::quiet_NaN();
-  std::memcpy(&nan[nan.size() - sizeof(float)], &qnan, sizeof(float));  // the last bias
+  std::memcpy(&nan[nan.size() - sizeof(float)], &qnan, sizeof(float));  // the last weight (layers.1.weight is laid out last)
   EXPECT_THROW(parse_dense_net(nan), ModelFormatError);
   EXPECT_THROW(parse_dense_net(""), ModelFormatError);
 }

@@ -32,6 +32,11 @@ if(TARGET airs_launch_core)
 endif()
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
+# The safetensors container (common/src/safetensors.cpp): layout and every rejection.
+airs_add_gtest(unit_safetensors unit SOURCES test_safetensors.cpp LIBS airs::tensors)
+# Published policies (airs-policy/2, inference.cpp): round trips, refusals, the agents' label check.
+airs_add_gtest(unit_policy_format unit SOURCES test_policy_format.cpp
+               LIBS airs::learning airs::short_agent_core airs::long_agent_core yaml-cpp)
 # The watchdog's record of writes in progress (runtime.hpp WriteWatch).
 airs_add_gtest(unit_write_watch unit SOURCES test_write_watch.cpp LIBS airs::dds)
 # The telemetry bridge's bounded line reading (airs_telemetry_core).

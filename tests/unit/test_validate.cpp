@@ -132,7 +132,7 @@ msg::PolicyWeights good_weights(const std::string& policy = "short_actor") {
   msg::PolicyWeights w;
   w.header(good_header());
   w.policy(policy);
-  w.format("airs-mlp/1");
+  w.format("airs-policy/2");
   w.blob({1, 2, 3, 4, 5});
   w.crc32(airs::dds::crc32_of(w.blob()));
   return w;
@@ -342,6 +342,9 @@ TEST(Validate, PolicyWeights) {
       {"flipped bit in the blob", [](W& w) { w.blob()[2] ^= 0x10; }, Reject::kRange, "checksum mismatch"},
       {"blob cut short", [](W& w) { w.blob().pop_back(); }, Reject::kRange, "checksum mismatch"},
       {"wrong checksum", [](W& w) { w.crc32(w.crc32() ^ 1u); }, Reject::kRange, "checksum mismatch"},
+      {"the old format", [](W& w) { w.format("airs-mlp/1"); }, Reject::kRange, "weights format 'airs-mlp/1', this build reads airs-policy/2 only"},
+      {"a later format", [](W& w) { w.format("airs-policy/3"); }, Reject::kRange, "weights format 'airs-policy/3'"},
+      {"no format", [](W& w) { w.format(""); }, Reject::kRange, "weights format ''"},
   }));
 }
 

@@ -1,16 +1,22 @@
 // Policy inference without LibTorch: the networks the agents act with,
 // evaluated with Eigen from the weights the learner publishes (format
-// "airs-mlp/1"). An agent that links only this stays small (no LibTorch in
-// its address space) and selects an action in microseconds.
+// "airs-policy/2", tensors::kPolicyFormat). An agent that links only this
+// stays small (no LibTorch in its address space) and selects an action in
+// microseconds.
 //
-// Format airs-mlp/1 (little-endian): u32 magic 'AMLP', u32 version 1,
-// u32 kind (1 actor, 2 encoder, 3 q, 4 branching q), u32 activation (0 ReLU,
-// 1 LeakyReLU), f64 leaky slope, u32 activate_output, u32 K, u32 N (actor:
-// ratios and phases; encoder: latent size; q: 0; branching q: the grid's nx
-// and ny, its nz being outputs - 1 - nx - ny), u32 number of layers, then per layer
-// u32 out, u32 in, out*in f32 weights (row-major, as torch::nn::Linear
-// stores them), out f32 biases; an encoder then carries u32 D and D f32 means
-// and D f32 scales of its input normaliser (D = 0: none).
+// Format airs-policy/2: a safetensors file (airs/tensors/safetensors.hpp)
+// holding F32 tensors layers.I.weight [out, in] (row-major, as
+// torch::nn::Linear stores them) and layers.I.bias [out] for I = 0 .. L-1
+// (1 <= L <= 64, each layer's in the previous layer's out), an encoder's
+// input normaliser normaliser.mean and normaliser.scale [in] (x' = (x -
+// mean) / scale; absent: none), and the metadata (all strings): format
+// "airs-policy/2"; kind actor, encoder, q or branching_q; activation relu or
+// leaky_relu after every hidden layer; leaky_slope (a decimal that reads back
+// to the same double); activate_output true or false; an actor's ratios (K)
+// and phases (N, its outputs K + 2N: ratio logits, phase sines, phase
+// cosines); an encoder's latent (its outputs: latent means, then
+// log-variances); a branching Q-network's nx, ny and nz (its outputs V, A_x,
+// A_y, A_z). Nothing else.
 //
 // The output heads repeat rl_td3.cpp's: ratio = sigmoid(logit + noise), phase =
 // atan2(sin, cos) + noise wrapped to [0, 2 pi); the encoder's latent mean is
@@ -30,10 +36,9 @@
 #include <Eigen/Core>
 
 #include "airs/learn/rl.hpp"
+#include "airs/tensors/policy_format.hpp"
 
 namespace airs::learn {
-
-inline constexpr const char* kMlpFormat = "airs-mlp/1";
 
 enum class NetKind : std::uint32_t { kActor = 1, kEncoder = 2, kQ = 3, kBranchingQ = 4 };
 
@@ -47,7 +52,7 @@ struct DenseNet {
   Activation activation = Activation::kLeakyReLU;
   double leaky_slope = 0.01;
   bool activate_output = false;
-  std::uint32_t k = 0, n = 0;
+  std::uint32_t k = 0, n = 0;  // actor: K ratios, N phases; encoder: n latent; branching q: nx, ny
   std::vector<DenseLayer> layers;
   Eigen::VectorXf in_mean, in_scale;  // encoder normaliser (empty: none)
 
@@ -57,8 +62,9 @@ struct DenseNet {
   Eigen::VectorXf forward(const Eigen::VectorXf& x) const;
 };
 
-// Serialises / parses airs-mlp/1. parse throws ModelFormatError naming the
-// problem (bad magic, truncated, inconsistent shapes, non-finite values).
+// Serialises / parses airs-policy/2. parse throws ModelFormatError naming the
+// problem (not safetensors, another format label, a tensor or metadata entry
+// missing or unknown, shapes that do not chain, non-finite values).
 std::string serialise(const DenseNet& net);
 DenseNet parse_dense_net(const std::string& blob);
 

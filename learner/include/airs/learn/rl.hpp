@@ -205,7 +205,7 @@ class Td3 {
   // load_policy replaces the actor and keeps everything else.
   std::string save_policy() const;
   void load_policy(const std::string& blob);
-  // The actor as airs-mlp/1 (inference.hpp), for agents without LibTorch.
+  // The actor as airs-policy/2 (inference.hpp), for agents without LibTorch.
   std::string export_actor() const;
 
  private:
@@ -306,7 +306,7 @@ class Dqn {
   void load(const std::string& blob);
   std::string save_policy() const;  // online network only
   void load_policy(const std::string& blob);
-  std::string export_q() const;     // online network as airs-mlp/1 (kind q, or branching q)
+  std::string export_q() const;     // online network as airs-policy/2 (kind q, or branching q)
 
  private:
   struct Impl;
@@ -368,7 +368,7 @@ class Vae {
   void load(const std::string& blob);
   std::string save_policy() const;  // normaliser + encoder
   void load_policy(const std::string& blob);
-  std::string export_encoder() const;  // normaliser + encoder as airs-mlp/1
+  std::string export_encoder() const;  // normaliser + encoder as airs-policy/2
 
  private:
   struct Impl;

@@ -104,7 +104,7 @@ class Trainer {
   // The newest weights of each trained policy, after the learning.policy_lag
   // versions before it (oldest first) that a lagging state may still ask for:
   // published at start (the DQN's initial weights, version 0) and by a
-  // restarted learner. Weights travel as airs-mlp/1 (inference.hpp).
+  // restarted learner. Weights travel as airs-policy/2 (inference.hpp).
   std::vector<Publication> current_publications() const;
 
   // Episodes of `actor` whose every short and long transition is complete

@@ -39,7 +39,7 @@ class LearnedShortPolicy : public ShortPolicy {
   std::string name() const override;
 
   // Loads one policy instance (learn::kShortActorPolicy or
-  // kShortEncoderPolicy, airs-mlp/1). Throws learn::ModelFormatError for a
+  // kShortEncoderPolicy, airs-policy/2). Throws learn::ModelFormatError for a
   // bad blob or one of other sizes and std::invalid_argument for another
   // policy name; the policy is unchanged then.
   void load(const std::string& policy, std::uint64_t version, const std::string& blob);
