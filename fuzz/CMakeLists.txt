@@ -4,7 +4,7 @@
 #
 #   fuzz_<type>          a contract type decoded from CDR, then its validator
 #                        (ShortState ... Heartbeat, sample_fuzz.cpp)
-#   fuzz_dense_net       the airs-mlp/1 weights parser
+#   fuzz_dense_net       the airs-policy/2 weights parser (safetensors)
 #   fuzz_telemetry_row   the telemetry row parser and long-interval tracker
 #   airs_fuzz_seeds      writes the seed corpus (valid samples, a network, rows)
 find_package(ZLIB REQUIRED)

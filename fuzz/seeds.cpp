@@ -1,6 +1,6 @@
 // Writes the seed corpus of the fuzz targets: valid samples of every contract
 // type for the scenario of fuzz_common.hpp (and one rejected variant each),
-// two airs-mlp/1 networks and telemetry files in both formats.
+// airs-policy/2 networks and telemetry files in both formats.
 //
 //   airs_fuzz_seeds fuzz/corpus
 #include <cmath>
@@ -101,7 +101,7 @@ airs::learn::DenseNet small_net(airs::learn::NetKind kind, int in, int hidden, i
   airs::learn::DenseNet net;
   net.kind = kind;
   net.k = kind == airs::learn::NetKind::kActor ? 1 : 0;
-  net.n = kind == airs::learn::NetKind::kActor ? static_cast<std::uint32_t>(out - 1) : 0;
+  net.n = kind == airs::learn::NetKind::kActor ? static_cast<std::uint32_t>((out - 1) / 2) : 0;  // K + 2N outputs
   if (kind == airs::learn::NetKind::kEncoder) net.n = static_cast<std::uint32_t>(out / 2);
   for (auto [o, i] : {std::pair{hidden, in}, std::pair{out, hidden}}) {
     airs::learn::DenseLayer l;
@@ -207,7 +207,7 @@ int main(int argc, char** argv) {
   pw.header().short_index(0);
   pw.policy("short_actor");
   pw.version(3);
-  pw.format(airs::learn::kMlpFormat);
+  pw.format(airs::tensors::kPolicyFormat);
   const std::string blob = airs::learn::serialise(small_net(airs::learn::NetKind::kActor, 4, 3, 3));
   pw.blob().assign(blob.begin(), blob.end());
   pw.crc32(airs::dds::crc32_of(pw.blob()));

@@ -10,8 +10,6 @@
 # Prints, per target, the inputs executed, the corpus size and any crash (the
 # reproducer is saved under build-fuzz/fuzz/artifacts/<target>/; rerun it with
 # build-fuzz/fuzz/fuzz_<target> <file>). Exit status 1 if any target crashed.
-# AIRS_FUZZ_SKIP_KNOWN=1 makes fuzz_dense_net skip the inputs of the known
-# findings of docs/fuzzing.md, so that it runs past them.
 # The committed seeds (fuzz/corpus/) are never modified: each run works on a
 # copy in build-fuzz/fuzz/corpus/.
 set -euo pipefail

@@ -11,8 +11,10 @@
  * from the outcome's fields (the same columns and printf formats; sums and
  * means over the UEs left to right: Eigen's order for K <= 2, the test's K). It reads
  * airs/policy_weights and writes DIR/weights.csv: per sample the policy,
- * version, format, blob size, whether the CRC-32 (zlib's) matches and whether
- * the blob decodes as airs-mlp/1 (learner/include/airs/learn/inference.hpp).
+ * version, format, blob size, whether the CRC-32 (zlib's) matches, whether
+ * the blob is framed as airs-policy/2 (a safetensors file, docs/topics.md)
+ * and its header's length; the newest blob of each policy goes to
+ * DIR/<policy>.safetensors.
  * With --inject R, once the first outcome is in and its writers have matched,
  * it publishes R rounds of malformed samples on the topics the nodes read, each
  * a genuine outcome's values with one defect: a wrong contract version, a NaN,
@@ -119,79 +121,43 @@ static void write_row(FILE *f, const airs_msg_StepOutcome *o) {
           o->policy_version);
 }
 
-/* ---- airs-mlp/1: the weights format, decoded independently of the project's parser ---- */
+/* ---- airs-policy/2: a safetensors file, framed independently of the project's parser ---- */
 
-typedef struct {
-  const uint8_t *p;
-  uint32_t n, at;
-  bool ok;
-} Bytes;
-
-static uint32_t get_u32(Bytes *b) {
-  if (b->n - b->at < 4) {
-    b->ok = false;
-    return 0;
-  }
-  const uint8_t *p = b->p + b->at;
-  b->at += 4;
-  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+/* True if the blob is a safetensors file (u64 little-endian header length N,
+ * N bytes of a JSON object, the data after it) whose header names the format
+ * airs-policy/2 and the network kind `want_kind`, as the project's writer
+ * spells them (compact JSON); the header's length goes to `header_bytes`.
+ * interop_test.py parses the header whole (json) from the blob written to
+ * DIR/<policy>.safetensors. */
+static bool frame_policy(const uint8_t *p, uint32_t n, const char *want_kind, uint64_t *header_bytes) {
+  if (n < 8) return false;
+  uint64_t len = 0;
+  for (int i = 7; i >= 0; --i) len = len << 8 | p[i];
+  *header_bytes = len;
+  if (len < 2 || len > n - 8 || p[8] != '{') return false;
+  uint64_t end = 8 + len;
+  while (end > 8 && p[end - 1] == ' ') --end;
+  if (p[end - 1] != '}') return false;
+  char *header = calloc(len + 1, 1);
+  memcpy(header, p + 8, len);
+  char kind[64];
+  snprintf(kind, sizeof kind, "\"kind\":\"%s\"", want_kind);
+  const bool ok = strlen(header) == len && strstr(header, "\"format\":\"airs-policy/2\"") != NULL && strstr(header, kind) != NULL;
+  free(header);
+  return ok;
 }
 
-static double get_f64(Bytes *b) {
-  const uint64_t lo = get_u32(b), hi = get_u32(b);
-  const uint64_t bits = lo | hi << 32;
-  double d;
-  memcpy(&d, &bits, sizeof d);
-  return d;
-}
-
-/* `count` little-endian floats, each finite. */
-static void skip_floats(Bytes *b, uint64_t count) {
-  if ((uint64_t)(b->n - b->at) / 4 < count) {
-    b->ok = false;
-    return;
-  }
-  for (uint64_t i = 0; i < count && b->ok; ++i) {
-    const uint32_t bits = get_u32(b);
-    float f;
-    memcpy(&f, &bits, sizeof f);
-    if (!isfinite(f)) b->ok = false;
+static void write_blob(const char *dir, const char *policy, const uint8_t *p, uint32_t n) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/%s.safetensors", dir, policy);
+  FILE *f = fopen(path, "wb");
+  if (f == NULL || fwrite(p, 1, n, f) != n || fclose(f) != 0) {
+    fprintf(stderr, "airs_cyclone_peer: cannot write %s: %s\n", path, strerror(errno));
+    exit(1);
   }
 }
 
-/* True if the blob is a whole airs-mlp/1 network of kind `want_kind`; its
- * layer shapes ("out x in" each) go to `shapes`. */
-static bool decode_mlp(const uint8_t *p, uint32_t n, uint32_t want_kind, char *shapes, size_t cap) {
-  Bytes b = {p, n, 0, true};
-  shapes[0] = '\0';
-  if (get_u32(&b) != 0x504c4d41u || get_u32(&b) != 1) return false; /* "AMLP", version 1 */
-  const uint32_t kind = get_u32(&b), activation = get_u32(&b);
-  const double slope = get_f64(&b);
-  get_u32(&b); /* activate_output */
-  const uint32_t k = get_u32(&b), latent_or_n = get_u32(&b), layers = get_u32(&b);
-  if (!b.ok || kind != want_kind || activation > 1 || !isfinite(slope) || layers < 1 || layers > 64) return false;
-  uint32_t prev_out = 0, out = 0, in = 0, first_in = 0;
-  for (uint32_t i = 0; i < layers && b.ok; ++i) {
-    out = get_u32(&b);
-    in = get_u32(&b);
-    if (out < 1 || in < 1 || out > (1u << 20) || in > (1u << 20) || (i > 0 && in != prev_out)) return false;
-    if (i == 0) first_in = in;
-    if (i == 0) snprintf(shapes + strlen(shapes), cap - strlen(shapes), "%" PRIu32 "x%" PRIu32, out, in);
-    else snprintf(shapes + strlen(shapes), cap - strlen(shapes), ";%" PRIu32 "x%" PRIu32, out, in);
-    skip_floats(&b, (uint64_t)out * in + out);
-    prev_out = out;
-  }
-  if (kind == 2) { /* encoder: normaliser of D = 0 or the input size */
-    const uint32_t d = get_u32(&b);
-    if (d != 0 && d != first_in) return false;
-    skip_floats(&b, 2ull * d);
-    if (out != 2 * latent_or_n) return false;
-  }
-  if (kind == 1 && out != k + 2 * latent_or_n) return false;
-  return b.ok && b.at == b.n;
-}
-
-static const uint32_t kPolicyKinds[3] = {1, 2, 3};
+static const char *const kPolicyKinds[3] = {"actor", "encoder", "q"};
 static const char *const kPolicies[3] = {"short_actor", "short_encoder", "long"};
 
 /* ---- receiving ---- */
@@ -264,16 +230,16 @@ static void take_weights(Peer *p) {
     if (!our_run(p, &w->header)) continue;
     const uint32_t crc = (uint32_t)crc32(0L, w->blob._buffer, w->blob._length);
     const bool crc_ok = crc == w->crc32 && w->header.contract_version == airs_msg_AIRS_CONTRACT_VERSION;
-    uint32_t kind = 0;
+    const char *kind = NULL;
     for (int j = 0; j < 3; ++j) {
       if (strcmp(w->policy, kPolicies[j]) == 0) kind = kPolicyKinds[j];
     }
-    char shapes[512];
-    const bool decoded = kind != 0 && strcmp(w->format, "airs-mlp/1") == 0 &&
-                         decode_mlp(w->blob._buffer, w->blob._length, kind, shapes, sizeof shapes);
-    if (!decoded) shapes[0] = '\0';
-    fprintf(p->weights_csv, "%s,%" PRIu64 ",%s,%" PRIu32 ",%d,%d,%s\n", w->policy, w->version, w->format,
-            w->blob._length, crc_ok ? 1 : 0, decoded ? 1 : 0, shapes);
+    uint64_t header_bytes = 0;
+    const bool decoded = kind != NULL && strcmp(w->format, "airs-policy/2") == 0 &&
+                         frame_policy(w->blob._buffer, w->blob._length, kind, &header_bytes);
+    if (decoded && crc_ok) write_blob(p->o.out_dir, w->policy, w->blob._buffer, w->blob._length);
+    fprintf(p->weights_csv, "%s,%" PRIu64 ",%s,%" PRIu32 ",%d,%d,%" PRIu64 "\n", w->policy, w->version, w->format,
+            w->blob._length, crc_ok ? 1 : 0, decoded ? 1 : 0, header_bytes);
     ++p->weights;
     if (!crc_ok || !decoded) ++p->weights_bad;
   }
@@ -445,7 +411,7 @@ int main(int argc, char **argv) {
   fprintf(p.steps_csv,
           "episode,long_index,short_index,airs_grid_index,reward,sum_utility,sum_energy_j,mean_sinr,"
           "mean_rate_bps,mean_offload_ratio,deadline_met,policy_version\n");
-  fprintf(p.weights_csv, "policy,version,format,bytes,crc_ok,decoded,layers\n");
+  fprintf(p.weights_csv, "policy,version,format,bytes,crc_ok,decoded,header_bytes\n");
   create_entities(&p);
 
   const dds_entity_t ws = dds_create_waitset(p.participant);

@@ -10,7 +10,9 @@ Checked:
   - RUN_START waited for the peer;
   - the peer received every airs/step_outcome: its rows, computed from the samples' fields, equal
     the env's metrics/steps_actor0.csv byte for byte (the first step included);
-  - it decoded airs/policy_weights of every policy, each with a valid CRC-32 and an airs-mlp/1 blob;
+  - it decoded airs/policy_weights of every policy, each with a valid CRC-32 and an airs-policy/2
+    blob (safetensors): the newest of each, parsed here with json alone, is a whole network of
+    its policy's kind whose tensors fill the file and whose layers chain;
   - its malformed samples (wrong contract version, NaN, wrong length) on airs/short_action,
     airs/short_state and airs/step_outcome were rejected and counted by kind by env_node, the
     short agent and the learner, and the run's metrics are byte-identical to the run without it
@@ -19,9 +21,12 @@ Standard library only.
 """
 import argparse
 import filecmp
+import json
+import math
 import os
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import time
@@ -120,6 +125,26 @@ def finish(proc, what, timeout=180):
     return out, err
 
 
+def check_policy_file(path, kind):
+    """A published airs-policy/2 blob (docs/topics.md), read with json and struct only."""
+    raw = open(path, "rb").read()
+    n = struct.unpack_from("<Q", raw)[0]
+    header = json.loads(raw[8:8 + n])
+    meta = header.pop("__metadata__")
+    if meta.get("format") != "airs-policy/2" or meta.get("kind") != kind:
+        fail(f"{path}: metadata {meta}, expected format airs-policy/2 and kind {kind}")
+    spans = sorted(tuple(t["data_offsets"]) for t in header.values())
+    if spans[0][0] != 0 or spans[-1][1] != len(raw) - 8 - n or any(a[1] != b[0] for a, b in zip(spans, spans[1:])):
+        fail(f"{path}: the tensors do not fill the data buffer back to back: {spans}")
+    for name, t in header.items():
+        if t["dtype"] != "F32" or 4 * math.prod(t["shape"]) != t["data_offsets"][1] - t["data_offsets"][0]:
+            fail(f"{path}: tensor {name} {t} is not F32 of its shape")
+    layers = sum(name.endswith(".weight") for name in header)
+    shapes = [header[f"layers.{i}.weight"]["shape"] for i in range(layers)]
+    if any(a[0] != b[1] for a, b in zip(shapes, shapes[1:])):
+        fail(f"{path}: layers do not chain: {shapes}")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--launch", required=True)
@@ -187,6 +212,8 @@ def main():
     policies = {r[0] for r in rows}
     if policies != {"short_actor", "short_encoder", "long"}:
         fail(f"the peer decoded weights of {sorted(policies)}, expected short_actor, short_encoder and long")
+    for policy, kind in (("short_actor", "actor"), ("short_encoder", "encoder"), ("long", "q")):
+        check_policy_file(os.path.join(peer_dir, policy + ".safetensors"), kind)
 
     # The malformed samples: rejected, counted by kind, and without effect.
     sent = {}
