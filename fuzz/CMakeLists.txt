@@ -4,7 +4,7 @@
 #
 #   fuzz_<type>          a contract type decoded from CDR, then its validator
 #                        (ShortState ... Heartbeat, sample_fuzz.cpp)
-#   fuzz_dense_net       the airs-mlp/1 weights parser
+#   fuzz_dense_net       the airs-policy/2 weights parser (safetensors)
 #   fuzz_telemetry_row   the telemetry row parser and long-interval tracker
 #   airs_fuzz_seeds      writes the seed corpus (valid samples, a network, rows)
 find_package(ZLIB REQUIRED)
@@ -14,7 +14,7 @@ set(_airs_fuzz_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=und
 # instrumentation even when the rest of the tree does not.
 add_library(airs_fuzz_validate STATIC ${PROJECT_SOURCE_DIR}/common/src/validate.cpp)
 target_include_directories(airs_fuzz_validate PUBLIC ${PROJECT_SOURCE_DIR}/common/include ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(airs_fuzz_validate PUBLIC airs::msgs spdlog::spdlog PRIVATE ZLIB::ZLIB)
+target_link_libraries(airs_fuzz_validate PUBLIC airs::msgs spdlog::spdlog PRIVATE airs::state ZLIB::ZLIB)
 target_compile_options(airs_fuzz_validate PRIVATE -fsanitize=fuzzer-no-link ${_airs_fuzz_sanitizers})
 
 function(airs_fuzz_target name)
