@@ -30,6 +30,11 @@ if(TARGET airs_launch_core)
                  LIBS airs::state airs::launch_core airs::learner_core airs::env_core airs::dds yaml-cpp)
   airs_add_gtest(slow_crc32_4gib slow SOURCES test_crc32_4gib.cpp LIBS airs::state ZLIB::ZLIB)
 endif()
+# The binary archive of the state files (airs/state/archive.hpp).
+airs_add_gtest(unit_archive unit SOURCES test_archive.cpp LIBS airs::state)
+# The same, number by number, as on a big-endian host.
+airs_add_gtest(unit_archive_bytewise unit SOURCES test_archive.cpp LIBS airs::state)
+target_compile_definitions(unit_archive_bytewise PRIVATE AIRS_ARCHIVE_BYTEWISE)
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
 # The watchdog's record of writes in progress (runtime.hpp WriteWatch).
