@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include "airs/state/archive.hpp"
 #include "airs/state/files.hpp"
 
 namespace airs::learn {
@@ -56,12 +57,20 @@ StateStore::~StateStore() {
 
 void StateStore::append(const std::vector<float>& row) {
   if (row.size() != dim_) throw std::invalid_argument("state store: row of " + std::to_string(row.size()) + " floats");
+  // Little-endian floats on disk, as the archive's (airs/state/archive.hpp).
+  const void* bytes = row.data();
+  std::vector<std::uint8_t> swapped;
+  if constexpr (!state::kBlockCopy) {
+    swapped.resize(dim_ * sizeof(float));
+    state::le::store_n(row.data(), dim_, swapped.data());
+    bytes = swapped.data();
+  }
   if (std::fseek(f_, static_cast<long>(rows_ * dim_ * sizeof(float)), SEEK_SET) != 0 ||
-      std::fwrite(row.data(), sizeof(float), dim_, f_) != dim_) {
+      std::fwrite(bytes, sizeof(float), dim_, f_) != dim_) {
     state::flush_or_throw(f_, path_);  // names the errno
     throw std::runtime_error("cannot append to " + path_);
   }
-  crc_ = state::crc32(state::ByteSpan(row.data(), dim_ * sizeof(float)), crc_);
+  crc_ = state::crc32(state::ByteSpan(bytes, dim_ * sizeof(float)), crc_);
   ++rows_;
 }
 
@@ -71,6 +80,7 @@ void StateStore::read(std::size_t i, float* out) const {
       std::fread(out, sizeof(float), dim_, f_) != dim_) {
     throw std::runtime_error("cannot read " + path_);
   }
+  if constexpr (!state::kBlockCopy) state::le::load_n(reinterpret_cast<const std::uint8_t*>(out), dim_, out);
 }
 
 void StateStore::truncate(std::size_t n) {
@@ -189,7 +199,7 @@ void Trainer::on_long_outcome(const LongStepIn& in) {
 void Trainer::on_long_state(std::uint32_t actor, std::uint64_t step, const std::vector<float>& obs) {
   LongPending& p = long_[actor];
   if (p.started && step < p.next) return;
-  p.obs[step] = obs;
+  p.states[step] = obs;
   drain_long(actor);
 }
 
@@ -197,18 +207,18 @@ void Trainer::drain_long(std::uint32_t actor) {
   LongPending& p = long_[actor];
   for (;;) {
     auto o = p.outcomes.find(p.next);
-    auto s = p.obs.find(p.next);
-    if (o == p.outcomes.end() || s == p.obs.end()) break;
+    auto s = p.states.find(p.next);
+    if (o == p.outcomes.end() || s == p.states.end()) break;
     if (o->second.episode_end) {
       complete_long(o->second, s->second, nullptr);
     } else {
-      auto ns = p.obs.find(p.next + 1);
-      if (ns == p.obs.end()) break;
+      auto ns = p.states.find(p.next + 1);
+      if (ns == p.states.end()) break;
       complete_long(o->second, s->second, &ns->second);
     }
     p.outcomes.erase(o);
     ++p.next;
-    p.obs.erase(p.obs.begin(), p.obs.lower_bound(p.next));
+    p.states.erase(p.states.begin(), p.states.lower_bound(p.next));
   }
 }
 

@@ -15,6 +15,7 @@
 #include <limits>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -305,6 +306,372 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   Trainer short_only(f.cfg, f.sc, true, false, tmp_dir("other").string(), true);
   EXPECT_THROW(short_only.load(ckpt), ModelFormatError);
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
+}
+
+// The TRN3 layout as it was hand-written before the archive (host layout,
+// this machine's little-endian), kept as the reference: the trainer's save()
+// must parse with it and come back from its writer byte for byte, and bytes
+// it writes must load.
+namespace trn3 {
+
+class Out {
+ public:
+  template <typename T>
+  void pod(const T& v) {
+    s_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void str(const std::string& v) {
+    pod<std::uint64_t>(v.size());
+    s_ += v;
+  }
+  template <typename T>
+  void vec(const std::vector<T>& v) {
+    pod<std::uint64_t>(v.size());
+    s_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  std::string take() { return std::move(s_); }
+
+ private:
+  std::string s_;
+};
+
+class In {
+ public:
+  explicit In(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
+  template <typename T>
+  T pod() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, p_, sizeof(T));
+    p_ += sizeof(T);
+    return v;
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string v(p_, n);
+    p_ += n;
+    return v;
+  }
+  template <typename T>
+  std::vector<T> vec() {
+    const auto n = pod<std::uint64_t>();
+    need(n * sizeof(T));
+    std::vector<T> v(n);
+    std::memcpy(v.data(), p_, n * sizeof(T));
+    p_ += n * sizeof(T);
+    return v;
+  }
+  bool done() const { return p_ == end_; }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (static_cast<std::uint64_t>(end_ - p_) < n) throw std::runtime_error("TRN3 reference: truncated");
+  }
+  const char* p_;
+  const char* end_;
+};
+
+struct Ring {
+  std::uint64_t head = 0, size = 0;
+  std::vector<float> obs, act, reward, next_obs, done;
+};
+struct Explored {
+  std::uint64_t s_row = 0, next_row = 0;
+  std::vector<float> action;
+  float reward = 0.0f;
+  std::uint8_t done = 0;
+};
+struct ShortOutcome {
+  std::uint64_t step = 0;
+  std::vector<float> state, action;
+  float reward = 0.0f;
+  std::uint8_t end = 0;
+};
+struct LongOutcome {
+  std::uint64_t step = 0;
+  int action = 0;
+  float reward = 0.0f;
+  std::uint8_t end = 0;
+};
+template <class Outcome>
+struct Pending {
+  std::uint32_t actor = 0;
+  std::uint64_t next = 0;
+  std::uint8_t started = 0;
+  std::vector<Outcome> outcomes;
+  std::vector<std::pair<std::uint64_t, std::vector<float>>> states;
+};
+struct Image {
+  std::uint32_t magic = 0;
+  std::uint8_t train_short = 0, train_long = 0;
+  std::string vae, td3, dqn;
+  Ring rings[2];
+  std::vector<Explored> explored;
+  std::uint64_t store_rows = 0;
+  std::vector<Pending<ShortOutcome>> short_pending;
+  std::vector<Pending<LongOutcome>> long_pending;
+  std::string gen;
+  std::uint64_t counts[4] = {};
+  std::uint8_t encoder_trained = 0;
+  double losses[6] = {}, rewards[4] = {};
+  std::uint8_t long_rewards_fitted = 0;
+  std::vector<std::pair<std::uint64_t, std::string>> recent[2];
+};
+
+template <class Outcome, class F>
+Pending<Outcome> read_pending(In& r, F&& outcome) {
+  Pending<Outcome> p;
+  p.actor = r.pod<std::uint32_t>();
+  p.next = r.pod<std::uint64_t>();
+  p.started = r.pod<std::uint8_t>();
+  for (auto m = r.pod<std::uint64_t>(); m > 0; --m) p.outcomes.push_back(outcome());
+  for (auto m = r.pod<std::uint64_t>(); m > 0; --m) {
+    const auto step = r.pod<std::uint64_t>();
+    p.states.emplace_back(step, r.vec<float>());
+  }
+  return p;
+}
+
+Image read(const std::string& bytes) {
+  In r(bytes);
+  Image x;
+  x.magic = r.pod<std::uint32_t>();
+  x.train_short = r.pod<std::uint8_t>();
+  x.train_long = r.pod<std::uint8_t>();
+  x.vae = r.str();
+  x.td3 = r.str();
+  x.dqn = r.str();
+  for (Ring& g : x.rings) {
+    g.head = r.pod<std::uint64_t>();
+    g.size = r.pod<std::uint64_t>();
+    g.obs = r.vec<float>();
+    g.act = r.vec<float>();
+    g.reward = r.vec<float>();
+    g.next_obs = r.vec<float>();
+    g.done = r.vec<float>();
+  }
+  x.explored.resize(r.pod<std::uint64_t>());
+  for (Explored& e : x.explored) {
+    e.s_row = r.pod<std::uint64_t>();
+    e.next_row = r.pod<std::uint64_t>();
+    e.action = r.vec<float>();
+    e.reward = r.pod<float>();
+    e.done = r.pod<std::uint8_t>();
+  }
+  x.store_rows = r.pod<std::uint64_t>();
+  for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
+    x.short_pending.push_back(read_pending<ShortOutcome>(r, [&] {
+      ShortOutcome o;
+      o.step = r.pod<std::uint64_t>();
+      o.state = r.vec<float>();
+      o.action = r.vec<float>();
+      o.reward = r.pod<float>();
+      o.end = r.pod<std::uint8_t>();
+      return o;
+    }));
+  }
+  for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
+    x.long_pending.push_back(read_pending<LongOutcome>(r, [&] {
+      LongOutcome o;
+      o.step = r.pod<std::uint64_t>();
+      o.action = r.pod<int>();
+      o.reward = r.pod<float>();
+      o.end = r.pod<std::uint8_t>();
+      return o;
+    }));
+  }
+  x.gen = r.str();
+  for (auto& v : x.counts) v = r.pod<std::uint64_t>();
+  x.encoder_trained = r.pod<std::uint8_t>();
+  for (auto& v : x.losses) v = r.pod<double>();
+  for (auto& v : x.rewards) v = r.pod<double>();
+  x.long_rewards_fitted = r.pod<std::uint8_t>();
+  for (auto& recent : x.recent) {
+    for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
+      const auto version = r.pod<std::uint64_t>();
+      recent.emplace_back(version, r.str());
+    }
+  }
+  if (!r.done()) throw std::runtime_error("TRN3 reference: trailing bytes");
+  return x;
+}
+
+template <class Outcome, class F>
+void write_pending(Out& w, const Pending<Outcome>& p, F&& outcome) {
+  w.pod(p.actor);
+  w.pod(p.next);
+  w.pod(p.started);
+  w.pod<std::uint64_t>(p.outcomes.size());
+  for (const Outcome& o : p.outcomes) outcome(o);
+  w.pod<std::uint64_t>(p.states.size());
+  for (const auto& [step, s] : p.states) {
+    w.pod(step);
+    w.vec(s);
+  }
+}
+
+std::string write(const Image& x) {
+  Out w;
+  w.pod(x.magic);
+  w.pod(x.train_short);
+  w.pod(x.train_long);
+  w.str(x.vae);
+  w.str(x.td3);
+  w.str(x.dqn);
+  for (const Ring& g : x.rings) {
+    w.pod(g.head);
+    w.pod(g.size);
+    w.vec(g.obs);
+    w.vec(g.act);
+    w.vec(g.reward);
+    w.vec(g.next_obs);
+    w.vec(g.done);
+  }
+  w.pod<std::uint64_t>(x.explored.size());
+  for (const Explored& e : x.explored) {
+    w.pod(e.s_row);
+    w.pod(e.next_row);
+    w.vec(e.action);
+    w.pod(e.reward);
+    w.pod(e.done);
+  }
+  w.pod(x.store_rows);
+  w.pod<std::uint64_t>(x.short_pending.size());
+  for (const auto& p : x.short_pending) {
+    write_pending(w, p, [&](const ShortOutcome& o) {
+      w.pod(o.step);
+      w.vec(o.state);
+      w.vec(o.action);
+      w.pod(o.reward);
+      w.pod(o.end);
+    });
+  }
+  w.pod<std::uint64_t>(x.long_pending.size());
+  for (const auto& p : x.long_pending) {
+    write_pending(w, p, [&](const LongOutcome& o) {
+      w.pod(o.step);
+      w.pod(o.action);
+      w.pod(o.reward);
+      w.pod(o.end);
+    });
+  }
+  w.str(x.gen);
+  for (auto v : x.counts) w.pod(v);
+  w.pod(x.encoder_trained);
+  for (auto v : x.losses) w.pod(v);
+  for (auto v : x.rewards) w.pod(v);
+  w.pod(x.long_rewards_fitted);
+  for (const auto& recent : x.recent) {
+    w.pod<std::uint64_t>(recent.size());
+    for (const auto& [version, blob] : recent) {
+      w.pod(version);
+      w.str(blob);
+    }
+  }
+  return w.take();
+}
+
+}  // namespace trn3
+
+// The trainer's checkpoint is TRN3 as before the archive, byte for byte:
+// mid-exploration (transitions waiting for the encoder) and after it (full
+// replays, updates, a weights history), each with steps still pending.
+TEST(Trainer, CheckpointKeepsTheTrn3Layout) {
+  Fixture f;
+  LearningConfig cfg = f.cfg;
+  cfg.policy_lag = 1;
+  const Inputs in = make_inputs(f, 8);  // 48 short, 16 long transitions
+  for (const std::size_t longs : {std::size_t{6}, std::size_t{12}}) {
+    SCOPED_TRACE("after " + std::to_string(longs) + " long intervals");
+    const fs::path dir = tmp_dir("trn3_" + std::to_string(longs));
+    Trainer a(cfg, f.sc, true, true, dir.string());
+    Feed fa;
+    fa.all(a, in, 0, longs, false);
+    // Steps still pending: an outcome without its successor, a state ahead,
+    // a long state without its outcome.
+    const std::size_t t = 3 * longs;
+    a.on_step_outcome(in.outcomes[t]);
+    a.on_short_state(0, t + 2, in.states[t + 2]);
+    a.on_long_state(0, longs, in.long_obs[longs]);
+    const std::string bytes = a.save();
+    const trn3::Image x = trn3::read(bytes);
+    EXPECT_EQ(first_difference(trn3::write(x), bytes), std::string::npos);
+    // The image holds what the trainer does.
+    EXPECT_EQ(x.magic, 0x54524e33u);
+    EXPECT_EQ(x.train_short, 1);
+    EXPECT_EQ(x.train_long, 1);
+    EXPECT_EQ(x.counts[0], a.stats().short_transitions);
+    EXPECT_EQ(x.counts[1], a.stats().long_transitions);
+    EXPECT_EQ(x.counts[2], a.stats().short_updates);
+    EXPECT_EQ(x.encoder_trained, a.stats().encoder_trained ? 1 : 0);
+    EXPECT_EQ(x.losses[2], a.stats().last_critic_loss);
+    EXPECT_EQ(x.rewards[1], a.stats().reward_scale);
+    EXPECT_EQ(x.store_rows, a.store()->rows());
+    ASSERT_EQ(x.short_pending.size(), 1u);
+    ASSERT_EQ(x.short_pending[0].outcomes.size(), 1u);
+    EXPECT_EQ(x.short_pending[0].outcomes[0].step, t);
+    EXPECT_EQ(x.short_pending[0].outcomes[0].state, in.outcomes[t].state);
+    EXPECT_EQ(x.short_pending[0].next, t);
+    ASSERT_EQ(x.short_pending[0].states.size(), 1u);
+    EXPECT_EQ(x.short_pending[0].states[0].first, t + 2);
+    ASSERT_EQ(x.long_pending.size(), 1u);
+    ASSERT_EQ(x.long_pending[0].states.size(), 1u);
+    EXPECT_EQ(x.long_pending[0].states[0].second, in.long_obs[longs]);
+    if (longs == 6) {
+      EXPECT_FALSE(x.explored.empty());
+      EXPECT_EQ(x.rings[0].size, 0u);
+    } else {
+      EXPECT_TRUE(x.explored.empty());
+      EXPECT_GT(x.rings[0].size, 0u);
+      EXPECT_EQ(x.recent[0].size(), 1u);  // the actor version before the newest
+    }
+    EXPECT_EQ(x.rings[1].size, a.stats().long_transitions);
+    EXPECT_EQ(x.recent[1].size(), 1u);
+    // What the reference writes loads, and saves again as the same image
+    // (but for the LibTorch archives inside, which hold tensor addresses).
+    Trainer b(cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+    b.load(trn3::write(x));
+    expect_same_state(a, b);
+    trn3::Image y = trn3::read(b.save());
+    y.vae = x.vae;
+    y.td3 = x.td3;
+    y.dqn = x.dqn;
+    EXPECT_EQ(first_difference(trn3::write(y), bytes), std::string::npos);
+    fs::remove_all(dir);
+  }
+}
+
+// A checkpoint cut anywhere, with a bad magic or with bytes after its end is
+// refused with an error naming what is wrong.
+TEST(Trainer, RefusesTruncatedOrForeignCheckpoints) {
+  Fixture f;
+  const Inputs in = make_inputs(f, 2);
+  const fs::path dir = tmp_dir("cut");
+  Trainer a(f.cfg, f.sc, true, true, dir.string());
+  Feed fa;
+  fa.all(a, in, 0, in.long_outcomes.size(), false);
+  const std::string good = a.save();
+  const auto error_of = [&](const std::string& bytes) {
+    Trainer b(f.cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+    try {
+      b.load(bytes);
+    } catch (const ModelFormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("loaded");
+  };
+  ASSERT_EQ(error_of(good), "loaded");
+  for (const std::size_t cut : {std::size_t{0}, std::size_t{3}, std::size_t{5}, std::size_t{40}, good.size() / 3,
+                                good.size() - 200, good.size() - 1}) {
+    const std::string e = error_of(good.substr(0, cut));
+    EXPECT_EQ(e.rfind("trainer checkpoint: truncated at byte ", 0), 0u) << "cut at " << cut << ": " << e;
+  }
+  std::string magic = good;
+  magic[0] ^= 1;
+  EXPECT_EQ(error_of(magic), "trainer checkpoint: bad magic, not TRN3 (header)");
+  EXPECT_NE(error_of(good + "x").find("1 trailing bytes"), std::string::npos) << error_of(good + "x");
+  fs::remove_all(dir);
 }
 
 // learning.policy_lag 2: a (restarted) learner publishes the newest weights

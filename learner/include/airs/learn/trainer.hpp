@@ -54,7 +54,7 @@ struct TrainerStats {
   std::vector<float> short_update_ms, long_update_ms;
 };
 
-// Raw pre-training states in a file of float rows; an existing file is
+// Raw pre-training states in a file of little-endian float rows; an existing file is
 // reopened with the rows it holds. Keeps the CRC-32 of its rows, which the
 // checkpoint manifest records (checkpoints/learner.yaml) so that a resume
 // refuses a store whose bytes changed.
@@ -121,24 +121,28 @@ class Trainer {
   StateStore* store() const { return store_.get(); }
 
  private:
-  struct ShortPending {
-    std::map<std::uint64_t, ShortStepIn> outcomes;
+  // The intake of one actor's short (ShortStepIn, states s_t) or long
+  // (LongStepIn, s_long) steps not yet complete. The io() members are the
+  // checkpoint's layout (trainer_checkpoint.cpp).
+  template <class Outcome>
+  struct Pending {
+    std::map<std::uint64_t, Outcome> outcomes;
     std::map<std::uint64_t, std::vector<float>> states;
     std::uint64_t next = 0;  // next transition to complete
     bool started = false;
+    template <class A>
+    void io(A& a);
   };
-  struct LongPending {
-    std::map<std::uint64_t, LongStepIn> outcomes;
-    std::map<std::uint64_t, std::vector<float>> obs;
-    std::uint64_t next = 0;
-    bool started = false;
-  };
+  using ShortPending = Pending<ShortStepIn>;
+  using LongPending = Pending<LongStepIn>;
   // A transition ring of fixed-width rows.
   struct Ring {
     std::size_t obs_dim = 0, act_dim = 0, capacity = 0, head = 0, size = 0;
     std::vector<float> obs, act, reward, next_obs, done;
     void init(std::size_t o, std::size_t a, std::size_t cap);
     void push(const float* o, const float* a, float r, const float* no, bool d);
+    template <class A>
+    void io(A& a);
   };
   // An exploration transition waiting for the encoder: rows of the store.
   struct Explored {
@@ -146,7 +150,13 @@ class Trainer {
     std::vector<float> action;
     float reward = 0.0f;
     bool done = false;
+    template <class A>
+    void io(A& a);
   };
+
+  // The checkpoint (save, load): one description for both.
+  template <class A>
+  void io(A& a);
 
   void drain_short(std::uint32_t actor);
   void drain_long(std::uint32_t actor);
