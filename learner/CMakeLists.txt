@@ -2,7 +2,6 @@
 # digests), checkpoints (framing, when, the pair with its manifest, resume),
 # the repair of lost weights and the learner: section (no DDS, no LibTorch); learner: the node, which
 # wires DDS to it and to airs_trainer.
-find_package(ZLIB REQUIRED)
 add_library(airs_learner_core src/ledger.cpp src/checkpoint.cpp src/learner_config.cpp src/weights_repair.cpp)
 add_library(airs::learner_core ALIAS airs_learner_core)
 target_include_directories(airs_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -33,7 +32,7 @@ add_library(airs_rl src/rl_common.cpp src/rl_td3.cpp src/rl_dqn.cpp src/td3_manu
 set_source_files_properties(src/td3_manual.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 add_library(airs::rl ALIAS airs_rl)
 target_include_directories(airs_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} airs::learning PRIVATE ZLIB::ZLIB)
+target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} airs::learning PRIVATE airs::state)
 airs_set_warnings(airs_rl)
 
 # airs_learning (no LibTorch): the learning: section, the networks' features

@@ -5,11 +5,12 @@
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
 #include <utility>
+
+#include "airs/state/archive.hpp"
 
 namespace airs::learn::detail {
 
@@ -151,17 +152,31 @@ namespace {
 
 constexpr char kBlobMagic[8] = {'A', 'I', 'R', 'S', 'R', 'L', '0', '1'};
 
-std::uint32_t crc32_of(const std::string& s) {
-  uLong c = crc32(0L, Z_NULL, 0);
-  const auto* p = reinterpret_cast<const Bytef*>(s.data());
-  std::size_t left = s.size();
-  while (left > 0) {  // zlib takes uInt lengths
-    const auto n = static_cast<uInt>(std::min<std::size_t>(left, 1u << 30));
-    c = crc32(c, p, n);
-    p += n;
-    left -= n;
+// The envelope of a blob (rl_internal.hpp), both directions: `kind` is the
+// kind written, or the one the reader requires.
+template <class A>
+void envelope_io(A& a, std::string& kind, std::string& payload) {
+  a.expect_bytes(state::ByteSpan(kBlobMagic, sizeof kBlobMagic), "bad magic (not an airs::rl blob)");
+  const std::string want = kind;
+  auto kind_len = static_cast<std::uint32_t>(kind.size());
+  a(kind_len);
+  if constexpr (A::kLoading) {
+    if (kind_len > 64 || a.left() < kind_len) a.fail("bad kind field");
   }
-  return static_cast<std::uint32_t>(c);
+  a.bytes(kind, kind_len);
+  if constexpr (A::kLoading) {
+    if (kind != want) a.fail("holds a '" + kind + "'");
+  }
+  std::uint64_t len = payload.size();
+  std::uint32_t crc = A::kLoading ? 0 : state::crc32(payload);
+  a(len)(crc);
+  if constexpr (A::kLoading) {
+    if (a.left() != len) a.fail("payload is " + std::to_string(a.left()) + " bytes, header says " + std::to_string(len));
+  }
+  a.bytes(payload, len);
+  if constexpr (A::kLoading) {
+    if (state::crc32(payload) != crc) a.fail("checksum mismatch (corrupt)");
+  }
 }
 
 std::string slash_key(const std::string& prefix, std::string name) {
@@ -172,31 +187,21 @@ std::string slash_key(const std::string& prefix, std::string name) {
 }  // namespace
 
 std::string seal(const std::string& kind, const std::string& payload) {
-  std::string out(kBlobMagic, sizeof(kBlobMagic));
-  put<std::uint32_t>(out, static_cast<std::uint32_t>(kind.size()));
-  out += kind;
-  put<std::uint64_t>(out, payload.size());
-  put<std::uint32_t>(out, crc32_of(payload));
-  out += payload;
+  std::string out, k = kind;
+  out.reserve(payload.size() + 64);
+  state::Writer w(out);
+  envelope_io(w, k, const_cast<std::string&>(payload));  // a Writer only reads
   return out;
 }
 
 std::string unseal(const std::string& blob, const std::string& kind) {
-  if (blob.size() < sizeof(kBlobMagic) || std::memcmp(blob.data(), kBlobMagic, sizeof(kBlobMagic)) != 0)
-    throw ModelFormatError(kind + " blob: bad magic (not an airs::rl blob)");
-  std::size_t pos = sizeof(kBlobMagic);
-  const auto klen = get<std::uint32_t>(blob, pos, kind);
-  if (klen > 64 || blob.size() - pos < klen) throw ModelFormatError(kind + " blob: bad kind field");
-  const std::string got(blob.data() + pos, klen);
-  pos += klen;
-  if (got != kind) throw ModelFormatError(kind + " blob: holds a '" + got + "'");
-  const auto len = get<std::uint64_t>(blob, pos, kind);
-  const auto crc = get<std::uint32_t>(blob, pos, kind);
-  if (blob.size() - pos != len)
-    throw ModelFormatError(kind + " blob: payload is " + std::to_string(blob.size() - pos) + " bytes, header says " +
-                           std::to_string(len));
-  std::string payload = blob.substr(pos);
-  if (crc32_of(payload) != crc) throw ModelFormatError(kind + " blob: checksum mismatch (corrupt)");
+  std::string k = kind, payload;
+  try {
+    state::Reader r(blob, kind + " blob");
+    envelope_io(r, k, payload);
+  } catch (const state::FormatError& e) {
+    throw ModelFormatError(e.what());
+  }
   return payload;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <utility>
 
+#include "airs/state/archive.hpp"
 #include "param_set.hpp"
 
 namespace airs::learn {
@@ -503,24 +504,23 @@ Td3VaeConfig td3vae_config(Td3VaeConfig c) {
   return c;
 }
 
+// Two nested blobs (the VAE's, the TD3's), each with its u64 length.
 std::string pack2(const std::string& a, const std::string& b) {
   std::string out;
-  put<std::uint64_t>(out, a.size());
-  out += a;
-  put<std::uint64_t>(out, b.size());
-  out += b;
+  state::Writer w(out);
+  w(a)(b);
   return out;
 }
 
 std::pair<std::string, std::string> unpack2(const std::string& p, const std::string& kind) {
-  std::size_t pos = 0;
-  const auto na = get<std::uint64_t>(p, pos, kind);
-  if (p.size() - pos < na) throw ModelFormatError(kind + " blob: truncated");
-  std::string a = p.substr(pos, na);
-  pos += na;
-  const auto nb = get<std::uint64_t>(p, pos, kind);
-  if (p.size() - pos != nb) throw ModelFormatError(kind + " blob: truncated");
-  return {a, p.substr(pos)};
+  std::pair<std::string, std::string> parts;
+  try {
+    state::Reader r(p, kind + " blob");
+    r(parts.first)(parts.second).finish();
+  } catch (const state::FormatError& e) {
+    throw ModelFormatError(e.what());
+  }
+  return parts;
 }
 
 }  // namespace

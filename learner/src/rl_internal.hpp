@@ -16,7 +16,6 @@
 #include <torch/utils.h>
 
 #include <cstdint>
-#include <cstring>
 #include <functional>
 #include <mutex>
 #include <sstream>
@@ -89,26 +88,10 @@ std::vector<Tensor> concat(std::vector<Tensor> a, const std::vector<Tensor>& b);
 // ------------------------------------------------------------ serialisation
 //
 // A blob is: magic "AIRSRL01", u32 kind length, kind, u64 payload length,
-// u32 CRC-32 of the payload, payload. The payload is a LibTorch archive (or,
+// u32 CRC-32 of the payload, payload (airs/state/archive.hpp: little-endian). The payload is a LibTorch archive (or,
 // for TD3-VAE, two nested blobs). The checksum catches corruption before
 // LibTorch's parser sees the bytes; sizes are checked against the config so
 // a blob of other networks is rejected rather than silently reshaping them.
-
-template <typename T>
-void put(std::string& out, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  out.append(b, sizeof(T));
-}
-
-template <typename T>
-T get(const std::string& in, std::size_t& pos, const std::string& kind) {
-  if (in.size() - pos < sizeof(T)) throw ModelFormatError(kind + " blob: truncated header");
-  T v;
-  std::memcpy(&v, in.data() + pos, sizeof(T));
-  pos += sizeof(T);
-  return v;
-}
 
 std::string seal(const std::string& kind, const std::string& payload);
 std::string unseal(const std::string& blob, const std::string& kind);

@@ -659,7 +659,9 @@ std::uint32_t crc32_ref(const std::string& s) {
 // A blob in the documented envelope (magic, kind, length, CRC-32, payload).
 std::string forge(const std::string& kind, const std::string& payload) {
   std::string out = "AIRSRL01";
-  const auto put = [&out](auto v) { out.append(reinterpret_cast<const char*>(&v), sizeof(v)); };
+  const auto put = [&out](auto v) {  // little-endian, byte by byte
+    for (std::size_t i = 0; i < sizeof(v); ++i) out.push_back(static_cast<char>((static_cast<std::uint64_t>(v) >> (8 * i)) & 0xFF));
+  };
   put(static_cast<std::uint32_t>(kind.size()));
   out += kind;
   put(static_cast<std::uint64_t>(payload.size()));
