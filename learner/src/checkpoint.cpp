@@ -3,7 +3,7 @@
 #include <cstring>
 
 #include "airs/config/error.hpp"
-#include "bytes.hpp"
+#include "airs/state/archive.hpp"
 
 namespace airs::learn {
 
@@ -15,7 +15,33 @@ namespace {
 constexpr char kMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '2'};
 constexpr char kOldMagic[8] = {'A', 'I', 'R', 'S', 'C', 'K', 'P', '1'};
 
-// Magic, the length of the payload's pieces together, the pieces, their CRC-32.
+// The file before its payload (magic, the payload's length) and after it
+// (the payload's CRC-32); both directions.
+template <class A>
+void frame_head(A& a, std::uint64_t& payload_bytes) {
+  a.expect_bytes(state::ByteSpan(kMagic, sizeof kMagic), "not a checkpoint")(payload_bytes);
+}
+template <class A>
+void frame_tail(A& a, std::uint32_t& crc) {
+  a(crc);
+}
+// The payload before the intake's bytes (their length); the trainer's state
+// is the rest.
+template <class A>
+void payload_head(A& a, std::uint64_t& intake_bytes) {
+  a(intake_bytes);
+}
+
+template <class F>
+std::string written(F&& describe) {
+  std::string out;
+  state::Writer w(out);
+  describe(w);
+  return out;
+}
+
+// The frame around the payload's pieces (not joined: the trainer's state is
+// tens of MB), each piece's CRC-32 computed once for the frame and the file.
 void write_framed(state::AtomicFile& out, const std::vector<state::ByteSpan>& pieces) {
   std::uint64_t n = 0;
   std::uint32_t crc = 0;
@@ -25,17 +51,17 @@ void write_framed(state::AtomicFile& out, const std::vector<state::ByteSpan>& pi
     crcs.push_back(state::crc32(p));
     crc = state::crc32(p, crc);
   }
-  out.write(state::ByteSpan(kMagic, sizeof kMagic));
-  out.write(state::ByteSpan(&n, sizeof n));
+  out.write(written([&](state::Writer& w) { frame_head(w, n); }));
   for (std::size_t i = 0; i < pieces.size(); ++i) out.write(pieces[i], crcs[i]);
-  out.write(state::ByteSpan(&crc, sizeof crc));
+  out.write(written([&](state::Writer& w) { frame_tail(w, crc); }));
 }
 
 }  // namespace
 
 void write_checkpoint(state::AtomicFile& out, const CheckpointPayload& payload) {
-  const std::uint64_t n = payload.intake.size();
-  write_framed(out, {state::ByteSpan(&n, sizeof n), state::ByteSpan(payload.intake), state::ByteSpan(payload.trainer)});
+  std::uint64_t n = payload.intake.size();
+  const std::string head = written([&](state::Writer& w) { payload_head(w, n); });
+  write_framed(out, {state::ByteSpan(head), state::ByteSpan(payload.intake), state::ByteSpan(payload.trainer)});
 }
 
 void write_checkpoint(state::AtomicFile& out, const std::vector<std::uint8_t>& payload) {
@@ -53,27 +79,26 @@ std::vector<std::uint8_t> read_checkpoint(const std::string& path) {
   if (file.size() >= sizeof kOldMagic && std::memcmp(file.data(), kOldMagic, sizeof kOldMagic) == 0) {
     throw StateError(path + ": a checkpoint of an older learner (AIRSCKP1, with raw states), not readable by this one");
   }
-  if (file.size() < sizeof kMagic + 12 || std::memcmp(file.data(), kMagic, sizeof kMagic) != 0) {
-    throw StateError(path + ": not a checkpoint");
-  }
-  const auto* p = reinterpret_cast<const std::uint8_t*>(file.data()) + sizeof kMagic;
-  const auto* end = reinterpret_cast<const std::uint8_t*>(file.data()) + file.size();
-  const auto n = bytes::get<std::uint64_t>(p, end);
-  if (n + 4 != static_cast<std::uint64_t>(end - p)) throw StateError(path + ": truncated checkpoint");
-  std::vector<std::uint8_t> payload(p, p + n);
-  p += n;
-  if (bytes::get<std::uint32_t>(p, end) != state::crc32(payload)) throw StateError(path + ": checksum mismatch");
-  return payload;
+  state::Reader r(file, path);
+  std::uint64_t n = 0;
+  std::uint32_t crc = 0;
+  frame_head(r, n);
+  if (r.left() < 4 || n != r.left() - 4) r.fail("truncated checkpoint");
+  const state::ByteSpan payload = r.raw(n);
+  frame_tail(r, crc);
+  if (crc != state::crc32(payload)) r.fail("checksum mismatch");
+  return std::vector<std::uint8_t>(payload.data, payload.data + payload.size);
 }
 
 CheckpointPayload CheckpointPayload::from_bytes(const std::vector<std::uint8_t>& in) {
-  const std::uint8_t* p = in.data();
-  const std::uint8_t* end = p + in.size();
-  const auto n = bytes::get<std::uint64_t>(p, end);
-  if (n > static_cast<std::uint64_t>(end - p)) throw StateError("checkpoint truncated");
+  state::Reader r(in, "checkpoint payload");
+  std::uint64_t n = 0;
+  payload_head(r, n);
   CheckpointPayload c;
-  c.intake.assign(p, p + n);
-  c.trainer.assign(reinterpret_cast<const char*>(p + n), reinterpret_cast<const char*>(end));
+  const state::ByteSpan intake = r.raw(n);
+  c.intake.assign(intake.data, intake.data + intake.size);
+  const state::ByteSpan trainer = r.raw(r.left());
+  c.trainer.assign(reinterpret_cast<const char*>(trainer.data), trainer.size);
   return c;
 }
 

@@ -4,7 +4,7 @@
 // an opaque string here).
 //
 // checkpoints/learner.ckpt is "AIRSCKP2", the payload's length (u64), the
-// payload and its CRC-32 (u32), host byte order. The payload is the intake's
+// payload and its CRC-32 (u32), little-endian (airs/state/archive.hpp). The payload is the intake's
 // bytes (ledger.hpp) with their length (u64) in front, then the trainer's
 // state (empty when no policy is learned). A checkpoint is always taken
 // between two episodes of every actor, and written with its manifest
