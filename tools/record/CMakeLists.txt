@@ -5,12 +5,11 @@
 #   airs_ops  what the operations tools share: the topic table, dispatch on a
 #             topic's type, payload (de)serialisation, options, participant
 find_package(SQLite3 REQUIRED)
-find_package(ZLIB REQUIRED)
 
 add_library(airs_bag STATIC src/bag.cpp)
 add_library(airs::bag ALIAS airs_bag)
 target_include_directories(airs_bag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(airs_bag PUBLIC SQLite::SQLite3 PRIVATE yaml-cpp ZLIB::ZLIB)
+target_link_libraries(airs_bag PUBLIC SQLite::SQLite3 PRIVATE yaml-cpp airs::state)
 airs_set_warnings(airs_bag)
 
 add_library(airs_ops STATIC src/topics.cpp)

@@ -1,13 +1,13 @@
 #include "bag.hpp"
 
 #include <sqlite3.h>
-#include <zlib.h>
 
-#include <array>
 #include <filesystem>
 #include <fstream>
 
 #include <yaml-cpp/yaml.h>
+
+#include "airs/state/archive.hpp"
 
 namespace airs::bag {
 
@@ -92,15 +92,10 @@ std::string info_value(sqlite3* db, const std::string& path, const std::string& 
 }  // namespace
 
 std::uint32_t message_crc(const Message& m) {
-  uLong c = crc32_z(crc32(0L, Z_NULL, 0), m.data.data(), m.data.size());
-  std::array<unsigned char, 24> stamps{};
-  const std::int64_t fields[3] = {m.topic_id, m.timestamp_ns, m.source_timestamp_ns};
-  for (std::size_t f = 0; f < 3; ++f) {
-    const auto u = static_cast<std::uint64_t>(fields[f]);
-    for (std::size_t b = 0; b < 8; ++b) stamps[8 * f + b] = static_cast<unsigned char>(u >> (8 * b));
-  }
-  c = crc32_z(c, stamps.data(), stamps.size());
-  return static_cast<std::uint32_t>(c);
+  std::string stamps;
+  state::Writer w(stamps);
+  w(m.topic_id)(m.timestamp_ns)(m.source_timestamp_ns);
+  return state::crc32(stamps, state::crc32(m.data));
 }
 
 std::string db_path_of(const std::string& recording) {
