@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <random>
 #include <stdexcept>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -419,156 +420,112 @@ struct Image {
   std::vector<std::pair<std::uint64_t, std::string>> recent[2];
 };
 
-template <class Outcome, class F>
-Pending<Outcome> read_pending(In& r, F&& outcome) {
-  Pending<Outcome> p;
-  p.actor = r.pod<std::uint32_t>();
-  p.next = r.pod<std::uint64_t>();
-  p.started = r.pod<std::uint8_t>();
-  for (auto m = r.pod<std::uint64_t>(); m > 0; --m) p.outcomes.push_back(outcome());
-  for (auto m = r.pod<std::uint64_t>(); m > 0; --m) {
-    const auto step = r.pod<std::uint64_t>();
-    p.states.emplace_back(step, r.vec<float>());
+// Fields in order, each as the old code wrote it: strings and vectors with
+// their u64 count, everything else as its bytes.
+template <class T>
+void put1(Out& w, const T& v) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    w.str(v);
+  } else if constexpr (std::is_same_v<T, std::vector<float>>) {
+    w.vec(v);
+  } else {
+    w.pod(v);
   }
-  return p;
+}
+template <class T>
+void get1(In& r, T& v) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    v = r.str();
+  } else if constexpr (std::is_same_v<T, std::vector<float>>) {
+    v = r.vec<float>();
+  } else {
+    v = r.pod<T>();
+  }
+}
+template <class... T>
+void put(Out& w, const T&... v) {
+  (put1(w, v), ...);
+}
+template <class... T>
+void get(In& r, T&... v) {
+  (get1(r, v), ...);
+}
+
+// The fields of each record, for both directions (F is put or get).
+template <class S, class R, class F>
+void fields(S& s, R& g, F&& f) {
+  using T = std::remove_const_t<R>;
+  if constexpr (std::is_same_v<T, Ring>) {
+    f(s, g.head, g.size, g.obs, g.act, g.reward, g.next_obs, g.done);
+  } else if constexpr (std::is_same_v<T, Explored>) {
+    f(s, g.s_row, g.next_row, g.action, g.reward, g.done);
+  } else if constexpr (std::is_same_v<T, ShortOutcome>) {
+    f(s, g.step, g.state, g.action, g.reward, g.end);
+  } else {
+    f(s, g.step, g.action, g.reward, g.end);
+  }
+}
+
+// A u64 count, then each element.
+template <class T, class Each>
+void read_list(In& r, std::vector<T>& v, Each&& each) {
+  v.resize(r.pod<std::uint64_t>());
+  for (T& x : v) each(x);
+}
+template <class T, class Each>
+void write_list(Out& w, const std::vector<T>& v, Each&& each) {
+  w.pod<std::uint64_t>(v.size());
+  for (const T& x : v) each(x);
+}
+
+template <class Outcome>
+void read_pending(In& r, Pending<Outcome>& p) {
+  get(r, p.actor, p.next, p.started);
+  read_list(r, p.outcomes, [&](Outcome& o) { fields(r, o, [](auto&... a) { get(a...); }); });
+  read_list(r, p.states, [&](auto& st) { get(r, st.first, st.second); });
+}
+template <class Outcome>
+void write_pending(Out& w, const Pending<Outcome>& p) {
+  put(w, p.actor, p.next, p.started);
+  write_list(w, p.outcomes, [&](const Outcome& o) { fields(w, o, [](auto&... a) { put(a...); }); });
+  write_list(w, p.states, [&](const auto& st) { put(w, st.first, st.second); });
 }
 
 Image read(const std::string& bytes) {
   In r(bytes);
   Image x;
-  x.magic = r.pod<std::uint32_t>();
-  x.train_short = r.pod<std::uint8_t>();
-  x.train_long = r.pod<std::uint8_t>();
-  x.vae = r.str();
-  x.td3 = r.str();
-  x.dqn = r.str();
-  for (Ring& g : x.rings) {
-    g.head = r.pod<std::uint64_t>();
-    g.size = r.pod<std::uint64_t>();
-    g.obs = r.vec<float>();
-    g.act = r.vec<float>();
-    g.reward = r.vec<float>();
-    g.next_obs = r.vec<float>();
-    g.done = r.vec<float>();
-  }
-  x.explored.resize(r.pod<std::uint64_t>());
-  for (Explored& e : x.explored) {
-    e.s_row = r.pod<std::uint64_t>();
-    e.next_row = r.pod<std::uint64_t>();
-    e.action = r.vec<float>();
-    e.reward = r.pod<float>();
-    e.done = r.pod<std::uint8_t>();
-  }
-  x.store_rows = r.pod<std::uint64_t>();
-  for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
-    x.short_pending.push_back(read_pending<ShortOutcome>(r, [&] {
-      ShortOutcome o;
-      o.step = r.pod<std::uint64_t>();
-      o.state = r.vec<float>();
-      o.action = r.vec<float>();
-      o.reward = r.pod<float>();
-      o.end = r.pod<std::uint8_t>();
-      return o;
-    }));
-  }
-  for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
-    x.long_pending.push_back(read_pending<LongOutcome>(r, [&] {
-      LongOutcome o;
-      o.step = r.pod<std::uint64_t>();
-      o.action = r.pod<int>();
-      o.reward = r.pod<float>();
-      o.end = r.pod<std::uint8_t>();
-      return o;
-    }));
-  }
-  x.gen = r.str();
-  for (auto& v : x.counts) v = r.pod<std::uint64_t>();
-  x.encoder_trained = r.pod<std::uint8_t>();
-  for (auto& v : x.losses) v = r.pod<double>();
-  for (auto& v : x.rewards) v = r.pod<double>();
-  x.long_rewards_fitted = r.pod<std::uint8_t>();
-  for (auto& recent : x.recent) {
-    for (auto n = r.pod<std::uint64_t>(); n > 0; --n) {
-      const auto version = r.pod<std::uint64_t>();
-      recent.emplace_back(version, r.str());
-    }
-  }
+  get(r, x.magic, x.train_short, x.train_long, x.vae, x.td3, x.dqn);
+  for (Ring& g : x.rings) fields(r, g, [](auto&... a) { get(a...); });
+  read_list(r, x.explored, [&](Explored& e) { fields(r, e, [](auto&... a) { get(a...); }); });
+  get(r, x.store_rows);
+  read_list(r, x.short_pending, [&](auto& p) { read_pending(r, p); });
+  read_list(r, x.long_pending, [&](auto& p) { read_pending(r, p); });
+  get(r, x.gen);
+  for (auto& v : x.counts) get(r, v);
+  get(r, x.encoder_trained);
+  for (auto& v : x.losses) get(r, v);
+  for (auto& v : x.rewards) get(r, v);
+  get(r, x.long_rewards_fitted);
+  for (auto& recent : x.recent) read_list(r, recent, [&](auto& p) { get(r, p.first, p.second); });
   if (!r.done()) throw std::runtime_error("TRN3 reference: trailing bytes");
   return x;
 }
 
-template <class Outcome, class F>
-void write_pending(Out& w, const Pending<Outcome>& p, F&& outcome) {
-  w.pod(p.actor);
-  w.pod(p.next);
-  w.pod(p.started);
-  w.pod<std::uint64_t>(p.outcomes.size());
-  for (const Outcome& o : p.outcomes) outcome(o);
-  w.pod<std::uint64_t>(p.states.size());
-  for (const auto& [step, s] : p.states) {
-    w.pod(step);
-    w.vec(s);
-  }
-}
-
 std::string write(const Image& x) {
   Out w;
-  w.pod(x.magic);
-  w.pod(x.train_short);
-  w.pod(x.train_long);
-  w.str(x.vae);
-  w.str(x.td3);
-  w.str(x.dqn);
-  for (const Ring& g : x.rings) {
-    w.pod(g.head);
-    w.pod(g.size);
-    w.vec(g.obs);
-    w.vec(g.act);
-    w.vec(g.reward);
-    w.vec(g.next_obs);
-    w.vec(g.done);
-  }
-  w.pod<std::uint64_t>(x.explored.size());
-  for (const Explored& e : x.explored) {
-    w.pod(e.s_row);
-    w.pod(e.next_row);
-    w.vec(e.action);
-    w.pod(e.reward);
-    w.pod(e.done);
-  }
-  w.pod(x.store_rows);
-  w.pod<std::uint64_t>(x.short_pending.size());
-  for (const auto& p : x.short_pending) {
-    write_pending(w, p, [&](const ShortOutcome& o) {
-      w.pod(o.step);
-      w.vec(o.state);
-      w.vec(o.action);
-      w.pod(o.reward);
-      w.pod(o.end);
-    });
-  }
-  w.pod<std::uint64_t>(x.long_pending.size());
-  for (const auto& p : x.long_pending) {
-    write_pending(w, p, [&](const LongOutcome& o) {
-      w.pod(o.step);
-      w.pod(o.action);
-      w.pod(o.reward);
-      w.pod(o.end);
-    });
-  }
-  w.str(x.gen);
-  for (auto v : x.counts) w.pod(v);
-  w.pod(x.encoder_trained);
-  for (auto v : x.losses) w.pod(v);
-  for (auto v : x.rewards) w.pod(v);
-  w.pod(x.long_rewards_fitted);
-  for (const auto& recent : x.recent) {
-    w.pod<std::uint64_t>(recent.size());
-    for (const auto& [version, blob] : recent) {
-      w.pod(version);
-      w.str(blob);
-    }
-  }
+  put(w, x.magic, x.train_short, x.train_long, x.vae, x.td3, x.dqn);
+  for (const Ring& g : x.rings) fields(w, g, [](auto&... a) { put(a...); });
+  write_list(w, x.explored, [&](const Explored& e) { fields(w, e, [](auto&... a) { put(a...); }); });
+  put(w, x.store_rows);
+  write_list(w, x.short_pending, [&](const auto& p) { write_pending(w, p); });
+  write_list(w, x.long_pending, [&](const auto& p) { write_pending(w, p); });
+  put(w, x.gen);
+  for (auto v : x.counts) put(w, v);
+  put(w, x.encoder_trained);
+  for (auto v : x.losses) put(w, v);
+  for (auto v : x.rewards) put(w, v);
+  put(w, x.long_rewards_fitted);
+  for (const auto& recent : x.recent) write_list(w, recent, [&](const auto& p) { put(w, p.first, p.second); });
   return w.take();
 }
 

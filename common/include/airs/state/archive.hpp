@@ -66,24 +66,10 @@ inline constexpr bool kNumber = std::is_arithmetic_v<T> || std::is_enum_v<T>;
 
 namespace le {
 
+// The unsigned integer of N bytes (1, 2, 4 or 8).
 template <std::size_t N>
-struct UintOf;
-template <>
-struct UintOf<1> {
-  using type = std::uint8_t;
-};
-template <>
-struct UintOf<2> {
-  using type = std::uint16_t;
-};
-template <>
-struct UintOf<4> {
-  using type = std::uint32_t;
-};
-template <>
-struct UintOf<8> {
-  using type = std::uint64_t;
-};
+using UintOf = std::conditional_t<N == 1, std::uint8_t,
+                                  std::conditional_t<N == 2, std::uint16_t, std::conditional_t<N == 4, std::uint32_t, std::uint64_t>>>;
 
 // The little-endian bytes of one number, byte by byte (any host).
 template <class T>
@@ -92,7 +78,8 @@ void store(T v, std::uint8_t* dst) {
   if constexpr (std::is_same_v<T, bool>) {
     dst[0] = v ? 1 : 0;
   } else {
-    typename UintOf<sizeof(T)>::type u;
+    static_assert(sizeof(T) == 1 || sizeof(T) == 2 || sizeof(T) == 4 || sizeof(T) == 8);
+    UintOf<sizeof(T)> u;
     std::memcpy(&u, &v, sizeof(T));
     for (std::size_t i = 0; i < sizeof(T); ++i) dst[i] = static_cast<std::uint8_t>(u >> (8 * i));
   }
@@ -104,7 +91,7 @@ T load(const std::uint8_t* src) {
   if constexpr (std::is_same_v<T, bool>) {
     return src[0] != 0;
   } else {
-    using U = typename UintOf<sizeof(T)>::type;
+    using U = UintOf<sizeof(T)>;
     U u = 0;
     for (std::size_t i = 0; i < sizeof(T); ++i) u = static_cast<U>(u | static_cast<U>(static_cast<U>(src[i]) << (8 * i)));
     T v;
