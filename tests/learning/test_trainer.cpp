@@ -552,6 +552,7 @@ TEST(Trainer, CheckpointKeepsTheTrn3Layout) {
     a.on_short_state(0, t + 2, in.states[t + 2]);
     a.on_long_state(0, longs, in.long_obs[longs]);
     const std::string bytes = a.save();
+    a.store()->sync();  // as the learner before a checkpoint: b reopens the store by its size
     const trn3::Image x = trn3::read(bytes);
     EXPECT_EQ(first_difference(trn3::write(x), bytes), std::string::npos);
     // The image holds what the trainer does.
@@ -609,6 +610,7 @@ TEST(Trainer, RefusesTruncatedOrForeignCheckpoints) {
   Feed fa;
   fa.all(a, in, 0, in.long_outcomes.size(), false);
   const std::string good = a.save();
+  a.store()->sync();
   const auto error_of = [&](const std::string& bytes) {
     Trainer b(f.cfg, f.sc, true, true, dir.string(), /*resume=*/true);
     try {
