@@ -538,6 +538,8 @@ TEST(Trainer, CheckpointKeepsTheTrn3Layout) {
   Fixture f;
   LearningConfig cfg = f.cfg;
   cfg.policy_lag = 1;
+  cfg.td3.replay_capacity = 5;  // small rings that wrap: head and size differ
+  cfg.dqn.replay_capacity = 5;
   const Inputs in = make_inputs(f, 8);  // 48 short, 16 long transitions
   for (const std::size_t longs : {std::size_t{6}, std::size_t{12}}) {
     SCOPED_TRACE("after " + std::to_string(longs) + " long intervals");
@@ -576,15 +578,25 @@ TEST(Trainer, CheckpointKeepsTheTrn3Layout) {
     ASSERT_EQ(x.long_pending.size(), 1u);
     ASSERT_EQ(x.long_pending[0].states.size(), 1u);
     EXPECT_EQ(x.long_pending[0].states[0].second, in.long_obs[longs]);
+    // Fields in their places (a swap of two fields of one type in both
+    // directions would still round-trip): the rings' position and fill, the
+    // store rows of each exploration transition (its state, then the next;
+    // the same row at an episode's end).
+    const auto ring_at = [](const trn3::Ring& g, std::uint64_t pushed) {
+      EXPECT_EQ(g.size, std::min<std::uint64_t>(pushed, 5));
+      EXPECT_EQ(g.head, pushed % 5);
+      EXPECT_EQ(g.obs.size() % 5, 0u);
+    };
     if (longs == 6) {
-      EXPECT_FALSE(x.explored.empty());
-      EXPECT_EQ(x.rings[0].size, 0u);
+      ASSERT_FALSE(x.explored.empty());
+      for (const trn3::Explored& e : x.explored) EXPECT_EQ(e.next_row, e.done ? e.s_row : e.s_row + 1);
+      ring_at(x.rings[0], 0);
     } else {
       EXPECT_TRUE(x.explored.empty());
-      EXPECT_GT(x.rings[0].size, 0u);
+      ring_at(x.rings[0], a.stats().short_transitions);
       EXPECT_EQ(x.recent[0].size(), 1u);  // the actor version before the newest
     }
-    EXPECT_EQ(x.rings[1].size, a.stats().long_transitions);
+    ring_at(x.rings[1], a.stats().long_transitions);
     EXPECT_EQ(x.recent[1].size(), 1u);
     // What the reference writes loads, and saves again as the same image
     // (but for the LibTorch archives inside, which hold tensor addresses).
