@@ -15,6 +15,8 @@
 #include <limits>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -305,6 +307,342 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   Trainer short_only(f.cfg, f.sc, true, false, tmp_dir("other").string(), true);
   EXPECT_THROW(short_only.load(ckpt), ModelFormatError);
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
+}
+
+// The TRN3 layout as it was hand-written before the archive (host layout,
+// this machine's little-endian), kept as the reference: the trainer's save()
+// must parse with it and come back from its writer byte for byte, and bytes
+// it writes must load.
+namespace trn3 {
+
+class Out {
+ public:
+  template <typename T>
+  void pod(const T& v) {
+    s_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void str(const std::string& v) {
+    pod<std::uint64_t>(v.size());
+    s_ += v;
+  }
+  template <typename T>
+  void vec(const std::vector<T>& v) {
+    pod<std::uint64_t>(v.size());
+    s_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  std::string take() { return std::move(s_); }
+
+ private:
+  std::string s_;
+};
+
+class In {
+ public:
+  explicit In(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
+  template <typename T>
+  T pod() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, p_, sizeof(T));
+    p_ += sizeof(T);
+    return v;
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string v(p_, n);
+    p_ += n;
+    return v;
+  }
+  template <typename T>
+  std::vector<T> vec() {
+    const auto n = pod<std::uint64_t>();
+    need(n * sizeof(T));
+    std::vector<T> v(n);
+    std::memcpy(v.data(), p_, n * sizeof(T));
+    p_ += n * sizeof(T);
+    return v;
+  }
+  bool done() const { return p_ == end_; }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (static_cast<std::uint64_t>(end_ - p_) < n) throw std::runtime_error("TRN3 reference: truncated");
+  }
+  const char* p_;
+  const char* end_;
+};
+
+struct Ring {
+  std::uint64_t head = 0, size = 0;
+  std::vector<float> obs, act, reward, next_obs, done;
+};
+struct Explored {
+  std::uint64_t s_row = 0, next_row = 0;
+  std::vector<float> action;
+  float reward = 0.0f;
+  std::uint8_t done = 0;
+};
+struct ShortOutcome {
+  std::uint64_t step = 0;
+  std::vector<float> state, action;
+  float reward = 0.0f;
+  std::uint8_t end = 0;
+};
+struct LongOutcome {
+  std::uint64_t step = 0;
+  int action = 0;
+  float reward = 0.0f;
+  std::uint8_t end = 0;
+};
+template <class Outcome>
+struct Pending {
+  std::uint32_t actor = 0;
+  std::uint64_t next = 0;
+  std::uint8_t started = 0;
+  std::vector<Outcome> outcomes;
+  std::vector<std::pair<std::uint64_t, std::vector<float>>> states;
+};
+struct Image {
+  std::uint32_t magic = 0;
+  std::uint8_t train_short = 0, train_long = 0;
+  std::string vae, td3, dqn;
+  Ring rings[2];
+  std::vector<Explored> explored;
+  std::uint64_t store_rows = 0;
+  std::vector<Pending<ShortOutcome>> short_pending;
+  std::vector<Pending<LongOutcome>> long_pending;
+  std::string gen;
+  std::uint64_t counts[4] = {};
+  std::uint8_t encoder_trained = 0;
+  double losses[6] = {}, rewards[4] = {};
+  std::uint8_t long_rewards_fitted = 0;
+  std::vector<std::pair<std::uint64_t, std::string>> recent[2];
+};
+
+// Fields in order, each as the old code wrote it: strings and vectors with
+// their u64 count, everything else as its bytes.
+template <class T>
+void put1(Out& w, const T& v) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    w.str(v);
+  } else if constexpr (std::is_same_v<T, std::vector<float>>) {
+    w.vec(v);
+  } else {
+    w.pod(v);
+  }
+}
+template <class T>
+void get1(In& r, T& v) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    v = r.str();
+  } else if constexpr (std::is_same_v<T, std::vector<float>>) {
+    v = r.vec<float>();
+  } else {
+    v = r.pod<T>();
+  }
+}
+template <class... T>
+void put(Out& w, const T&... v) {
+  (put1(w, v), ...);
+}
+template <class... T>
+void get(In& r, T&... v) {
+  (get1(r, v), ...);
+}
+
+// The fields of each record, for both directions (F is put or get).
+template <class S, class R, class F>
+void fields(S& s, R& g, F&& f) {
+  using T = std::remove_const_t<R>;
+  if constexpr (std::is_same_v<T, Ring>) {
+    f(s, g.head, g.size, g.obs, g.act, g.reward, g.next_obs, g.done);
+  } else if constexpr (std::is_same_v<T, Explored>) {
+    f(s, g.s_row, g.next_row, g.action, g.reward, g.done);
+  } else if constexpr (std::is_same_v<T, ShortOutcome>) {
+    f(s, g.step, g.state, g.action, g.reward, g.end);
+  } else {
+    f(s, g.step, g.action, g.reward, g.end);
+  }
+}
+
+// A u64 count, then each element.
+template <class T, class Each>
+void read_list(In& r, std::vector<T>& v, Each&& each) {
+  v.resize(r.pod<std::uint64_t>());
+  for (T& x : v) each(x);
+}
+template <class T, class Each>
+void write_list(Out& w, const std::vector<T>& v, Each&& each) {
+  w.pod<std::uint64_t>(v.size());
+  for (const T& x : v) each(x);
+}
+
+template <class Outcome>
+void read_pending(In& r, Pending<Outcome>& p) {
+  get(r, p.actor, p.next, p.started);
+  read_list(r, p.outcomes, [&](Outcome& o) { fields(r, o, [](auto&... a) { get(a...); }); });
+  read_list(r, p.states, [&](auto& st) { get(r, st.first, st.second); });
+}
+template <class Outcome>
+void write_pending(Out& w, const Pending<Outcome>& p) {
+  put(w, p.actor, p.next, p.started);
+  write_list(w, p.outcomes, [&](const Outcome& o) { fields(w, o, [](auto&... a) { put(a...); }); });
+  write_list(w, p.states, [&](const auto& st) { put(w, st.first, st.second); });
+}
+
+Image read(const std::string& bytes) {
+  In r(bytes);
+  Image x;
+  get(r, x.magic, x.train_short, x.train_long, x.vae, x.td3, x.dqn);
+  for (Ring& g : x.rings) fields(r, g, [](auto&... a) { get(a...); });
+  read_list(r, x.explored, [&](Explored& e) { fields(r, e, [](auto&... a) { get(a...); }); });
+  get(r, x.store_rows);
+  read_list(r, x.short_pending, [&](auto& p) { read_pending(r, p); });
+  read_list(r, x.long_pending, [&](auto& p) { read_pending(r, p); });
+  get(r, x.gen);
+  for (auto& v : x.counts) get(r, v);
+  get(r, x.encoder_trained);
+  for (auto& v : x.losses) get(r, v);
+  for (auto& v : x.rewards) get(r, v);
+  get(r, x.long_rewards_fitted);
+  for (auto& recent : x.recent) read_list(r, recent, [&](auto& p) { get(r, p.first, p.second); });
+  if (!r.done()) throw std::runtime_error("TRN3 reference: trailing bytes");
+  return x;
+}
+
+std::string write(const Image& x) {
+  Out w;
+  put(w, x.magic, x.train_short, x.train_long, x.vae, x.td3, x.dqn);
+  for (const Ring& g : x.rings) fields(w, g, [](auto&... a) { put(a...); });
+  write_list(w, x.explored, [&](const Explored& e) { fields(w, e, [](auto&... a) { put(a...); }); });
+  put(w, x.store_rows);
+  write_list(w, x.short_pending, [&](const auto& p) { write_pending(w, p); });
+  write_list(w, x.long_pending, [&](const auto& p) { write_pending(w, p); });
+  put(w, x.gen);
+  for (auto v : x.counts) put(w, v);
+  put(w, x.encoder_trained);
+  for (auto v : x.losses) put(w, v);
+  for (auto v : x.rewards) put(w, v);
+  put(w, x.long_rewards_fitted);
+  for (const auto& recent : x.recent) write_list(w, recent, [&](const auto& p) { put(w, p.first, p.second); });
+  return w.take();
+}
+
+}  // namespace trn3
+
+// The trainer's checkpoint is TRN3 as before the archive, byte for byte:
+// mid-exploration (transitions waiting for the encoder) and after it (full
+// replays, updates, a weights history), each with steps still pending.
+TEST(Trainer, CheckpointKeepsTheTrn3Layout) {
+  Fixture f;
+  LearningConfig cfg = f.cfg;
+  cfg.policy_lag = 1;
+  cfg.td3.replay_capacity = 5;  // small rings that wrap: head and size differ
+  cfg.dqn.replay_capacity = 5;
+  const Inputs in = make_inputs(f, 8);  // 48 short, 16 long transitions
+  for (const std::size_t longs : {std::size_t{6}, std::size_t{12}}) {
+    SCOPED_TRACE("after " + std::to_string(longs) + " long intervals");
+    const fs::path dir = tmp_dir("trn3_" + std::to_string(longs));
+    Trainer a(cfg, f.sc, true, true, dir.string());
+    Feed fa;
+    fa.all(a, in, 0, longs, false);
+    // Steps still pending: an outcome without its successor, a state ahead,
+    // a long state without its outcome.
+    const std::size_t t = 3 * longs;
+    a.on_step_outcome(in.outcomes[t]);
+    a.on_short_state(0, t + 2, in.states[t + 2]);
+    a.on_long_state(0, longs, in.long_obs[longs]);
+    const std::string bytes = a.save();
+    a.store()->sync();  // as the learner before a checkpoint: b reopens the store by its size
+    const trn3::Image x = trn3::read(bytes);
+    EXPECT_EQ(first_difference(trn3::write(x), bytes), std::string::npos);
+    // The image holds what the trainer does.
+    EXPECT_EQ(x.magic, 0x54524e33u);
+    EXPECT_EQ(x.train_short, 1);
+    EXPECT_EQ(x.train_long, 1);
+    EXPECT_EQ(x.counts[0], a.stats().short_transitions);
+    EXPECT_EQ(x.counts[1], a.stats().long_transitions);
+    EXPECT_EQ(x.counts[2], a.stats().short_updates);
+    EXPECT_EQ(x.encoder_trained, a.stats().encoder_trained ? 1 : 0);
+    EXPECT_EQ(x.losses[2], a.stats().last_critic_loss);
+    EXPECT_EQ(x.rewards[1], a.stats().reward_scale);
+    EXPECT_EQ(x.store_rows, a.store()->rows());
+    ASSERT_EQ(x.short_pending.size(), 1u);
+    ASSERT_EQ(x.short_pending[0].outcomes.size(), 1u);
+    EXPECT_EQ(x.short_pending[0].outcomes[0].step, t);
+    EXPECT_EQ(x.short_pending[0].outcomes[0].state, in.outcomes[t].state);
+    EXPECT_EQ(x.short_pending[0].next, t);
+    ASSERT_EQ(x.short_pending[0].states.size(), 1u);
+    EXPECT_EQ(x.short_pending[0].states[0].first, t + 2);
+    ASSERT_EQ(x.long_pending.size(), 1u);
+    ASSERT_EQ(x.long_pending[0].states.size(), 1u);
+    EXPECT_EQ(x.long_pending[0].states[0].second, in.long_obs[longs]);
+    // Fields in their places (a swap of two fields of one type in both
+    // directions would still round-trip): the rings' position and fill, the
+    // store rows of each exploration transition (its state, then the next;
+    // the same row at an episode's end).
+    const auto ring_at = [](const trn3::Ring& g, std::uint64_t pushed) {
+      EXPECT_EQ(g.size, std::min<std::uint64_t>(pushed, 5));
+      EXPECT_EQ(g.head, pushed % 5);
+      EXPECT_EQ(g.obs.size() % 5, 0u);
+    };
+    if (longs == 6) {
+      ASSERT_FALSE(x.explored.empty());
+      for (const trn3::Explored& e : x.explored) EXPECT_EQ(e.next_row, e.done ? e.s_row : e.s_row + 1);
+      ring_at(x.rings[0], 0);
+    } else {
+      EXPECT_TRUE(x.explored.empty());
+      ring_at(x.rings[0], a.stats().short_transitions);
+      EXPECT_EQ(x.recent[0].size(), 1u);  // the actor version before the newest
+    }
+    ring_at(x.rings[1], a.stats().long_transitions);
+    EXPECT_EQ(x.recent[1].size(), 1u);
+    // What the reference writes loads, and saves again as the same image
+    // (but for the LibTorch archives inside, which hold tensor addresses).
+    Trainer b(cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+    b.load(trn3::write(x));
+    expect_same_state(a, b);
+    trn3::Image y = trn3::read(b.save());
+    y.vae = x.vae;
+    y.td3 = x.td3;
+    y.dqn = x.dqn;
+    EXPECT_EQ(first_difference(trn3::write(y), bytes), std::string::npos);
+    fs::remove_all(dir);
+  }
+}
+
+// A checkpoint cut anywhere, with a bad magic or with bytes after its end is
+// refused with an error naming what is wrong.
+TEST(Trainer, RefusesTruncatedOrForeignCheckpoints) {
+  Fixture f;
+  const Inputs in = make_inputs(f, 2);
+  const fs::path dir = tmp_dir("cut");
+  Trainer a(f.cfg, f.sc, true, true, dir.string());
+  Feed fa;
+  fa.all(a, in, 0, in.long_outcomes.size(), false);
+  const std::string good = a.save();
+  a.store()->sync();
+  const auto error_of = [&](const std::string& bytes) {
+    Trainer b(f.cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+    try {
+      b.load(bytes);
+    } catch (const ModelFormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("loaded");
+  };
+  ASSERT_EQ(error_of(good), "loaded");
+  for (const std::size_t cut : {std::size_t{0}, std::size_t{3}, std::size_t{5}, std::size_t{40}, good.size() / 3,
+                                good.size() - 200, good.size() - 1}) {
+    const std::string e = error_of(good.substr(0, cut));
+    EXPECT_EQ(e.rfind("trainer checkpoint: truncated at byte ", 0), 0u) << "cut at " << cut << ": " << e;
+  }
+  std::string magic = good;
+  magic[0] ^= 1;
+  EXPECT_EQ(error_of(magic), "trainer checkpoint: bad magic, not TRN3 (header)");
+  EXPECT_NE(error_of(good + "x").find("1 trailing bytes"), std::string::npos) << error_of(good + "x");
+  fs::remove_all(dir);
 }
 
 // learning.policy_lag 2: a (restarted) learner publishes the newest weights
