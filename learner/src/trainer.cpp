@@ -139,6 +139,28 @@ Trainer::~Trainer() = default;
 
 std::uint64_t Trainer::draw(std::uint64_t n) { return gen_() % n; }
 
+std::size_t Trainer::save_bytes_bound() const {
+  // A count (8 bytes) per vector and up to 32 bytes of fixed fields per element.
+  const auto floats = [](const std::vector<float>& v) { return 8 + v.size() * sizeof(float); };
+  std::size_t n = 0;
+  for (const Ring* r : {&short_ring_, &long_ring_}) {
+    n += 16 + floats(r->obs) + floats(r->act) + floats(r->reward) + floats(r->next_obs) + floats(r->done);
+  }
+  for (const Explored& x : explored_) n += 32 + floats(x.action);
+  for (const auto& [actor, p] : short_) {
+    for (const auto& [step, o] : p.outcomes) n += 32 + floats(o.state) + floats(o.action);
+    for (const auto& [step, s] : p.states) n += 32 + floats(s);
+  }
+  for (const auto& [actor, p] : long_) {
+    n += 32 * p.outcomes.size();
+    for (const auto& [step, s] : p.obs) n += 32 + floats(s);
+  }
+  for (const std::deque<Publication>* recent : {&recent_actor_, &recent_long_}) {
+    for (const Publication& pub : *recent) n += 32 + pub.blob.size();
+  }
+  return n;
+}
+
 void Trainer::on_step_outcome(const ShortStepIn& in) {
   ShortPending& p = short_[in.actor];
   if (!p.started) {

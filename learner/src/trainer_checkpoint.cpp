@@ -27,6 +27,7 @@ class Out {
     pod<std::uint64_t>(v.size());
     s_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
+  void reserve(std::size_t n) { s_.reserve(n); }
   std::string take() { return std::move(s_); }
 
  private:
@@ -75,13 +76,17 @@ constexpr std::uint32_t kTrainerMagic = 0x54524e33;  // "TRN3" (TRN2 had no weig
 }  // namespace
 
 std::string Trainer::save() const {
+  // The string reserved once: grown by doubling it held the old and the new
+  // buffer at once (25 MB more at the peak for a 17 MB checkpoint).
+  const std::string vae = vae_.save(), td3 = td3_.save(), dqn = dqn_.save();
   Out w;
+  w.reserve(save_bytes_bound() + vae.size() + td3.size() + dqn.size() + (64 << 10));  // + generator, stats
   w.pod(kTrainerMagic);
   w.pod<std::uint8_t>(train_short_);
   w.pod<std::uint8_t>(train_long_);
-  w.str(vae_.save());
-  w.str(td3_.save());
-  w.str(dqn_.save());
+  w.str(vae);
+  w.str(td3);
+  w.str(dqn);
   for (const Ring* r : {&short_ring_, &long_ring_}) {
     w.pod<std::uint64_t>(r->head);
     w.pod<std::uint64_t>(r->size);

@@ -307,6 +307,24 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
 }
 
+// save() reserves its string once (save_bytes_bound()): grown by doubling,
+// the string held its old and new buffers at once (the learner's peak RSS
+// at a checkpoint) and ended with up to twice the room it needed.
+TEST(Trainer, CheckpointStringIsAllocatedOnce) {
+  Fixture f;
+  const Inputs in = make_inputs(f, 8);
+  Trainer t(f.cfg, f.sc, true, true, tmp_dir("once").string());
+  Feed feed;
+  std::size_t from = 0;
+  for (const std::size_t until : {std::size_t{4}, in.long_outcomes.size()}) {  // exploring, then training
+    feed.all(t, in, from, until, false);
+    from = until;
+    const std::string ckpt = t.save();
+    ASSERT_GT(ckpt.size(), std::size_t{1} << 20);  // the replay rings (capacity 10000)
+    EXPECT_LT(ckpt.capacity() - ckpt.size(), std::size_t{128} << 10) << ckpt.size() << " bytes in " << ckpt.capacity();
+  }
+}
+
 // learning.policy_lag 2: a (restarted) learner publishes the newest weights
 // of each policy after the two versions before them, as they were published,
 // and a checkpoint keeps them.

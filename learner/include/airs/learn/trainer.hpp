@@ -117,6 +117,10 @@ class Trainer {
 
   std::string save() const;
   void load(const std::string& blob);  // throws ModelFormatError
+  // At least the bytes save() writes for the replay rings, the exploration
+  // transitions, the pending inputs and the weights history (all but the
+  // networks' and a few fixed fields): save() reserves that much up front.
+  std::size_t save_bytes_bound() const;
   // The VAE pre-training store (nullptr when the short policy is not learned).
   StateStore* store() const { return store_.get(); }
 
