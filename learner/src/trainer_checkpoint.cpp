@@ -68,6 +68,11 @@ void Trainer::io(A& a) {
   a.template proxy<std::string>([&] { return vae_.save(); }, [&](const std::string& b) { vae_.load(b); });
   a.template proxy<std::string>([&] { return td3_.save(); }, [&](const std::string& b) { td3_.load(b); });
   a.template proxy<std::string>([&] { return dqn_.save(); }, [&](const std::string& b) { dqn_.load(b); });
+  if constexpr (!A::kLoading) {
+    // The rest reserved at once: a string grown by doubling held its old and
+    // new buffers together (25 MB more at the peak for a 17 MB checkpoint).
+    a.reserve(save_bytes_bound() + (64 << 10));  // + generator, statistics
+  }
   a.part("replay")(short_ring_)(long_ring_);
   a.part("exploration")(explored_);
   a.part("state store").template proxy<std::uint64_t>(

@@ -309,6 +309,25 @@ TEST(Trainer, ContinuesBitIdenticallyFromACheckpoint) {
   EXPECT_THROW(second.load(ckpt.substr(0, ckpt.size() / 2)), ModelFormatError);
 }
 
+// save() reserves the checkpoint's bulk once its networks are written
+// (save_bytes_bound()): grown by doubling,
+// the string held its old and new buffers at once (the learner's peak RSS
+// at a checkpoint) and ended with up to twice the room it needed.
+TEST(Trainer, CheckpointStringIsAllocatedOnce) {
+  Fixture f;
+  const Inputs in = make_inputs(f, 8);
+  Trainer t(f.cfg, f.sc, true, true, tmp_dir("once").string());
+  Feed feed;
+  std::size_t from = 0;
+  for (const std::size_t until : {std::size_t{4}, in.long_outcomes.size()}) {  // exploring, then training
+    feed.all(t, in, from, until, false);
+    from = until;
+    const std::string ckpt = t.save();
+    ASSERT_GT(ckpt.size(), std::size_t{1} << 20);  // the replay rings (capacity 10000)
+    EXPECT_LT(ckpt.capacity() - ckpt.size(), std::size_t{128} << 10) << ckpt.size() << " bytes in " << ckpt.capacity();
+  }
+}
+
 // The TRN3 layout as it was hand-written before the archive (host layout,
 // this machine's little-endian), kept as the reference: the trainer's save()
 // must parse with it and come back from its writer byte for byte, and bytes

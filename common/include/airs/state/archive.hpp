@@ -240,6 +240,9 @@ class BasicWriter {
     }
   }
   std::size_t size() const { return out_.size(); }
+  // Room for `more` bytes after those written (one allocation for a string
+  // whose bound is known once its first part is out).
+  void reserve(std::size_t more) { out_.reserve(out_.size() + more); }
 
  private:
   void count(std::size_t n) { (*this)(static_cast<std::uint64_t>(n)); }
