@@ -124,6 +124,7 @@ std::uint64_t Tensor::elements() const {
 std::string write_safetensors(const TensorFile& file) {
   std::vector<std::pair<const std::string*, const Tensor*>> order;
   for (const auto& [name, t] : file.tensors) {
+    if (name.empty()) throw SafetensorsError("a tensor needs a name");
     if (name == kMetadataKey) throw SafetensorsError("a tensor may not be called __metadata__");
     if (t.bytes.size() / dtype_size(t.dtype) != t.elements() || t.bytes.size() % dtype_size(t.dtype) != 0) {
       throw SafetensorsError("tensor " + in_quotes(name) + ": " + std::to_string(t.bytes.size()) + " bytes for shape " +
@@ -144,7 +145,12 @@ std::string write_safetensors(const TensorFile& file) {
     header[*name] = {{"dtype", dtype_name(t->dtype)}, {"shape", t->shape}, {"data_offsets", {at, end}}};
     at = end;
   }
-  std::string text = header.dump();
+  std::string text;
+  try {
+    text = header.dump();
+  } catch (const nlohmann::json::exception& e) {
+    throw SafetensorsError(std::string("a name or metadata value is not UTF-8 (") + e.what() + ")");
+  }
   text.append((8 - text.size() % 8) % 8, ' ');
   std::string out;
   out.reserve(8 + text.size() + at);
@@ -154,10 +160,10 @@ std::string write_safetensors(const TensorFile& file) {
   return out;
 }
 
-TensorFile read_safetensors(std::string_view bytes) {
+TensorFile read_safetensors(std::string_view bytes, std::uint64_t max_header) {
   if (bytes.size() < 8) throw SafetensorsError(std::to_string(bytes.size()) + " bytes, shorter than the header length");
   const std::uint64_t n = get_le64(bytes.data());
-  if (n < 2 || n > kMaxHeaderBytes) throw SafetensorsError("header length " + std::to_string(n) + " out of range");
+  if (n < 2 || n > max_header) throw SafetensorsError("header length " + std::to_string(n) + " out of range");
   if (n > bytes.size() - 8) {
     throw SafetensorsError("header length " + std::to_string(n) + " runs past the end of " + std::to_string(bytes.size()) + " bytes");
   }

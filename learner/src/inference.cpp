@@ -1,12 +1,14 @@
 #include "airs/learn/inference.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <initializer_list>
 #include <map>
 
+#include "airs/tensors/policy_format.hpp"
 #include "airs/tensors/safetensors.hpp"
 
 namespace airs::learn {
@@ -97,9 +99,11 @@ class Meta {
   }
   double real(const std::string& key) {
     const std::string& v = text(key);
-    char* end = nullptr;
-    const double d = v.empty() ? 0.0 : std::strtod(v.c_str(), &end);
-    if (v.empty() || end != v.c_str() + v.size() || !std::isfinite(d)) fail("metadata '" + key + "' is '" + v + "', not a finite number");
+    // Plain decimal or exponent form only (no blanks, no hex: what Python's
+    // float() of the documented loader reads too).
+    double d = 0.0;
+    const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), d, std::chars_format::general);
+    if (v.empty() || ec != std::errc() || end != v.data() + v.size() || !std::isfinite(d)) fail("metadata '" + key + "' is '" + v + "', not a finite number");
     return d;
   }
   // The value of `key`, which must be one of `choices`.
@@ -171,6 +175,7 @@ std::string serialise(const DenseNet& net) {
         tensors::f32_tensor({static_cast<std::uint64_t>(w.rows()), static_cast<std::uint64_t>(w.cols())}, w.data());
     f.tensors[layer_key(i, "bias")] = tensors::f32_tensor({static_cast<std::uint64_t>(l.b.size())}, l.b.data());
   }
+  if (net.in_mean.size() != net.in_scale.size()) throw std::invalid_argument("serialise: normaliser mean and scale of different sizes");
   if (net.kind == NetKind::kEncoder && net.in_mean.size() > 0) {
     const auto d = static_cast<std::uint64_t>(net.in_mean.size());
     f.tensors["normaliser.mean"] = tensors::f32_tensor({d}, net.in_mean.data());
@@ -182,7 +187,7 @@ std::string serialise(const DenseNet& net) {
 DenseNet parse_dense_net(const std::string& blob) {
   TensorFile f;
   try {
-    f = tensors::read_safetensors(blob);
+    f = tensors::read_safetensors(blob, tensors::kMaxPolicyHeaderBytes);
   } catch (const SafetensorsError& e) {
     Meta::fail(e.what());
   }

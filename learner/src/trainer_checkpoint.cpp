@@ -5,6 +5,7 @@
 // little-endian, u64 counts before strings, vectors and maps).
 #include <sstream>
 
+#include "airs/learn/inference.hpp"
 #include "airs/learn/trainer.hpp"
 #include "airs/state/archive.hpp"
 
@@ -24,7 +25,18 @@ void history_io(A& a, std::deque<Publication>& recent, const char* policy, int p
     if (n > static_cast<std::uint64_t>(policy_lag)) a.fail("weights history of another policy lag");
     recent.assign(n, Publication{policy, 0, {}});
   }
-  for (std::uint64_t i = 0; i < n; ++i) a(recent[i].version)(recent[i].blob);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    a(recent[i].version)(recent[i].blob);
+    if constexpr (A::kLoading) {
+      // TRN3 of builds before airs-policy/2 held airs-mlp/1 blobs here: they
+      // would be published again under the new label and parse nowhere.
+      try {
+        parse_dense_net(recent[i].blob);
+      } catch (const ModelFormatError& e) {
+        a.fail(std::string("weights history: ") + e.what() + " (a checkpoint of an older build)");
+      }
+    }
+  }
 }
 
 }  // namespace

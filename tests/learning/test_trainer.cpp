@@ -706,6 +706,22 @@ TEST(Trainer, KeepsTheVersionsALaggingStateMayAskFor) {
   expect_history(b.current_publications());
   EXPECT_EQ(a.episodes_complete(0), 6u);
   EXPECT_EQ(b.episodes_complete(0), 6u);
+  // A history blob that is not an airs-policy/2 file (an older build's
+  // airs-mlp/1 starts "AMLP") is refused, not published again.
+  {
+    std::string old = ckpt;
+    const std::string blob = published(kShortActorPolicy, 34);
+    const std::size_t at = old.find(blob);
+    ASSERT_NE(at, std::string::npos);
+    old.replace(at, 4, "AMLP");
+    Trainer d(cfg, f.sc, true, true, dir.string(), /*resume=*/true);
+    try {
+      d.load(old);
+      ADD_FAILURE() << "a weights history of another format was loaded";
+    } catch (const ModelFormatError& e) {
+      EXPECT_NE(std::string(e.what()).find("older build"), std::string::npos) << e.what();
+    }
+  }
   // A lag of 0 keeps no history: the checkpoint of lag 2 is refused.
   Trainer c(f.cfg, f.sc, true, true, dir.string(), /*resume=*/true);
   EXPECT_THROW(c.load(ckpt), ModelFormatError);

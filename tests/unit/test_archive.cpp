@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <map>
@@ -68,6 +69,13 @@ TEST(Archive, BlockCopyEqualsTheByteByByteEncoding) {
   le::store_n(f.data(), f.size(), block.data());
   for (std::size_t k = 0; k < f.size(); ++k) le::store(f[k], each.data() + 4 * k);
   EXPECT_EQ(block, each);
+  // Both against the bytes by arithmetic, which holds on any host (and so
+  // also fails the bytewise build, where store_n is store() per number).
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    std::uint32_t u = 0;
+    std::memcpy(&u, &f[k], 4);
+    for (int b = 0; b < 4; ++b) EXPECT_EQ(block[4 * k + b], (u >> (8 * b)) & 0xFFu) << "float " << k << " byte " << b;
+  }
   std::vector<std::uint8_t> block8(i.size() * 8), each8(i.size() * 8);
   le::store_n(i.data(), i.size(), block8.data());
   for (std::size_t k = 0; k < i.size(); ++k) le::store(i[k], each8.data() + 8 * k);
@@ -78,6 +86,14 @@ TEST(Archive, BlockCopyEqualsTheByteByByteEncoding) {
   for (std::size_t k = 0; k < f.size(); ++k) EXPECT_EQ(le::load<float>(each.data() + 4 * k), f[k]);
   // A vector of numbers: its count, then the block.
   EXPECT_EQ(written(std::vector<std::uint16_t>{1, 0x0203}), bytes({2, 0, 0, 0, 0, 0, 0, 0, 1, 0, 3, 2}));
+  // Into a byte vector, an empty vector of numbers included: the same bytes.
+  std::vector<std::uint8_t> into;
+  airs::state::BasicWriter<std::vector<std::uint8_t>> wv(into);
+  wv(std::vector<float>{})(f);
+  std::string s;
+  Writer ws(s);
+  ws(std::vector<float>{})(f);
+  EXPECT_EQ(std::string(into.begin(), into.end()), s);
 }
 
 TEST(Archive, StringsVectorsAndMapsAreCounted) {

@@ -32,6 +32,7 @@ DenseNet random_net(NetKind kind, std::vector<int> widths, std::uint32_t k, std:
   net.kind = kind;
   net.activation = seed % 2 ? Activation::kReLU : Activation::kLeakyReLU;
   net.leaky_slope = 0.1 / 3.0;  // no short decimal: must come back exactly
+  net.activate_output = seed % 3 == 0;  // the Q-network's "true"
   net.k = k;
   net.n = n;
   for (std::size_t i = 1; i < widths.size(); ++i) {
@@ -85,6 +86,10 @@ TEST(PolicyFormat, EveryKindRoundTripsBitForBit) {
     const Eigen::VectorXf x = Eigen::VectorXf::LinSpaced(net.in_dim(), -1.0f, 2.0f);
     EXPECT_EQ(net.forward(x), back.forward(x));
   }
+  // A normaliser is a mean and a scale of one size, or neither.
+  DenseNet half = every_kind()[1];
+  half.in_mean.resize(0);
+  EXPECT_THROW(serialise(half), std::invalid_argument);
 }
 
 TEST(PolicyFormat, IsPlainSafetensorsWithTheDocumentedNames) {
@@ -124,6 +129,8 @@ TEST(PolicyFormat, MalformedPoliciesAreRefused) {
       {edited([](TensorFile& f) { f.metadata["activation"] = "tanh"; }), "'activation' is 'tanh'"},
       {edited([](TensorFile& f) { f.metadata["leaky_slope"] = "0.01x"; }), "not a finite number"},
       {edited([](TensorFile& f) { f.metadata["leaky_slope"] = "nan"; }), "not a finite number"},
+      {edited([](TensorFile& f) { f.metadata["leaky_slope"] = "0x1p-7"; }), "not a finite number"},  // strtod's hex
+      {edited([](TensorFile& f) { f.metadata["leaky_slope"] = " 0.01"; }), "not a finite number"},
       {edited([](TensorFile& f) { f.metadata["activate_output"] = "1"; }), "'activate_output' is '1'"},
       {edited([](TensorFile& f) { f.metadata["ratios"] = "-2"; }), "not a count"},
       {edited([](TensorFile& f) { f.metadata["ratios"] = "3"; }), "actor output is not K + 2N"},

@@ -101,6 +101,26 @@ TEST(Safetensors, WriterRejectsTensorsItCannotLayOut) {
   TensorFile g;
   g.tensors["__metadata__"] = airs::tensors::f32_tensor({0}, nullptr);
   EXPECT_THROW(airs::tensors::write_safetensors(g), SafetensorsError);
+  TensorFile unnamed;
+  unnamed.tensors[""] = airs::tensors::f32_tensor({0}, nullptr);
+  EXPECT_THROW(airs::tensors::write_safetensors(unnamed), SafetensorsError);
+  TensorFile not_utf8;  // nlohmann's dump() throws its own type_error for these
+  not_utf8.metadata["kind"] = "\xff";
+  EXPECT_THROW(airs::tensors::write_safetensors(not_utf8), SafetensorsError);
+}
+
+// A reader of untrusted samples passes a smaller header limit than the
+// reference's (the agents: tensors::kMaxPolicyHeaderBytes).
+TEST(Safetensors, ReaderTakesASmallerHeaderLimit) {
+  const std::string f = file_of(R"({"__metadata__":{"a":"12345678"}})", "");
+  const std::uint64_t header = f.size() - 8;
+  EXPECT_NO_THROW(airs::tensors::read_safetensors(f, header));
+  try {
+    airs::tensors::read_safetensors(f, header - 1);
+    ADD_FAILURE() << "a header over the limit was read";
+  } catch (const SafetensorsError& e) {
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
 }
 
 struct Bad {

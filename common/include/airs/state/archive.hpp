@@ -184,7 +184,7 @@ class BasicWriter {
       } else {
         const std::size_t at = out_.size();
         out_.resize(at + v.size() * sizeof(E));
-        le::store_n(v.data(), v.size(), reinterpret_cast<std::uint8_t*>(&out_[at]));
+        le::store_n(v.data(), v.size(), reinterpret_cast<std::uint8_t*>(out_.data() + at));
       }
     } else if constexpr (archive_detail::IsVector<T>::value || archive_detail::IsDeque<T>::value) {
       count(v.size());
@@ -274,9 +274,10 @@ class Reader {
       v.resize(n);
       le::load_n(b, n, v.data());
     } else if constexpr (archive_detail::IsVector<T>::value || archive_detail::IsDeque<T>::value) {
+      // Element by element: a forged count runs out of bytes before it
+      // allocates more than a few times what the input holds.
       v.clear();
-      v.resize(count(1));
-      for (auto& x : v) (*this)(x);
+      for (std::uint64_t n = count(1); n > 0; --n) (*this)(v.emplace_back());
     } else if constexpr (archive_detail::IsMap<T>::value) {
       v.clear();
       for (std::uint64_t n = count(1); n > 0; --n) {

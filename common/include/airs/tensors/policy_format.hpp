@@ -7,8 +7,13 @@
 // before it, is read by nothing any more.
 #pragma once
 
+#include <cstdint>
+
 namespace airs::tensors {
 
 inline constexpr const char* kPolicyFormat = "airs-policy/2";
+// Largest safetensors header of a policy the agents parse (a policy's is
+// about 1 kB): the JSON DOM of a header takes several times its bytes.
+inline constexpr std::uint64_t kMaxPolicyHeaderBytes = std::uint64_t{1} << 20;
 
 }  // namespace airs::tensors

@@ -43,13 +43,16 @@ struct TensorFile {
   std::map<std::string, std::string> metadata;  // "__metadata__"
 };
 
-// Largest header read_safetensors() accepts (the reference's limit).
+// Largest header read_safetensors() accepts by default (the reference's
+// limit). Readers of untrusted samples pass a smaller one: the JSON DOM of a
+// header takes several times its bytes.
 inline constexpr std::uint64_t kMaxHeaderBytes = 100'000'000;
 
-// Throws SafetensorsError for a tensor whose bytes do not match its shape or
-// a name that is empty or "__metadata__".
+// Throws SafetensorsError for a tensor whose bytes do not match its shape, a
+// name that is empty or "__metadata__", or names and metadata that are not
+// UTF-8.
 std::string write_safetensors(const TensorFile& file);
-TensorFile read_safetensors(std::string_view bytes);
+TensorFile read_safetensors(std::string_view bytes, std::uint64_t max_header = kMaxHeaderBytes);
 
 // F32 tensors from / to host floats, little-endian on disk whatever the host.
 Tensor f32_tensor(std::vector<std::uint64_t> shape, const float* values);
