@@ -30,14 +30,9 @@ import struct
 import subprocess
 import sys
 import time
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "system"))
+from systest import small_scenario  # noqa: E402
 
-SCENARIO = """scenario:
-  seed: 5
-  sizes: {ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}
-  clock: {short_per_long: 5, long_per_episode: 4}
-  airs:
-    initial_position_m: [0, 190, 100]
-"""
 
 LAUNCH = """launcher:
   domain: {domain}
@@ -75,7 +70,7 @@ def fail(msg):
 
 def write_launch(path, domain, wait):
     with open(path, "w") as f:
-        f.write(SCENARIO)
+        f.write(small_scenario(5))
         f.write(LAUNCH.format(domain=domain, episodes=EPISODES,
                               wait=f"  wait_for_readers: {{airs/step_outcome: {wait}}}\n" if wait else ""))
 

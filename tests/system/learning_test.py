@@ -42,20 +42,12 @@ import csv
 import filecmp
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
+import systest
+from systest import small_scenario
 
-SCENARIO = """scenario:
-  seed: {seed}
-  sizes: {{ues: 2, ap_antennas: {m}, airs_elements: 16, dirs_elements: 64}}
-  clock: {{short_per_long: 5, long_per_episode: 4}}
-  radio:
-    extra_loss_db: {{US: {blocked}, UD: 0, DS: 0, UA: 0, AS: 0}}
-  airs:
-    initial_position_m: [0, 190, 100]
-"""
 
 LAUNCH = """launcher:
   domain: {domain}
@@ -99,7 +91,7 @@ def write_launch(path, seed, domain, episodes, exploration=40, long_policy="lear
         launch = launch.replace("checkpoint_min_interval_s: 0}", f"checkpoint_min_interval_s: 0, ingest: {ingest}}}")
         assert f"ingest: {ingest}" in launch
     with open(path, "w") as f:
-        f.write(SCENARIO.format(seed=seed, blocked=blocked, m=m))
+        f.write(small_scenario(seed, m, radio=f"    extra_loss_db: {{US: {blocked}, UD: 0, DS: 0, UA: 0, AS: 0}}\n"))
         f.write(launch)
         if UPDATE_IMPL:  # the last section is learning:
             f.write(f"  update_impl: {UPDATE_IMPL}\n")
@@ -119,14 +111,7 @@ def check_ledgers(run_dirs, transitions):
 
 
 def run_launch(args, launch_file, run_dir, extra=(), fresh=True, timeout=600):
-    if fresh:
-        shutil.rmtree(run_dir, ignore_errors=True)
-    cmd = [args.launch, launch_file, "--run-dir", run_dir, "--quiet", *extra]
-    env = dict(os.environ, SKIP_DEFAULT_XML="1")
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
-    if res.returncode != 0:
-        fail(f"{' '.join(cmd)} exited {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
-    return res
+    return systest.run_launch(args.launch, launch_file, run_dir, fail, extra, fresh, timeout)
 
 
 def metrics(run_dir):

@@ -20,14 +20,9 @@ import shutil
 import subprocess
 import sys
 import time
+import systest
+from systest import small_scenario
 
-SCENARIO = """scenario:
-  seed: {seed}
-  sizes: {{ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}
-  clock: {{short_per_long: 5, long_per_episode: 4}}
-  airs:
-    initial_position_m: [0, 190, 100]
-"""
 
 LAUNCH = """launcher:
   domain: {domain}
@@ -54,18 +49,12 @@ def fail(msg):
 
 def write_launch(path, seed, domain, actors=1, mode="lockstep", episodes=3, short_policy="random"):
     with open(path, "w") as f:
-        f.write(SCENARIO.format(seed=seed))
+        f.write(small_scenario(seed))
         f.write(LAUNCH.format(domain=domain, actors=actors, mode=mode, episodes=episodes, short_policy=short_policy))
 
 
 def run_launch(args, launch_file, run_dir, extra=(), timeout=240):
-    shutil.rmtree(run_dir, ignore_errors=True)
-    cmd = [args.launch, launch_file, "--run-dir", run_dir, "--quiet", *extra]
-    env = dict(os.environ, SKIP_DEFAULT_XML="1")
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
-    if res.returncode != 0:
-        fail(f"{' '.join(cmd)} exited {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}")
-    return res
+    return systest.run_launch(args.launch, launch_file, run_dir, fail, extra, timeout=timeout)
 
 
 def read_yaml_ints(path):

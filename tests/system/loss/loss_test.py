@@ -22,14 +22,11 @@ import re
 import shutil
 import subprocess
 import sys
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from systest import small_scenario  # noqa: E402
 
-LAUNCH = """scenario:
-  seed: 23
-  sizes: {{ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}
-  clock: {{short_per_long: 5, long_per_episode: 4}}
-  airs:
-    initial_position_m: [0, 190, 100]
-launcher:
+SEED = 23
+LAUNCH = """launcher:
   domain: {domain}
   actors: 1
   mode: lockstep
@@ -71,7 +68,7 @@ def run(args, name, env_extra):
     shutil.copy(os.path.join(args.workdir, "dds_profiles.xml"), os.path.join(d, "dds_profiles.xml"))
     lf = os.path.join(d, "launch.yaml")
     with open(lf, "w") as f:
-        f.write(LAUNCH.format(domain=args.domain))
+        f.write(small_scenario(SEED) + LAUNCH.format(domain=args.domain))
     rd = os.path.join(d, "run")
     env = dict(os.environ, SKIP_DEFAULT_XML="1", **env_extra)
     res = subprocess.run([args.launch, lf, "--run-dir", rd, "--quiet"], capture_output=True, text=True, timeout=500, env=env)

@@ -28,18 +28,15 @@ import shutil
 import subprocess
 import sys
 import time
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from systest import small_scenario  # noqa: E402
 
 SKIP = 77
 ADDR_A, ADDR_B = "10.200.0.1", "10.200.0.2"
 PLACEHOLDER_A, PLACEHOLDER_B = "192.0.2.1", "192.0.2.2"
 
-LAUNCH = """scenario:
-  seed: 17
-  sizes: {{ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}
-  clock: {{short_per_long: 5, long_per_episode: 4}}
-  airs:
-    initial_position_m: [0, 190, 100]
-launcher:
+SEED = 17
+LAUNCH = """launcher:
   domain: {domain}
   actors: 1
   mode: lockstep
@@ -184,7 +181,7 @@ def main():
     # Reference: every node on this host, shared memory.
     local_lf = os.path.join(w, "local.yaml")
     with open(local_lf, "w") as f:
-        f.write(LAUNCH.format(domain=args.domain, profiles=local_xml, env_exe="", security=""))
+        f.write(small_scenario(SEED) + LAUNCH.format(domain=args.domain, profiles=local_xml, env_exe="", security=""))
     local_run = os.path.join(w, "run_local")
     run([args.launch, local_lf, "--run-dir", local_run, "--quiet"], env)
 
@@ -203,7 +200,7 @@ def main():
         os.chmod(wrapper, 0o755)
         two_lf = os.path.join(w, "two_hosts.yaml")
         with open(two_lf, "w") as f:
-            f.write(LAUNCH.format(domain=args.domain, profiles=multi_xml, env_exe=", exe: " + wrapper, security=security))
+            f.write(small_scenario(SEED) + LAUNCH.format(domain=args.domain, profiles=multi_xml, env_exe=", exe: " + wrapper, security=security))
         two_run = os.path.join(w, "run_two_hosts")
         log(f"env_node in {ns.a} ({ADDR_A}); launcher, agents and learner in {ns.b} ({ADDR_B})")
         run(["ip", "netns", "exec", ns.b, args.launch, two_lf, "--run-dir", two_run, "--quiet",

@@ -41,14 +41,9 @@ import subprocess
 import sys
 import tempfile
 import time
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from systest import small_scenario  # noqa: E402
 
-SCENARIO = """scenario:
-  seed: {seed}
-  sizes: {{ues: 2, ap_antennas: 4, airs_elements: 16, dirs_elements: 64}}
-  clock: {{short_per_long: 5, long_per_episode: 4}}
-  airs:
-    initial_position_m: [0, 190, 100]
-"""
 
 # The learner checkpoints only at the end: after every episode (its default) a long
 # run spends its stop timeout on fsyncs when the disk is busy.
@@ -122,7 +117,7 @@ def probe_profiles(args, certs, identity, ca="ca.pem", docs=""):
 def write_launch(args, name, security, certs, seed=31, episodes=None):
     path = os.path.join(args.workdir, name + ".yaml")
     with open(path, "w") as f:
-        f.write(SCENARIO.format(seed=seed))
+        f.write(small_scenario(seed))
         f.write(LAUNCH.format(domain=args.domain, episodes=episodes or args.episodes, profiles=args.profiles,
                               security="on" if security else "off", certs=certs, start_timeout_s=START_TIMEOUT_S))
     return path
