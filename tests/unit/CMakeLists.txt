@@ -42,7 +42,7 @@ airs_add_gtest(unit_safetensors unit SOURCES test_safetensors.cpp LIBS airs::ten
 # Published policies (airs-policy/2, inference.cpp): round trips, refusals, the agents' label check.
 airs_add_gtest(unit_policy_format unit SOURCES test_policy_format.cpp
                LIBS airs::learning airs::short_agent_core airs::long_agent_core yaml-cpp)
-# The watchdog's record of writes in progress (runtime.hpp WriteWatch).
+# The watchdog's record of writes in progress (runtime.hpp WriteWatch) and BlockingQueue.
 airs_add_gtest(unit_write_watch unit SOURCES test_write_watch.cpp LIBS airs::dds)
 airs_add_gtest(unit_stop_hang unit SOURCES test_stop_hang.cpp LIBS airs::dds)
 # The telemetry bridge's bounded line reading (airs_telemetry_core).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -55,6 +56,24 @@ TEST(WriteWatch, MoreWritesThanSlotsAreUntrackedNotLost) {
   EXPECT_EQ(WriteWatch::oldest_age_ns(now_ns()), 0u);
   WriteWatch::Scope again;  // slots are reusable
   EXPECT_GT(WriteWatch::oldest_age_ns(now_ns() + 1), 0u);
+}
+
+// The queue between listener threads and a node's loop (BlockingQueue):
+// order kept, pop_all takes everything at once and replaces what it is given.
+TEST(BlockingQueue, PopAllTakesEverythingInOrder) {
+  BlockingQueue<int> q;
+  std::deque<int> out = {7};
+  q.pop_all(out, std::chrono::milliseconds(1));  // empty: waits, then nothing
+  EXPECT_TRUE(out.empty());
+  for (int i = 0; i < 3; ++i) q.push(i);
+  std::thread late([&] { q.push(3); });
+  late.join();
+  q.pop_all(out, std::chrono::seconds(1));
+  EXPECT_EQ(out, (std::deque<int>{0, 1, 2, 3}));
+  EXPECT_EQ(q.size(), 0u);
+  q.push(4);
+  EXPECT_EQ(q.pop(std::chrono::milliseconds(1)), 4);
+  EXPECT_EQ(q.try_pop(), std::nullopt);
 }
 
 }  // namespace

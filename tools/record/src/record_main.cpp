@@ -72,31 +72,7 @@ std::string utc_stamp() {
 }
 
 // Messages from the listener threads to the writer thread.
-class MessageQueue {
- public:
-  void push(Message m) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      q_.push_back(std::move(m));
-    }
-    cv_.notify_one();
-  }
-  // Moves everything queued into `out`, waiting up to `timeout` for the first.
-  void pop_all(std::deque<Message>& out, std::chrono::milliseconds timeout) {
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait_for(lock, timeout, [this] { return !q_.empty(); });
-    out.swap(q_);
-  }
-  std::size_t size() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return q_.size();
-  }
-
- private:
-  mutable std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<Message> q_;
-};
+using MessageQueue = airs::dds::BlockingQueue<Message>;
 
 // Run ids and contract versions of the samples seen (any listener thread).
 class RunIds {

@@ -288,6 +288,14 @@ class BlockingQueue {
     std::this_thread::yield();
     return std::nullopt;
   }
+  // Moves everything queued into `out` (which it replaces), waiting up to
+  // `timeout` for the first.
+  void pop_all(std::deque<T>& out, std::chrono::nanoseconds timeout) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_for(lock, timeout, [this] { return !q_.empty(); });
+    out.clear();
+    out.swap(q_);
+  }
   std::size_t size() const {
     std::lock_guard<std::mutex> lock(mu_);
     return q_.size();
