@@ -1,3 +1,12 @@
+# airs_protocol (header-only): the vocabulary every side of the wire shares,
+# with no library behind it: the policies on airs/policy_weights and the
+# lockstep version schedule (schedule.hpp), the samples' sizes as plain
+# integers (sample_sizes.hpp).
+add_library(airs_protocol INTERFACE)
+add_library(airs::protocol ALIAS airs_protocol)
+target_include_directories(airs_protocol INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(airs_protocol INTERFACE yaml-cpp)
+
 # airs_config: the configuration library every program shares (ConfigError,
 # the strict YamlReader, launch-file resolution with scenario_from chains,
 # merge_yaml, the table of limits, launcher.wait_for_readers). yaml-cpp and Eigen's headers only.
@@ -24,9 +33,12 @@ target_include_directories(airs_tensors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_link_libraries(airs_tensors PRIVATE nlohmann_json::nlohmann_json)
 airs_set_warnings(airs_tensors)
 
-# airs_dds: DDS plumbing and sample validation shared by every node.
+# airs_dds: DDS plumbing and sample validation shared by every node and
+# tool. It knows the samples' sizes as plain integers (airs::protocol), not
+# the simulator: the tools that only carry samples link neither env_core nor
+# Eigen.
 add_library(airs_dds src/node.cpp src/runtime.cpp src/validate.cpp src/fastdds_security_race.cpp)
 add_library(airs::dds ALIAS airs_dds)
 target_include_directories(airs_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_dds PUBLIC airs::msgs airs::env_core fastrtps spdlog::spdlog CLI11::CLI11 Threads::Threads PRIVATE airs::state ZLIB::ZLIB ${CMAKE_DL_LIBS})
+target_link_libraries(airs_dds PUBLIC airs::msgs airs::protocol fastrtps spdlog::spdlog CLI11::CLI11 Threads::Threads PRIVATE airs::state ZLIB::ZLIB ${CMAKE_DL_LIBS})
 airs_set_warnings(airs_dds)

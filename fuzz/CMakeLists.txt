@@ -14,7 +14,7 @@ set(_airs_fuzz_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=und
 # instrumentation even when the rest of the tree does not.
 add_library(airs_fuzz_validate STATIC ${PROJECT_SOURCE_DIR}/common/src/validate.cpp)
 target_include_directories(airs_fuzz_validate PUBLIC ${PROJECT_SOURCE_DIR}/common/include ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(airs_fuzz_validate PUBLIC airs::msgs spdlog::spdlog PRIVATE airs::state ZLIB::ZLIB)
+target_link_libraries(airs_fuzz_validate PUBLIC airs::msgs airs::protocol spdlog::spdlog PRIVATE airs::state ZLIB::ZLIB)
 target_compile_options(airs_fuzz_validate PRIVATE -fsanitize=fuzzer-no-link ${_airs_fuzz_sanitizers})
 
 function(airs_fuzz_target name)

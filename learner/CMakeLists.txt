@@ -5,7 +5,7 @@
 add_library(airs_learner_core src/ledger.cpp src/checkpoint.cpp src/learner_config.cpp src/weights_repair.cpp)
 add_library(airs::learner_core ALIAS airs_learner_core)
 target_include_directories(airs_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_learner_core PUBLIC airs::state airs::config yaml-cpp)
+target_link_libraries(airs_learner_core PUBLIC airs::state airs::config airs::protocol yaml-cpp)
 airs_set_warnings(airs_learner_core)
 
 add_executable(learner src/main.cpp)
@@ -41,7 +41,7 @@ airs_set_warnings(airs_rl)
 add_library(airs_learning src/learning.cpp src/inference.cpp)
 add_library(airs::learning ALIAS airs_learning)
 target_include_directories(airs_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(airs_learning PUBLIC airs::env_core airs::tensors PRIVATE yaml-cpp)
+target_link_libraries(airs_learning PUBLIC airs::env_core airs::protocol airs::tensors PRIVATE yaml-cpp)
 airs_set_warnings(airs_learning)
 
 # airs_trainer: the learner's training core (transitions, VAE pre-training,
@@ -51,8 +51,3 @@ add_library(airs_trainer src/trainer.cpp src/trainer_checkpoint.cpp src/trainer_
 add_library(airs::trainer ALIAS airs_trainer)
 target_link_libraries(airs_trainer PUBLIC airs::rl airs::learning airs::learner_core PRIVATE airs::state spdlog::spdlog)
 airs_set_warnings(airs_trainer)
-
-# The header-only lockstep schedule (schedule.hpp), for env_node.
-add_library(airs_learn_schedule INTERFACE)
-add_library(airs::learn_schedule ALIAS airs_learn_schedule)
-target_include_directories(airs_learn_schedule INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -13,9 +13,9 @@
 #include <sstream>
 #include <system_error>
 
+#include "airs/config/error.hpp"
 #include "airs/config/exit_codes.hpp"
 #include "airs/dds/validate.hpp"
-#include "airs/env/config.hpp"
 #include "airs/state/files.hpp"
 
 namespace airs::dds {
@@ -159,18 +159,8 @@ RunControlListener::RunControlListener(Participant& p, std::uint64_t run_id, std
                 }
               }) {}
 
-const std::vector<std::string>& kLaunchSections = env::kLaunchFileSections;
-
-Expected expected_for(const env::Scenario& sc, std::uint64_t run_id) {
-  Expected e;
-  e.run_id = run_id;
-  e.num_ues = static_cast<std::uint32_t>(sc.num_ues());
-  e.ap_antennas = static_cast<std::uint32_t>(sc.ap_antennas());
-  e.airs_elements = static_cast<std::uint32_t>(sc.airs_elements());
-  e.grid_size = sc.config().grid.size();
-  e.short_per_long = sc.config().short_per_long;
-  e.long_per_episode = sc.config().long_per_episode;
-  return e;
+Expected expected_for(const protocol::SampleSizes& sizes, std::uint64_t run_id) {
+  return Expected{sizes, run_id};
 }
 
 void write_summary(const std::string& path, const std::vector<std::pair<std::string, std::string>>& fields,

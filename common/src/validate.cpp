@@ -1,14 +1,16 @@
 #include "airs/dds/validate.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
 
+#include "airs/config/limits.hpp"
+#include "airs/protocol/schedule.hpp"
 #include "airs/state/files.hpp"
 #include "airs/tensors/policy_format.hpp"
-
-#include "airs/config/limits.hpp"
 
 namespace airs::dds {
 
@@ -200,7 +202,9 @@ std::uint32_t crc32_of(const std::vector<std::uint8_t>& bytes) { return state::c
 
 Verdict check(const msg::PolicyWeights& w, const Expected& e) {
   AIRS_CHECK(check_header(w.header(), e));
-  if (w.policy() != "short_actor" && w.policy() != "short_encoder" && w.policy() != "long") return bad(Reject::kRange, "unknown policy '" + w.policy() + "'");
+  if (std::none_of(std::begin(learn::kPolicies), std::end(learn::kPolicies), [&](const char* p) { return w.policy() == p; })) {
+    return bad(Reject::kRange, "unknown policy '" + w.policy() + "'");
+  }
   if (w.format() != tensors::kPolicyFormat) {
     return bad(Reject::kRange, "weights format '" + w.format() + "', this build reads " + tensors::kPolicyFormat + " only");
   }

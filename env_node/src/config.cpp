@@ -340,8 +340,16 @@ ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path) {
   return c;
 }
 
-const std::vector<std::string> kLaunchFileSections = {"physics",         "learning", "env_node", "short_agent_node",
-                                                      "long_agent_node", "learner",  "launcher"};
+protocol::SampleSizes sample_sizes(const ScenarioConfig& c) {
+  protocol::SampleSizes s;
+  s.num_ues = static_cast<std::uint32_t>(c.num_ues);
+  s.ap_antennas = static_cast<std::uint32_t>(c.ap_antennas);
+  s.airs_elements = static_cast<std::uint32_t>(c.airs_elements);
+  s.grid_size = c.grid.size();
+  s.short_per_long = c.short_per_long;
+  s.long_per_episode = c.long_per_episode;
+  return s;
+}
 
 ScenarioConfig load_scenario_file(const std::string& file, const std::vector<std::string>& allowed_sections) {
   const YAML::Node root = config::resolve_launch_file(file);

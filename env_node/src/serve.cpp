@@ -17,6 +17,7 @@
 #include "airs/env/node_config.hpp"
 #include "airs/env/scenario.hpp"
 #include "airs/learn/learning.hpp"
+#include "airs/protocol/schedule.hpp"
 
 namespace airs::env_node {
 
@@ -93,7 +94,7 @@ int run_serve(const ServeOptions& o) {
   const int k_ues = sc.num_ues(), m = sc.ap_antennas(), na = sc.airs_elements();
   const AirsGrid& grid = sc.config().grid;
 
-  const dds::Expected expect = dds::expected_for(sc, cli.run_id);
+  const dds::Expected expect = dds::expected_for(sample_sizes(sc.config()), cli.run_id);
 
   dds::NodeCounters counters;
   auto part = dds::make_participant(cli, "env_node_" + std::to_string(cli.actor), dds::partition_of(cli.actor));

@@ -10,7 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "airs/config/launch_file.hpp"
-#include "airs/learn/schedule.hpp"
+#include "airs/protocol/schedule.hpp"
 #include "airs/learn/trainer_node.hpp"
 #include "airs/state/manifest.hpp"
 

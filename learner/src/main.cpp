@@ -93,7 +93,7 @@ int run(const Options& o) {
               learner.config().nice_when_storing);
   }
 
-  const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
+  const airs::dds::Expected expect = airs::dds::expected_for(airs::env::sample_sizes(sc.config()), cli.run_id);
   airs::dds::RunControlListener control(*part, cli.run_id, "learner");
   airs::dds::RejectCounter rejects;
   std::mutex reject_mu;  // rejects is shared by the listener threads

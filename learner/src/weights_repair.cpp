@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "airs/learn/schedule.hpp"
+#include "airs/protocol/schedule.hpp"
 
 namespace airs::learn {
 

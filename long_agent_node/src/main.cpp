@@ -21,6 +21,7 @@
 #include "airs/dds/validate.hpp"
 #include "airs/env/config.hpp"
 #include "airs/env/node_config.hpp"
+#include "airs/protocol/schedule.hpp"
 
 namespace {
 
@@ -49,7 +50,7 @@ int run(const airs::dds::NodeCli& cli) {
   }
   const int k_ues = sc.num_ues(), m = sc.ap_antennas();
 
-  const airs::dds::Expected expect = airs::dds::expected_for(sc, cli.run_id);
+  const airs::dds::Expected expect = airs::dds::expected_for(airs::env::sample_sizes(sc.config()), cli.run_id);
 
   airs::dds::NodeCounters counters;
   auto part = airs::dds::make_participant(cli, "long_agent_" + std::to_string(cli.actor), airs::dds::partition_of(cli.actor));

@@ -37,6 +37,8 @@ airs_add_gtest(unit_archive_bytewise unit SOURCES test_archive.cpp LIBS airs::st
 target_compile_definitions(unit_archive_bytewise PRIVATE AIRS_ARCHIVE_BYTEWISE)
 # The sample validators (common/src/validate.cpp): every check, no DDS entity.
 airs_add_gtest(unit_validate unit SOURCES test_validate.cpp LIBS airs::dds)
+# The plain sample sizes that airs_dds checks against equal the simulator's.
+airs_add_gtest(unit_sample_sizes unit SOURCES test_sample_sizes.cpp LIBS airs::env_core airs::dds)
 # The safetensors container (common/src/safetensors.cpp): layout and every rejection.
 airs_add_gtest(unit_safetensors unit SOURCES test_safetensors.cpp LIBS airs::tensors)
 # Published policies (airs-policy/2, inference.cpp): round trips, refusals, the agents' label check.

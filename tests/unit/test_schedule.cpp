@@ -19,7 +19,7 @@
 #include "airs/env/scenario.hpp"
 #include "airs/learn/episode_gate.hpp"
 #include "airs/learn/learning.hpp"
-#include "airs/learn/schedule.hpp"
+#include "airs/protocol/schedule.hpp"
 
 namespace airs::learn {
 namespace {

@@ -3,7 +3,7 @@
 // nothing else does.
 #include <gtest/gtest.h>
 
-#include "airs/learn/schedule.hpp"
+#include "airs/protocol/schedule.hpp"
 #include "airs/learn/weights_repair.hpp"
 
 namespace {

@@ -10,5 +10,5 @@ target_link_libraries(airs_telemetry_core PRIVATE nlohmann_json::nlohmann_json)
 airs_set_warnings(airs_telemetry_core)
 
 add_executable(airs_telemetry src/main.cpp)
-target_link_libraries(airs_telemetry PRIVATE airs::telemetry_core airs::dds airs::state airs::env_core CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(airs_telemetry PRIVATE airs::telemetry_core airs::dds airs::state airs::env_config CLI11::CLI11 spdlog::spdlog)
 airs_set_warnings(airs_telemetry)

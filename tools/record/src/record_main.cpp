@@ -207,7 +207,7 @@ int run(const Options& o) {
                                           : airs::ops::select_topics(o.wait_topics, "--wait-topics");
   for (const auto* w : wait) {
     if (std::find(topics.begin(), topics.end(), w) == topics.end()) {
-      throw airs::env::ConfigError(std::string("--wait-topics: ") + w->name + " is not recorded (see --topics)");
+      throw airs::config::ConfigError(std::string("--wait-topics: ") + w->name + " is not recorded (see --topics)");
     }
   }
   std::string out = o.output;

@@ -37,7 +37,7 @@ std::vector<const TopicSpec*> select_topics(const std::vector<std::string>& name
     if (find_topic(n) == nullptr) {
       std::string known;
       for (const TopicSpec& t : contract_topics()) known += (known.empty() ? "" : ", ") + std::string(t.name);
-      throw env::ConfigError(std::string(option) + ": unknown topic '" + n + "' (known: " + known + ")");
+      throw config::ConfigError(std::string(option) + ": unknown topic '" + n + "' (known: " + known + ")");
     }
   }
   for (const TopicSpec& t : contract_topics()) {
@@ -72,7 +72,7 @@ void add_tool_options(CLI::App& app, ToolCli& cli) {
 
 std::string profiles_file(const ToolCli& cli) {
   if (!cli.profiles.empty()) {
-    if (!fs::is_regular_file(cli.profiles)) throw env::ConfigError("--profiles: no such file " + cli.profiles);
+    if (!fs::is_regular_file(cli.profiles)) throw config::ConfigError("--profiles: no such file " + cli.profiles);
     return cli.profiles;
   }
   std::vector<fs::path> tried;
@@ -83,7 +83,7 @@ std::string profiles_file(const ToolCli& cli) {
   }
   std::string where;
   for (const fs::path& p : tried) where += (where.empty() ? "" : ", ") + p.string();
-  throw env::ConfigError("--profiles: not given and no profiles file at " + where);
+  throw config::ConfigError("--profiles: not given and no profiles file at " + where);
 }
 
 std::unique_ptr<dds::Participant> make_tool_participant(const ToolCli& cli, const std::string& name,

@@ -18,7 +18,7 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "airs/dds/runtime.hpp"
-#include "airs/env/config.hpp"
+#include "airs/config/error.hpp"
 #include "airs_mec.h"
 #include "airs_mecPubSubTypes.h"
 
@@ -36,7 +36,7 @@ const std::vector<TopicSpec>& contract_topics();
 // By full name ("airs/step_outcome") or short name ("step_outcome"); nullptr if unknown.
 const TopicSpec* find_topic(const std::string& name);
 // The named topics (every topic when `names` is empty), in contract order.
-// Throws env::ConfigError naming an unknown topic.
+// Throws config::ConfigError naming an unknown topic.
 std::vector<const TopicSpec*> select_topics(const std::vector<std::string>& names, const char* option);
 
 template <typename T, typename P>
@@ -59,7 +59,7 @@ decltype(auto) dispatch(const std::string& topic, F&& f) {
   if (t == dds::kPolicyWeightsTopic) return f(TypeTag<m::PolicyWeights, m::PolicyWeightsPubSubType>{});
   if (t == dds::kRunControlTopic) return f(TypeTag<m::RunControl, m::RunControlPubSubType>{});
   if (t == dds::kHeartbeatTopic) return f(TypeTag<m::Heartbeat, m::HeartbeatPubSubType>{});
-  throw env::ConfigError("unknown topic " + topic);
+  throw config::ConfigError("unknown topic " + topic);
 }
 
 // The sample's serialized payload (encapsulation header + CDR), exactly the
@@ -98,7 +98,7 @@ struct ToolCli {
   std::string participant_profile = "airs_participant";
 };
 void add_tool_options(CLI::App& app, ToolCli& cli);
-// The XML profiles file the options name; throws env::ConfigError if none is found.
+// The XML profiles file the options name; throws config::ConfigError if none is found.
 std::string profiles_file(const ToolCli& cli);
 // A participant with its data channel in `data_partition`.
 std::unique_ptr<dds::Participant> make_tool_participant(const ToolCli& cli, const std::string& name,

@@ -25,7 +25,6 @@
 
 #include "airs/dds/node.hpp"
 #include "airs/env/config.hpp"
-#include "airs/env/scenario.hpp"
 #include "airs/state/files.hpp"
 #include "airs/telemetry/telemetry.hpp"
 
@@ -126,7 +125,7 @@ tel::Format parse_format(const std::string& s) {
   if (s == "auto") return tel::Format::kAuto;
   if (s == "csv") return tel::Format::kCsv;
   if (s == "jsonl") return tel::Format::kJsonLines;
-  throw airs::env::ConfigError("--format: must be auto, csv or jsonl (got " + s + ")");
+  throw airs::config::ConfigError("--format: must be auto, csv or jsonl (got " + s + ")");
 }
 
 // The DDS side: writers of the data topics and the sample buffers.
@@ -310,8 +309,8 @@ class Publisher {
 
 int run(const Options& o) {
   auto log = airs::dds::make_logger("airs_telemetry", o.cli.run_dir);
-  const airs::env::Scenario sc(airs::env::load_scenario_file(o.cli.config, airs::dds::kLaunchSections));
-  const airs::dds::Expected expect = airs::dds::expected_for(sc, o.cli.run_id);
+  const airs::dds::Expected expect = airs::dds::expected_for(
+      airs::env::sample_sizes(airs::env::load_scenario_file(o.cli.config, airs::dds::kLaunchSections)), o.cli.run_id);
   tel::Layout layout;
   layout.num_ues = expect.num_ues;
   layout.ap_antennas = expect.ap_antennas;
@@ -324,7 +323,7 @@ int run(const Options& o) {
   const std::size_t max_line = o.max_line_bytes > 0 ? o.max_line_bytes : tel::default_max_line_bytes(layout);
 
   std::ifstream in(o.file, std::ios::binary);
-  if (!in) throw airs::env::ConfigError("--file: cannot open " + o.file);
+  if (!in) throw airs::config::ConfigError("--file: cannot open " + o.file);
   tel::LineReader reader(in, max_line);
   const std::string fname = fs::path(o.file).filename().string();
 
@@ -350,7 +349,7 @@ int run(const Options& o) {
     try {
       res = line.too_long ? parser.feed_too_long(line.text, rep.lines, max_line) : parser.feed(line.text, rep.lines, row);
     } catch (const tel::TelemetryFormatError& e) {
-      throw airs::env::ConfigError(fname + ": " + e.what());
+      throw airs::config::ConfigError(fname + ": " + e.what());
     } catch (const std::bad_alloc&) {
       // A row within the line limit should never get here; if one does, it is that row's fault.
       res = {tel::LineResult::Kind::kRejected, tel::RowError::kTooLong,

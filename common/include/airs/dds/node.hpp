@@ -19,9 +19,10 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "airs/config/sections.hpp"
 #include "airs/dds/runtime.hpp"
 #include "airs/dds/validate.hpp"
-#include "airs/env/scenario.hpp"
+#include "airs/protocol/sample_sizes.hpp"
 #include "airs_mec.h"
 #include "airs_mecPubSubTypes.h"
 
@@ -146,11 +147,11 @@ inline constexpr std::chrono::milliseconds kStopHangLimit{10000};
 void exit_if_stop_hangs(std::shared_ptr<spdlog::logger> log, std::chrono::milliseconds limit = kStopHangLimit);
 
 // What every receiver of this run expects of a sample: the run id and the
-// scenario's sizes, grid and clock.
-Expected expected_for(const env::Scenario& sc, std::uint64_t run_id);
+// scenario's sizes, grid and clock (env::sample_sizes of the scenario).
+Expected expected_for(const protocol::SampleSizes& sizes, std::uint64_t run_id);
 
 // The launch-file sections every node accepts (besides scenario:).
-extern const std::vector<std::string>& kLaunchSections;  // = env::kLaunchFileSections
+inline const std::vector<std::string>& kLaunchSections = config::kLaunchFileSections;
 
 // Writes <path> as YAML: the given `key: value` lines, the rejection counts
 // by kind and the peak RSS. Whole or not at all (state::write_file_atomic:

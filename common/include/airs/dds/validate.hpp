@@ -12,6 +12,7 @@
 #include <map>
 #include <string>
 
+#include "airs/protocol/sample_sizes.hpp"
 #include "airs_mec.h"
 
 namespace spdlog {
@@ -20,14 +21,10 @@ class logger;
 
 namespace airs::dds {
 
-struct Expected {
+// What a receiver expects of every sample: the run's sizes, grid and clock
+// (expected_for in node.hpp fills it) and its run id.
+struct Expected : protocol::SampleSizes {
   std::uint64_t run_id = 0;
-  std::uint32_t num_ues = 0;        // K
-  std::uint32_t ap_antennas = 0;    // M
-  std::uint32_t airs_elements = 0;  // N_A
-  std::int32_t grid_size = 0;
-  std::int32_t short_per_long = 1;    // J
-  std::int32_t long_per_episode = 1;  // I
 };
 
 enum class Reject : int { kNone = 0, kContract, kRunId, kSize, kRange, kNonFinite, kStale, kCount };

@@ -14,6 +14,8 @@
 #include <Eigen/Core>
 
 #include "airs/config/error.hpp"
+#include "airs/config/sections.hpp"
+#include "airs/protocol/sample_sizes.hpp"
 
 namespace YAML {
 class Node;
@@ -132,10 +134,13 @@ struct ScenarioConfig {
 // values throw ConfigError("scenario.<path>: <reason> (got <value>)").
 ScenarioConfig parse_scenario(const YAML::Node& node, const std::string& path = "scenario");
 
-// The top-level sections of a launch file besides `scenario:` (and
-// `scenario_from:`): the physics experiments, the learning section and one
-// per node or tool. Every program that reads a launch file accepts these.
-extern const std::vector<std::string> kLaunchFileSections;
+// The top-level sections of a launch file besides `scenario:`
+// (airs/config/sections.hpp).
+using config::kLaunchFileSections;
+
+// The sizes every sample of a run of `c` carries (what receivers check,
+// dds::expected_for). `c` as parse_scenario returns it (finalized).
+protocol::SampleSizes sample_sizes(const ScenarioConfig& c);
 
 // Loads a launch YAML file and parses its `scenario:` section, after the
 // `scenario_from:` chain (airs/config/launch_file.hpp). The file's other

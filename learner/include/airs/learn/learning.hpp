@@ -1,7 +1,8 @@
 // What the learner and the two learned agents share: the `learning:` section
 // of the launch file (algorithms, network sizes, rates, schedules) and the
-// features the networks see. The lockstep version schedule, which the
-// environment shares too, is in schedule.hpp.
+// features the networks see. The policy names and the lockstep version
+// schedule, which the environment and the validator share too, are in
+// common's airs/protocol/schedule.hpp.
 //
 // No LibTorch, no DDS. Plain functions and structs; thread-compatible.
 #pragma once
@@ -15,7 +16,7 @@
 
 #include "airs/env/scenario.hpp"
 #include "airs/learn/rl.hpp"
-#include "airs/learn/schedule.hpp"
+#include "airs/protocol/schedule.hpp"
 
 namespace YAML {
 class Node;

@@ -19,6 +19,7 @@
 #include "airs/agent/short_policy.hpp"
 #include "airs/learn/learning.hpp"
 #include "airs/learn/inference.hpp"
+#include "airs/protocol/schedule.hpp"
 
 namespace airs::agent {
 

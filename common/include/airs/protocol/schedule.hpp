@@ -1,6 +1,13 @@
-// The lockstep version schedule (DESIGN §2.2) that the environment, the
-// learned agents and the learner derive from the launch file, header-only so
-// that env_node needs neither LibTorch nor the learner's libraries.
+// The protocol of airs/policy_weights: the names of the policies published
+// on it and the lockstep version schedule (DESIGN §2.2) that the environment,
+// the learned agents and the learner derive from the launch file. It is the
+// one statement of both that every side includes (env_node, the agents, the
+// learner, the validator in common/src/validate.cpp): header-only, and
+// needing only yaml-cpp, so that env_node needs neither LibTorch nor the
+// learner's libraries and the learner none of the simulator's. Its names stay
+// in airs::learn, the namespace by which every side already calls them
+// (learn::required_short_version in env_node, learn::kShortActorPolicy in the
+// agents and the learner).
 //
 // The learner counts the transitions it has completed (transition t is
 // complete once the state that follows it has arrived, or at once if it ends
@@ -46,10 +53,12 @@
 
 namespace airs::learn {
 
-// The three policy instances on airs/policy_weights.
+// The three policy instances on airs/policy_weights (PolicyWeights.policy);
+// the validator drops a sample naming any other (kPolicies).
 inline constexpr const char* kShortActorPolicy = "short_actor";
 inline constexpr const char* kShortEncoderPolicy = "short_encoder";
 inline constexpr const char* kLongPolicy = "long";
+inline constexpr const char* kPolicies[] = {kShortActorPolicy, kShortEncoderPolicy, kLongPolicy};
 
 inline constexpr int kDefaultExplorationStates = 2000;
 // learning.policy_lag's upper bound: the weights topic keeps L + 1 versions
