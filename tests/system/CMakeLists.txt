@@ -172,6 +172,17 @@ if(TARGET airs_launch AND TARGET learner AND TARGET short_agent_node AND TARGET 
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/learning_determinism_shm --domain ${_domain})
   set_tests_properties(system.learning.determinism_shm PROPERTIES LABELS "system;learning" TIMEOUT 900
                        ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
+  # Wrongly labelled and malformed weights on airs/policy_weights from a rogue
+  # participant: the agents refuse them, keep the learner's, the run goes on.
+  airs_test_domain(_domain system.learning.bad_weights)
+  add_test(NAME system.learning.bad_weights
+           COMMAND ${AIRS_CHECK_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/learning_test.py bad_weights
+                   --rogue $<TARGET_FILE:rogue_publisher>
+                   --launch $<TARGET_FILE:airs_launch>
+                   --profiles ${PROJECT_SOURCE_DIR}/launch/dds_profiles.xml
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/learning_bad_weights --domain ${_domain})
+  set_tests_properties(system.learning.bad_weights PROPERTIES LABELS "system;learning" TIMEOUT 300
+                       ENVIRONMENT SKIP_DEFAULT_XML=1 RUN_SERIAL TRUE)
 
   # Crash recovery: kill -9 each node in turn during a lockstep training run
   # (restart: on-failure); the run completes byte-identical to an

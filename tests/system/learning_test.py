@@ -2,7 +2,7 @@
 """System tests of learning through the DDS nodes (airs_launch, learned agents).
 
 usage: learning_test.py CASE --launch BIN --profiles XML --workdir DIR --domain N [--update-impl IMPL]
-                        [--participant-profile NAME]
+                        [--participant-profile NAME] [--rogue BIN]
 
 CASE is one of
   determinism  lockstep training twice with one seed gives byte-identical metrics, a
@@ -26,6 +26,11 @@ CASE is one of
                seed's run with lag 0; every action after the exploration phase was taken with
                the weights of exactly the transitions up to the one before the previous step
                (version t - 1), the one state after it explored
+  bad_weights  a rogue participant answers every weights sample the learner publishes with three
+               the agents must refuse (zeroed tensors labelled airs-mlp/1 on the sample, zeroed
+               tensors whose blob metadata names airs-policy/9, a truncated blob; each with a
+               correct CRC-32, rogue_publisher --weights): both agents count and log the
+               refusals, keep the learner's weights, and the run's metrics equal a clean run's
   learns       on a reduced scenario (K=2, N_A=16, N_D=64), DDADSO and the Random AIRS scheme
                (random AIRS position and phases, TD3 on the ratios) trained through the nodes
                each more than double the utility of their exploration phase (uniform random
@@ -169,6 +174,49 @@ def case_determinism(args):
         fail("the VAE was not pre-trained")
     print(f"learning_test: OK determinism ({len(steps)} steps byte-identical for seed 5, different for seed 6; "
           f"versions follow the lockstep schedule)")
+
+
+def case_bad_weights(args):
+    if not args.rogue:
+        fail("bad_weights needs --rogue (rogue_publisher)")
+    episodes, exploration = 3, 40
+    lf = os.path.join(args.workdir, "bad_weights.yaml")
+    write_launch(lf, 9, args.domain, episodes, exploration)
+    clean = os.path.join(args.workdir, "bad_weights_clean")
+    run_launch(args, lf, clean)
+    attacked = os.path.join(args.workdir, "bad_weights_attacked")
+    shutil.rmtree(attacked, ignore_errors=True)
+    env = dict(os.environ, SKIP_DEFAULT_XML="1")
+    rogue = subprocess.Popen([args.rogue, "--weights", "--domain", str(args.domain), "--run-id", "0",
+                              "--profiles", os.path.join(args.workdir, "dds_profiles.xml"), "--seconds", "300"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        run_launch(args, lf, attacked, fresh=False)
+    finally:
+        rogue.terminate()
+        r_out, r_err = rogue.communicate(timeout=30)
+    sent = dict(line.split() for line in r_out.split("\n") if line.strip())
+    if any(int(sent.get(k, 0)) == 0 for k in ("genuine", "sample_label", "blob_label", "malformed")):
+        fail(f"the rogue did not answer the learner's weights with every kind: {sent}\n{r_err[-2000:]}")
+    for fa, fb in zip(metrics(clean), metrics(attacked)):
+        if not filecmp.cmp(fa, fb, shallow=False):
+            fail(f"refused weights changed the run: {fa} vs {fb}")
+    steps = rows(metrics(attacked)[0])
+    if len(steps) != episodes * PER_EPISODE or int(steps[-1]["policy_version"]) != episodes * PER_EPISODE - 1:
+        fail(f"the attacked run did not go on to its end with the learner's weights ({len(steps)} steps)")
+    refused = {}
+    for node in ("short_agent", "long_agent"):
+        summary = open(os.path.join(attacked, f"{node}_0_summary.yaml")).read()
+        found = re.search(r"rejected_by_kind: \{[^}]*range: (\d+)", summary)
+        refused[node] = int(found.group(1)) if found else 0
+        log = open(os.path.join(attacked, "logs", f"{node}_0.log")).read()
+        if refused[node] < 3 or "dropped a sample on airs/policy_weights (range)" not in log:
+            fail(f"{node}: refused weights not counted or not logged\n{summary}")
+    # The short agent receives the rogue's answers to the encoder and every
+    # actor version, the long agent to every DQN version: at least the
+    # sample-label ones are refused (and counted) by each.
+    print(f"learning_test: OK bad_weights (rogue sent {sent}; refused: {refused}; "
+          f"{len(steps)} steps byte-identical to the clean run)")
 
 
 def case_slow_pretrain(args):
@@ -445,12 +493,14 @@ def case_learns(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("case", choices=["determinism", "slow_pretrain", "lag", "publish", "resume", "refuse", "learns"])
+    ap.add_argument("case", choices=["determinism", "slow_pretrain", "lag", "publish", "resume", "refuse", "learns",
+                                    "bad_weights"])
     ap.add_argument("--launch", required=True)
     ap.add_argument("--profiles", required=True)
     ap.add_argument("--workdir", required=True)
     ap.add_argument("--domain", type=int, required=True)
     ap.add_argument("--update-impl", default="", help="learning.update_impl for every run (default: the default)")
+    ap.add_argument("--rogue", default="", help="rogue_publisher (bad_weights)")
     ap.add_argument("--participant-profile", default="",
                     help="make this participant profile of --profiles the default one (e.g. airs_participant_shm)")
     args = ap.parse_args()
@@ -467,7 +517,8 @@ def main():
     with open(os.path.join(args.workdir, "dds_profiles.xml"), "w") as f:
         f.write(text)
     {"determinism": case_determinism, "slow_pretrain": case_slow_pretrain,
-     "lag": case_lag, "publish": case_publish, "resume": case_resume, "refuse": case_refuse, "learns": case_learns}[args.case](args)
+     "lag": case_lag, "publish": case_publish, "resume": case_resume, "refuse": case_refuse, "learns": case_learns,
+     "bad_weights": case_bad_weights}[args.case](args)
 
 
 if __name__ == "__main__":

@@ -5,9 +5,24 @@
 // contract version and stale answers. Prints how many of each it sent.
 //
 //   rogue_publisher --domain 7 --run-id 42 --actor 0 --profiles launch/dds_profiles.xml --seconds 5
+//
+// With --weights it attacks airs/policy_weights instead: for every weights
+// sample the learner publishes it writes, at once and with the same policy,
+// version and header, three that the agents must refuse, each with a correct
+// CRC-32: the same tensors with every value zeroed labelled airs-mlp/1 (the
+// format label of the samples, "sample_label"); the zeroed tensors labelled
+// airs-policy/2 on the sample but airs-policy/9 in the blob's own metadata
+// ("blob_label"); and the genuine blob cut short in its tensor data
+// ("malformed"). Zeroed weights accepted in place of the genuine ones (the
+// encoder's, which every step after the exploration phase uses) would change
+// the run's actions.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <deque>
+#include <mutex>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +35,82 @@ using airs::dds::Channel;
 
 airs::msg::SampleHeader header(std::uint64_t run_id, std::uint32_t actor, std::uint64_t seq) {
   return airs::dds::make_header(run_id, actor, 0, 0, 0, seq);
+}
+
+// An insider: the run id from anyone's heartbeat (0 if none within 60 s).
+std::uint64_t learn_run_id(airs::dds::Participant& part) {
+  std::atomic<std::uint64_t> heard{0};
+  airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType> r_hb(
+      part, Channel::kControl, airs::dds::kHeartbeatTopic, airs::dds::kHeartbeatProfile,
+      [&](airs::msg::Heartbeat& h, const eprosima::fastdds::dds::SampleInfo&) { heard.store(h.header().run_id()); });
+  airs::dds::wait_until([&] { return heard.load() != 0; }, std::chrono::seconds(60));
+  return heard.load();
+}
+
+// The length of a safetensors blob's JSON header (its first 8 bytes, a
+// little-endian u64), or 0 when the blob is shorter than it says.
+std::uint64_t safetensors_header_bytes(const std::vector<std::uint8_t>& blob) {
+  if (blob.size() < 8) return 0;
+  std::uint64_t n = 0;
+  for (int i = 7; i >= 0; --i) n = (n << 8) | blob[static_cast<std::size_t>(i)];
+  return n <= blob.size() - 8 ? n : 0;
+}
+
+int attack_weights(airs::dds::Participant& part, std::uint64_t run_id, double seconds) {
+  airs::dds::Writer<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType> w_weights(
+      part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile);
+  std::mutex mu;
+  std::deque<airs::msg::PolicyWeights> genuine;
+  airs::dds::Reader<airs::msg::PolicyWeights, airs::msg::PolicyWeightsPubSubType> r_weights(
+      part, Channel::kControl, airs::dds::kPolicyWeightsTopic, airs::dds::kWeightsProfile,
+      [&](airs::msg::PolicyWeights& w, const eprosima::fastdds::dds::SampleInfo& info) {
+        if (info.sample_identity.writer_guid() == w_weights.get()->guid() || w.header().run_id() != run_id) return;
+        std::lock_guard<std::mutex> lock(mu);
+        genuine.push_back(w);
+      });
+  const char* kinds[3] = {"sample_label", "blob_label", "malformed"};
+  std::uint64_t sent[3] = {}, heard = 0;
+  const auto send = [&](airs::msg::PolicyWeights w, int kind) {
+    w.crc32(airs::dds::crc32_of(w.blob()));
+    w_weights.write(w);
+    ++sent[kind];
+  };
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end && !airs::dds::shutdown_requested()) {
+    std::optional<airs::msg::PolicyWeights> g;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      if (!genuine.empty()) {
+        g = std::move(genuine.front());
+        genuine.pop_front();
+      }
+    }
+    if (!g) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      continue;
+    }
+    ++heard;
+    const std::uint64_t n = safetensors_header_bytes(g->blob());
+    if (n == 0) continue;
+    airs::msg::PolicyWeights zeroed = *g;
+    std::fill(zeroed.blob().begin() + static_cast<std::ptrdiff_t>(8 + n), zeroed.blob().end(), std::uint8_t{0});
+    airs::msg::PolicyWeights w = zeroed;
+    w.format("airs-mlp/1");
+    send(w, 0);
+    w = zeroed;
+    const std::string label = "\"airs-policy/2\"", other = "\"airs-policy/9\"";
+    auto at = std::search(w.blob().begin(), w.blob().begin() + static_cast<std::ptrdiff_t>(8 + n), label.begin(), label.end());
+    if (at != w.blob().begin() + static_cast<std::ptrdiff_t>(8 + n)) {
+      std::copy(other.begin(), other.end(), at);
+      send(w, 1);
+    }
+    w = *g;
+    w.blob().resize(8 + n + (w.blob().size() - 8 - n) / 2);
+    send(w, 2);
+  }
+  std::printf("genuine %llu\n", static_cast<unsigned long long>(heard));
+  for (int i = 0; i < 3; ++i) std::printf("%s %llu\n", kinds[i], static_cast<unsigned long long>(sent[i]));
+  return 0;
 }
 
 }  // namespace
@@ -38,10 +129,18 @@ int main(int argc, char** argv) {
   app.add_option("--ues", k);
   app.add_option("--antennas", m);
   app.add_option("--airs-elements", na);
+  bool weights = false;
+  app.add_flag("--weights", weights, "Attack airs/policy_weights (see the top of rogue_publisher.cpp) instead");
   CLI11_PARSE(app, argc, argv);
   airs::dds::install_shutdown_handlers();
 
   auto part = airs::dds::make_participant(cli, "rogue", airs::dds::partition_of(cli.actor));
+  if (cli.run_id == 0) cli.run_id = learn_run_id(*part);
+  if (cli.run_id == 0) {
+    std::fprintf(stderr, "rogue_publisher: heard no heartbeat\n");
+    return 1;
+  }
+  if (weights) return attack_weights(*part, cli.run_id, seconds);
   airs::dds::Writer<airs::msg::ShortAction, airs::msg::ShortActionPubSubType> w_action(
       *part, Channel::kData, airs::dds::kShortActionTopic, airs::dds::kReliableProfile);
   airs::dds::Writer<airs::msg::ShortState, airs::msg::ShortStatePubSubType> w_state(
@@ -57,18 +156,6 @@ int main(int argc, char** argv) {
         if (s.header().run_id() == cli.run_id && s.header().seq() > newest_state.load()) newest_state.store(s.header().seq());
       });
 
-  if (cli.run_id == 0) {
-    // An insider: learn the run id from anyone's heartbeat.
-    std::atomic<std::uint64_t> heard{0};
-    airs::dds::Reader<airs::msg::Heartbeat, airs::msg::HeartbeatPubSubType> r_hb(
-        *part, Channel::kControl, airs::dds::kHeartbeatTopic, airs::dds::kHeartbeatProfile,
-        [&](airs::msg::Heartbeat& h, const eprosima::fastdds::dds::SampleInfo&) { heard.store(h.header().run_id()); });
-    if (!airs::dds::wait_until([&] { return heard.load() != 0; }, std::chrono::seconds(60))) {
-      std::fprintf(stderr, "rogue_publisher: heard no heartbeat\n");
-      return 1;
-    }
-    cli.run_id = heard.load();
-  }
   std::uint64_t sent[8] = {};
   const char* kinds[8] = {"action_size", "action_nan", "action_range", "action_foreign_run", "action_contract",
                           "action_stale", "state_size", "outcome_nan"};
