@@ -1,5 +1,5 @@
-// Google Benchmark of one TD3 update and one DQN update (BM_DqnUpdate) per
-// update implementation (UpdateImpl) at the main job's sizes (launch/local.yaml: obs 13 = latent 4 + 2 K + 3,
+// Google Benchmark of one TD3 update, one DQN update (BM_DqnUpdate) and one
+// VAE step (BM_VaeUpdate) per update implementation (UpdateImpl) at the main job's sizes (launch/local.yaml: obs 13 = latent 4 + 2 K + 3,
 // K = 3, N_A = 128, batch 64) for hidden widths 64 and 128, and of one
 // exploring action at the paper's sizes. LibTorch on one thread. Variants:
 //
@@ -167,6 +167,38 @@ BENCHMARK(BM_DqnUpdate)
     ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
     ->ArgNames({"impl", "branching"})
     ->Unit(benchmark::kMillisecond);
+
+// One VAE step (Vae::train_step, the learner's pre-training and
+// learning.td3vae.freeze_encoder: false) at the main job's sizes
+// (launch/local.yaml: S_in = 3849 = K + 2 N_A M + 2 N_A K + K + 3 with K = 3,
+// M = 12, N_A = 128; hidden 16, 8; latent 4; batch 64), the normaliser fitted
+// first. state.range(0): variant (reference, flat, manual; no BLAS pool).
+void BM_VaeUpdate(benchmark::State& state) {
+  const Variant& v = kVariants[state.range(0)];
+  state.SetLabel(v.name);
+  airs::learn::set_torch_threads(1, 1);
+  airs::learn::set_blas_threads(1);
+  if (kKeepHeap) airs::learn::keep_heap_for_updates();
+  airs::learn::VaeConfig cfg;
+  cfg.input_dim = 3849;
+  cfg.update_impl = v.impl;
+  airs::learn::Vae vae(cfg);
+  const auto rows = static_cast<std::size_t>(cfg.batch_size), dim = static_cast<std::size_t>(cfg.input_dim);
+  std::mt19937_64 gen(7);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  std::vector<std::vector<float>> batches(16, std::vector<float>(rows * dim));
+  for (auto& b : batches)
+    for (float& x : b) x = normal(gen);
+  vae.pretrain(batches[0], rows, 0);  // the normaliser only
+  for (int i = 0; i < 4; ++i) vae.train_step(batches[static_cast<std::size_t>(i)], rows);  // first allocations
+  std::size_t i = 0;
+  for (auto _ : state) {
+    auto s = vae.train_step(batches[i++ % batches.size()], rows);
+    benchmark::DoNotOptimize(s);
+  }
+  airs::learn::set_blas_threads(blas_pool_threads());
+}
+BENCHMARK(BM_VaeUpdate)->ArgsProduct({{0, 1, 3}})->ArgNames({"impl"})->Unit(benchmark::kMillisecond);
 
 void BM_Td3ActExploring(benchmark::State& state) {
   airs::learn::set_torch_threads(1, 1);

@@ -15,8 +15,8 @@ airs_set_warnings(learner)
 # airs_rl: TD3/DDPG, DQN, VAE and TD3-VAE on LibTorch (no DDS, no env). Its
 # header rl.hpp is LibTorch-free; src/rl_common.cpp (shared helpers, MLP),
 # src/rl_td3.cpp and src/rl_dqn.cpp (DQN, VAE, TD3-VAE) are its LibTorch TUs
-# (src/td3_manual.cpp and src/dqn_manual.cpp, the hand-written TD3 and DQN
-# updates, are Eigen only).
+# (src/td3_manual.cpp, src/dqn_manual.cpp and src/vae_manual.cpp, the
+# hand-written TD3, DQN and VAE updates, are Eigen only).
 # LibTorch's imported targets are made global so that every directory that
 # links airs::rl (tests, nodes) resolves them without its own find_package.
 get_directory_property(_airs_imported_before IMPORTED_TARGETS)
@@ -27,10 +27,11 @@ foreach(_t IN LISTS _airs_imported_after)
     set_target_properties(${_t} PROPERTIES IMPORTED_GLOBAL TRUE)
   endif()
 endforeach()
-add_library(airs_rl src/rl_common.cpp src/rl_td3.cpp src/rl_dqn.cpp src/td3_manual.cpp src/dqn_manual.cpp src/heap.cpp)
+add_library(airs_rl src/rl_common.cpp src/rl_td3.cpp src/rl_dqn.cpp src/td3_manual.cpp src/dqn_manual.cpp src/vae_manual.cpp
+            src/heap.cpp)
 # Lets GCC turn the activations' per-entry selects into vector blends
 # (floating-point operations are assumed not to trap; no value changes).
-set_source_files_properties(src/td3_manual.cpp src/dqn_manual.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+set_source_files_properties(src/td3_manual.cpp src/dqn_manual.cpp src/vae_manual.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 add_library(airs::rl ALIAS airs_rl)
 target_include_directories(airs_rl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(airs_rl PUBLIC ${TORCH_LIBRARIES} airs::learning PRIVATE airs::state)

@@ -10,9 +10,9 @@
 //   kernels are elementwise, so only the number of dispatcher calls changes:
 //   about 8 per optimiser step instead of 10 per tensor.
 //
-// kManual lays the tensors out as kFlat does; its TD3 update writes the
-// gradients itself and runs clipping and Adam as one loop over the range
-// (AdamStep::loop_step, td3_manual.hpp).
+// kManual lays the tensors out as kFlat does; its TD3, DQN and VAE updates
+// write the gradients themselves and run clipping and Adam as one loop over
+// the range (AdamStep::loop_step, td3_manual.hpp).
 //
 // Both save and load torch::optim::Adam's archive, so checkpoints do not
 // depend on the implementation. Included by rl_td3.cpp and rl_dqn.cpp only (LibTorch).
@@ -29,6 +29,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,36 @@ inline std::vector<float> gradient_values(const ParamSet& set) {
   }
   return out;
 }
+
+// rows x cols standard normal draws from `gen` into `buf`, the values and
+// the generator's advance of torch::randn({rows, cols}, gen) (which is
+// empty() then normal_()); `buf` is reallocated when its shape changes. For
+// the hand-written updates (kManual), which take the draws as floats.
+inline const float* standard_normal(torch::Tensor& buf, std::int64_t rows, std::int64_t cols, at::Generator& gen) {
+  if (!buf.defined() || buf.size(0) != rows || buf.size(1) != cols) buf = at::empty({rows, cols}, at::kFloat);
+  buf.normal_(0.0, 1.0, gen);
+  return buf.data_ptr<float>();
+}
+
+// Restores a generator's state when it goes out of scope (the gradients()
+// of the networks, which draw as an update does but must leave no trace).
+class GeneratorRestore {
+ public:
+  explicit GeneratorRestore(at::Generator& gen) : gen_(gen) {
+    std::lock_guard<std::mutex> lock(gen_.mutex());
+    saved_ = gen_.get_state();
+  }
+  ~GeneratorRestore() {
+    std::lock_guard<std::mutex> lock(gen_.mutex());
+    gen_.set_state(saved_);
+  }
+  GeneratorRestore(const GeneratorRestore&) = delete;
+  GeneratorRestore& operator=(const GeneratorRestore&) = delete;
+
+ private:
+  at::Generator& gen_;
+  torch::Tensor saved_;
+};
 
 // dst <- tau * src + (1 - tau) * dst (eq. 32); sets of one layout.
 inline void soft_update(const ParamSet& src, ParamSet& dst, double tau) {

@@ -9,6 +9,7 @@
 #include "airs/state/archive.hpp"
 #include "dqn_manual.hpp"
 #include "param_set.hpp"
+#include "vae_manual.hpp"
 
 namespace airs::learn {
 
@@ -340,8 +341,11 @@ struct Vae::Impl {
   Mlp decoder{nullptr};  // latent -> reversed hidden... -> S_in
   ParamSet params;
   std::unique_ptr<AdamStep> opt;
+  std::unique_ptr<manual::VaePasses> passes;  // kManual
+  Tensor noise;                               // kManual: the reparameterisation draws
+  std::vector<float> batch;                   // kManual: a normalised batch
   at::Generator gen;
-  Tensor mean, scale;  // 1 x S_in normaliser
+  Tensor mean, scale;  // 1 x S_in normaliser (contiguous)
   bool fitted = false;
 
   explicit Impl(const VaeConfig& c) : cfg(c), D(c.input_dim), L(c.latent_dim), gen(private_generator(c.seed)) {
@@ -354,6 +358,16 @@ struct Vae::Impl {
     }
     params = ParamSet(concat(encoder->parameters(), decoder->parameters()), c.update_impl, true);
     opt = std::make_unique<AdamStep>(params, 0, params.size(), c.lr);
+    if (c.update_impl == UpdateImpl::kManual) {
+      manual::VaeShape sh;
+      sh.input_dim = c.input_dim;
+      sh.latent_dim = c.latent_dim;
+      sh.encoder = manual_net(encoder->layers(), params, 0, Activation::kLeakyReLU, c.leaky_slope);
+      sh.decoder =
+          manual_net(decoder->layers(), params, encoder->parameters().size(), Activation::kLeakyReLU, c.leaky_slope);
+      sh.beta = c.beta;
+      passes = std::make_unique<manual::VaePasses>(std::move(sh));
+    }
     mean = torch::zeros({1, D});
     scale = torch::ones({1, D});
   }
@@ -412,18 +426,80 @@ struct Vae::Impl {
     return {t.loss.item<double>(), t.recon_sum.item<double>() / static_cast<double>(D), t.kl.item<double>()};
   }
 
-  VaeStats step(const Tensor& xn) {
-    const Terms t = terms(xn, true);
+  // Autograd: the loss of a normalised batch with its gradients in the
+  // parameters' .grad (zeroed first).
+  Terms backward(const Tensor& xn) {
+    Terms t = terms(xn, true);
     opt->zero_grad();
     t.loss.backward();
+    return t;
+  }
+
+  VaeStats step(const Tensor& xn) {
+    const Terms t = backward(xn);
     opt->step();
     return stats(t);
   }
 
-  Tensor input(const std::vector<float>& data, std::size_t rows, const char* what) const {
+  // kManual: the gradients of `rows` normalised states (`batch`), the
+  // reparameterisation draws taken as terms() takes them.
+  manual::VaeTerms manual_gradients(std::size_t rows) {
+    const float* eps = standard_normal(noise, static_cast<std::int64_t>(rows), L, gen);
+    return passes->gradients(params.data().data_ptr<float>(), batch.data(), static_cast<int>(rows), eps,
+                             params.grad().data_ptr<float>());
+  }
+
+  VaeStats manual_step(std::size_t rows) {
+    const manual::VaeTerms t = manual_gradients(rows);
+    opt->loop_step(0.0);
+    return {t.loss, t.recon_sum / static_cast<double>(D), t.kl};
+  }
+
+  void check_input(const std::vector<float>& data, std::size_t rows, const char* what) const {
     if (rows == 0) throw std::invalid_argument(std::string(what) + ": no rows");
     check_rows(data, rows, static_cast<std::size_t>(D), what);
+  }
+
+  Tensor input(const std::vector<float>& data, std::size_t rows, const char* what) const {
+    check_input(data, rows, what);
     return normalise(rows_tensor(data, rows, static_cast<std::size_t>(D)));
+  }
+
+  // kManual: `data` normalised into `batch`, as normalise() computes it.
+  void manual_input(const std::vector<float>& data, std::size_t rows, const char* what) {
+    check_input(data, rows, what);
+    const auto n = rows * static_cast<std::size_t>(D);
+    batch.resize(n);
+    if (!cfg.normalize_input) {
+      std::copy_n(data.begin(), n, batch.begin());
+      return;
+    }
+    const float* m = mean.data_ptr<float>();
+    const float* sd = scale.data_ptr<float>();
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t d = i % static_cast<std::size_t>(D);
+      batch[i] = (data[i] - m[d]) / sd[d];
+    }
+  }
+
+  VaeStats train_step(const std::vector<float>& data, std::size_t rows) {
+    if (!passes) return step(input(data, rows, "vae.train_step"));
+    manual_input(data, rows, "vae.train_step");
+    return manual_step(rows);
+  }
+
+  // The gradients train_step() would start from; the generator is left as it was.
+  std::vector<float> gradients(const std::vector<float>& data, std::size_t rows) {
+    {
+      const GeneratorRestore keep(gen);
+      if (passes) {
+        manual_input(data, rows, "vae.gradients");
+        manual_gradients(rows);
+      } else {
+        backward(input(data, rows, "vae.gradients"));
+      }
+    }
+    return gradient_values(params);
   }
 
   std::vector<VaeStats> pretrain(const std::vector<float>& data, std::size_t rows, int epochs) {
@@ -439,7 +515,7 @@ struct Vae::Impl {
       VaeStats sum;
       for (std::int64_t i = 0; i < n; i += bs) {
         const std::int64_t m = std::min(bs, n - i);
-        const VaeStats s = step(x.index_select(0, perm.narrow(0, i, m)));
+        const VaeStats s = passes ? manual_step(gather(x, perm, i, m)) : step(x.index_select(0, perm.narrow(0, i, m)));
         const double w = static_cast<double>(m) / static_cast<double>(n);
         sum.loss += w * s.loss;
         sum.recon_mse += w * s.recon_mse;
@@ -448,6 +524,18 @@ struct Vae::Impl {
       out.push_back(sum);
     }
     return out;
+  }
+
+  // kManual: rows perm[first, first + m) of x (rows x S_in, contiguous) into
+  // `batch`, as index_select() picks them; returns m.
+  std::size_t gather(const Tensor& x, const Tensor& perm, std::int64_t first, std::int64_t m) {
+    const auto cols = static_cast<std::size_t>(D);
+    const float* src = x.data_ptr<float>();
+    const std::int64_t* idx = perm.data_ptr<std::int64_t>() + first;
+    batch.resize(static_cast<std::size_t>(m) * cols);
+    for (std::int64_t r = 0; r < m; ++r)
+      std::copy_n(src + static_cast<std::size_t>(idx[r]) * cols, cols, batch.data() + static_cast<std::size_t>(r) * cols);
+    return static_cast<std::size_t>(m);
   }
 
   std::vector<float> encode(const std::vector<float>& data, std::size_t rows) {
@@ -482,8 +570,8 @@ struct Vae::Impl {
       if (m.scalar_type() != torch::kFloat32 || s.scalar_type() != torch::kFloat32 || m.sizes() != mean.sizes() ||
           s.sizes() != scale.sizes())
         throw ModelFormatError(kind + " blob: normaliser has another shape or type");
-      mean = m.clone();
-      scale = s.clone();
+      mean = m.contiguous().clone();
+      scale = s.contiguous().clone();
       read_net(a, "encoder", *encoder, kind);
       if (!full) return;
       read_net(a, "decoder", *decoder, kind);
@@ -501,8 +589,9 @@ const VaeConfig& Vae::config() const { return impl_->cfg; }
 std::vector<VaeStats> Vae::pretrain(const std::vector<float>& data, std::size_t rows, int epochs) {
   return impl_->pretrain(data, rows, epochs);
 }
-VaeStats Vae::train_step(const std::vector<float>& data, std::size_t rows) {
-  return impl_->step(impl_->input(data, rows, "vae.train_step"));
+VaeStats Vae::train_step(const std::vector<float>& data, std::size_t rows) { return impl_->train_step(data, rows); }
+std::vector<float> Vae::gradients(const std::vector<float>& data, std::size_t rows) {
+  return impl_->gradients(data, rows);
 }
 VaeStats Vae::evaluate(const std::vector<float>& data, std::size_t rows) const {
   const Tensor x = impl_->input(data, rows, "vae.evaluate");

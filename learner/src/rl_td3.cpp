@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <utility>
 
 #include "param_set.hpp"
@@ -269,11 +268,7 @@ struct Td3::Impl {
   // empty() then normal_()), from the same generator; null without noise.
   const float* smoothing_noise(std::size_t rows) {
     if (cfg.target_noise <= 0.0) return nullptr;
-    torch::NoGradGuard ng;
-    const auto B = static_cast<std::int64_t>(rows);
-    if (!noise.defined() || noise.size(0) != B) noise = torch::empty({B, K + N}, torch::kFloat32);
-    noise.normal_(0.0, 1.0, gen);
-    return noise.data_ptr<float>();
+    return standard_normal(noise, static_cast<std::int64_t>(rows), K + N, gen);
   }
 
   float* param_ptr() { return online.data().data_ptr<float>(); }
@@ -301,22 +296,16 @@ struct Td3::Impl {
 
   std::vector<float> gradients(const ContinuousBatch& b) {
     check(b);
-    Tensor saved;
     {
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      saved = gen.get_state();
-    }
-    if (passes) {
-      passes->critic(param_ptr(), targets.data().data_ptr<float>(), b, smoothing_noise(b.size), grad_ptr());
-      passes->actor(param_ptr(), b.obs.data(), static_cast<int>(b.size), grad_ptr());
-    } else {
-      const Inputs in = inputs(b);
-      critic_backward(in);
-      actor_backward(in.s);
-    }
-    {
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      gen.set_state(saved);
+      const GeneratorRestore keep(gen);
+      if (passes) {
+        passes->critic(param_ptr(), targets.data().data_ptr<float>(), b, smoothing_noise(b.size), grad_ptr());
+        passes->actor(param_ptr(), b.obs.data(), static_cast<int>(b.size), grad_ptr());
+      } else {
+        const Inputs in = inputs(b);
+        critic_backward(in);
+        actor_backward(in.s);
+      }
     }
     return gradient_values(online);
   }

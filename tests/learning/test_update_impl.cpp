@@ -6,7 +6,7 @@
 // states. Tolerance: none (the flat implementation runs the same elementwise
 // ATen kernels over a longer range).
 //
-// kManual (hand-written TD3 / DDPG / DQN passes on Eigen, one-loop Adam) rounds
+// kManual (hand-written TD3 / DDPG / DQN / VAE passes on Eigen, one-loop Adam) rounds
 // differently, so it is compared within tolerances stated at the tests: its
 // gradients against autograd's for one batch, and its parameters against the
 // reference's after many updates.
@@ -166,17 +166,18 @@ TEST(UpdateImpl, DqnFlatAndReferenceGiveIdenticalParameters) {
   }
 }
 
+VaeConfig vae_config(UpdateImpl impl) {
+  VaeConfig c;
+  c.input_dim = 40;
+  c.lr = 1e-3;
+  c.batch_size = 32;
+  c.seed = 4;
+  c.update_impl = impl;
+  return c;
+}
+
 TEST(UpdateImpl, VaeFlatAndReferenceGiveIdenticalParameters) {
-  auto cfg = [](UpdateImpl impl) {
-    VaeConfig c;
-    c.input_dim = 40;
-    c.lr = 1e-3;
-    c.batch_size = 32;
-    c.seed = 4;
-    c.update_impl = impl;
-    return c;
-  };
-  Vae ref(cfg(UpdateImpl::kReference)), flat(cfg(UpdateImpl::kFlat));
+  Vae ref(vae_config(UpdateImpl::kReference)), flat(vae_config(UpdateImpl::kFlat));
   std::mt19937_64 g(2);
   const std::vector<float> data = normal_vec(g, 40 * 320, 2.0f);
   const auto sr = ref.pretrain(data, 320, 10), sf = flat.pretrain(data, 320, 10);  // 100 steps
@@ -509,6 +510,143 @@ TEST(UpdateImpl, DqnManualAndReferenceAgreeAfterManyUpdates) {
       EXPECT_EQ(ref.greedy(obs), man.greedy(obs)) << what;
     }
   });
+}
+
+// ------------------------------------------------------------ kManual VAE
+
+// The tensors of the encoder and the decoder, in weights() order.
+std::vector<std::size_t> vae_tensors(const VaeConfig& c) {
+  std::vector<std::size_t> t = mlp_tensors(c.input_dim, c.hidden, 2 * c.latent_dim);
+  const std::vector<int> rev(c.hidden.rbegin(), c.hidden.rend());
+  const std::vector<std::size_t> d = mlp_tensors(c.latent_dim, rev, c.input_dim);
+  t.insert(t.end(), d.begin(), d.end());
+  return t;
+}
+
+// The two networks' sizes (encoder, decoder), as blocks for worst_block.
+std::vector<std::size_t> vae_nets(const VaeConfig& c) {
+  const std::vector<std::size_t> t = vae_tensors(c);
+  const std::size_t enc = 2 * (c.hidden.size() + 1);
+  std::size_t e = 0, d = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) (i < enc ? e : d) += t[i];
+  return {e, d};
+}
+
+VaeConfig with_impl(VaeConfig c, UpdateImpl impl) {
+  c.update_impl = impl;
+  return c;
+}
+
+// `rows` states of c.input_dim normal entries of spread `scale` around `offset`.
+std::vector<float> vae_states(std::mt19937_64& g, const VaeConfig& c, std::size_t rows, float scale = 2.0f,
+                              float offset = 0.5f) {
+  std::vector<float> v = normal_vec(g, rows * static_cast<std::size_t>(c.input_dim), scale);
+  for (float& x : v) x += offset;
+  return v;
+}
+
+// The hand-written VAE gradient equals autograd's for one batch, with the
+// same reparameterisation draws: for each network, ||g_manual - g_autograd||
+// <= tolerance ||g_autograd||, after 30 reference steps whose state (the
+// generator's included) the manual implementation loaded. `scale`: the
+// spread of the states; with normalize_input off, a large one drives some
+// log-variances past the clamp at +-20.
+void check_vae_gradients(const VaeConfig& cfg, float scale, const std::string& what, double tolerance = 1e-6) {
+  Vae ref(with_impl(cfg, UpdateImpl::kReference)), man(with_impl(cfg, UpdateImpl::kManual));
+  std::mt19937_64 g(21);
+  ref.pretrain(vae_states(g, cfg, 320, scale), 320, 3);
+  const std::string state = ref.save();
+  man.load(state);
+  const std::vector<float> b = vae_states(g, cfg, 32, scale);
+  const std::vector<float> gr = ref.gradients(b, 32), gm = man.gradients(b, 32);
+  std::size_t net = 0;
+  const double worst = worst_block(gm, gr, vae_nets(cfg), &net);
+  EXPECT_LE(worst, tolerance) << what << ": network " << net << " (0: encoder, 1: decoder)";
+  std::printf("vae %s: hand-written vs autograd gradient, worst network's relative difference %.2e\n", what.c_str(),
+              worst);
+  double norm = 0.0;
+  for (float x : gr) norm += static_cast<double>(x) * x;
+  EXPECT_GT(norm, 1e-6) << what << ": a real gradient";
+  expect_bitwise_equal(man.gradients(b, 32), gm, what + " gradients() twice");
+  // gradients() changed no parameter, moment or generator: the next steps
+  // are those of a copy that never called it.
+  for (UpdateImpl impl : {UpdateImpl::kReference, UpdateImpl::kManual}) {
+    Vae untouched(with_impl(cfg, impl));
+    untouched.load(state);
+    Vae& called = impl == UpdateImpl::kReference ? ref : man;
+    for (int s = 0; s < 2; ++s) {
+      const std::vector<float> x = vae_states(g, cfg, 32, scale);
+      EXPECT_EQ(untouched.train_step(x, 32).loss, called.train_step(x, 32).loss) << what << " step " << s;
+    }
+    expect_bitwise_equal(untouched.weights(), called.weights(), what + " after gradients()");
+  }
+}
+
+// Tolerance 1e-6 (as for TD3 above; measured 1.3e-7 and 2.3e-7) on
+// normalised states, 2e-5 (measured 5.9e-6) on raw states of spread 100:
+// there the log-variances reach the clamp, where float's spacing is 2e-6,
+// and exp() turns a log-variance's rounding into the same relative
+// difference of the gradient. Passing the gradient through the clamp gives
+// 20 there; dropping the KL term's gradient, or the sample's, or pairing z
+// with another draw, 0.04 to 1.5 in one case or more.
+TEST(UpdateImpl, VaeManualGradientsMatchAutograd) {
+  check_vae_gradients(vae_config(UpdateImpl::kReference), 2.0f, "paper sizes");
+  VaeConfig c = vae_config(UpdateImpl::kReference);
+  c.hidden = {24};
+  c.latent_dim = 3;
+  c.beta = 0.25;
+  check_vae_gradients(c, 2.0f, "one layer, beta 0.25");
+  c.normalize_input = false;
+  check_vae_gradients(c, 100.0f, "raw inputs, clamped log-variances", 2e-5);
+}
+
+// 300 updates (10 pre-training epochs of 320 states, then 200 train_step()
+// calls): every parameter tensor of both networks within 1e-5 of the
+// reference's (||w_manual - w_ref|| <= 1e-5 ||w_ref||), every loss, KL and
+// reconstruction error of every step and epoch within 1e-5 of that
+// statistic's largest magnitude over the run; a second manual run equal to
+// the first bit for bit. Measured: at most 1.2e-7 (tensors) and 1.6e-7
+// (statistics) at lr 1e-4 and 1e-3; the breakages listed above give 9e-3 to 30.
+TEST(UpdateImpl, VaeManualAndReferenceAgreeAfterManyUpdates) {
+  for (const bool paper_rate : {true, false}) {
+    VaeConfig cfg = vae_config(UpdateImpl::kReference);
+    if (paper_rate) cfg.lr = 1e-4;
+    const std::string what = paper_rate ? "lr 1e-4" : "lr 1e-3";
+    Vae ref(cfg), man(with_impl(cfg, UpdateImpl::kManual)), again(with_impl(cfg, UpdateImpl::kManual));
+    expect_bitwise_equal(ref.weights(), man.weights(), what + " initial");
+    std::mt19937_64 g(3);
+    const std::vector<float> data = vae_states(g, cfg, 320);
+    std::vector<VaeStats> sr = ref.pretrain(data, 320, 10), sm = man.pretrain(data, 320, 10);
+    again.pretrain(data, 320, 10);
+    for (int s = 0; s < 200; ++s) {
+      const std::vector<float> b = vae_states(g, cfg, 32);
+      sr.push_back(ref.train_step(b, 32));
+      sm.push_back(man.train_step(b, 32));
+      again.train_step(b, 32);
+    }
+    const auto metrics = [](const std::vector<VaeStats>& v) {
+      std::vector<Metrics> out;
+      for (const VaeStats& x : v) out.push_back({{"loss", x.loss}, {"recon_mse", x.recon_mse}, {"kl", x.kl}});
+      return out;
+    };
+    const double worst_metric = compare_metrics(metrics(sr), metrics(sm), 3, what);
+    const std::vector<std::size_t> tensors = vae_tensors(cfg);
+    std::size_t t = 0;
+    const double worst = worst_block(man.weights(), ref.weights(), tensors, &t);
+    EXPECT_LE(worst, 1e-5) << what << ": parameter tensor " << t;
+    std::printf("vae %s: manual vs reference after 300 updates, worst tensor %.2e, worst statistic %.2e\n",
+                what.c_str(), worst, worst_metric);
+    expect_bitwise_equal(again.weights(), man.weights(), what + " manual twice");
+    Vae fresh(cfg);
+    EXPECT_GT(worst_block(fresh.weights(), ref.weights(), tensors), 1e-3) << what << ": the weights moved";
+    // The manual state saves and loads like the others.
+    Vae loaded(cfg);
+    loaded.load(man.save());
+    expect_bitwise_equal(loaded.weights(), man.weights(), what + " saved by manual, loaded by reference");
+    const std::vector<float> obs = vae_states(g, cfg, 1);
+    const std::vector<float> zr = ref.encode_mean(obs), zm = man.encode_mean(obs);
+    for (std::size_t k = 0; k < zr.size(); ++k) EXPECT_NEAR(zr[k], zm[k], 1e-4) << what << " latent " << k;
+  }
 }
 
 }  // namespace

@@ -91,8 +91,9 @@ enum class Activation { kReLU, kLeakyReLU };
 // kManual: kFlat's buffers, and TD3 / DDPG's forward and backward passes
 // written by hand on Eigen products, clipping, Adam and the soft target
 // update one loop each over a buffer: no autograd and no dispatcher call
-// but the smoothing noise's draw; DQN's likewise (dqn_manual.hpp). The VAE
-// runs kFlat.
+// but the smoothing noise's draw; DQN's likewise (dqn_manual.hpp), and the
+// VAE's (vae_manual.hpp), whose one dispatcher call is the
+// reparameterisation's draw.
 enum class UpdateImpl { kFlat, kReference, kManual };
 
 // Draws one standard normal / one uniform in [0, 1). The caller owns the
@@ -365,6 +366,10 @@ class Vae {
   std::vector<VaeStats> pretrain(const std::vector<float>& data, std::size_t rows, int epochs = -1);
   // One Adam step on one batch (continual training); fits nothing.
   VaeStats train_step(const std::vector<float>& data, std::size_t rows);
+  // The gradients (encoder then decoder, as weights()) the next
+  // train_step() on this batch starts from, with the same reparameterisation
+  // draws; changes no parameter, moment or generator. For comparing UpdateImpl.
+  std::vector<float> gradients(const std::vector<float>& data, std::size_t rows);
   // Deterministic evaluation: the decoder applied to the posterior mean.
   VaeStats evaluate(const std::vector<float>& data, std::size_t rows) const;
 
