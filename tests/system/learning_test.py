@@ -47,6 +47,7 @@ import csv
 import filecmp
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
