@@ -9,16 +9,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include "airs/config/error.hpp"
-#include "airs/config/exit_codes.hpp"
 #include "resume.hpp"
 #include "run_report.hpp"
 
 namespace airs::launch {
 
 namespace fs = std::filesystem;
-using airs::config::kExitFailed;
-using airs::config::kExitOk;
-using airs::config::kExitUsage;
 using airs::dds::Channel;
 
 namespace {

@@ -24,6 +24,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "airs/config/exit_codes.hpp"
 #include "airs/dds/node.hpp"
 #include "airs/state/files.hpp"
 #include "console.hpp"
@@ -32,6 +33,13 @@
 #include "progress.hpp"
 
 namespace airs::launch {
+
+// The launcher's exit codes are the nodes' (airs/config/exit_codes.hpp).
+using config::kExitFailed;
+using config::kExitInterrupted;
+using config::kExitNoRestart;
+using config::kExitOk;
+using config::kExitUsage;
 
 using Clock = std::chrono::steady_clock;
 inline constexpr auto kPoll = std::chrono::milliseconds(50);

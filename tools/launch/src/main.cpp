@@ -8,12 +8,11 @@
 
 #include <CLI/CLI.hpp>
 
-#include "airs/config/exit_codes.hpp"
 #include "help.hpp"
 #include "launcher.hpp"
 
-using airs::config::kExitFailed;
-using airs::config::kExitUsage;
+using airs::launch::kExitFailed;
+using airs::launch::kExitUsage;
 using airs::launch::Cli;
 using airs::launch::kLaunchDescription;
 using airs::launch::kLaunchFooter;

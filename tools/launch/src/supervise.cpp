@@ -8,7 +8,6 @@
 #include <set>
 #include <thread>
 
-#include "airs/config/exit_codes.hpp"
 #include "airs/state/manifest.hpp"
 #include "launcher.hpp"
 #include "resume.hpp"
@@ -16,11 +15,6 @@
 namespace airs::launch {
 
 namespace fs = std::filesystem;
-using airs::config::kExitFailed;
-using airs::config::kExitInterrupted;
-using airs::config::kExitNoRestart;
-using airs::config::kExitOk;
-using airs::config::kExitUsage;
 
 // Every node ready and matched with the run-control writer, within
 // start_timeout_s of `since`.
