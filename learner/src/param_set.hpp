@@ -29,7 +29,6 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -126,26 +125,6 @@ inline const float* standard_normal(torch::Tensor& buf, std::int64_t rows, std::
   buf.normal_(0.0, 1.0, gen);
   return buf.data_ptr<float>();
 }
-
-// Restores a generator's state when it goes out of scope (the gradients()
-// of the networks, which draw as an update does but must leave no trace).
-class GeneratorRestore {
- public:
-  explicit GeneratorRestore(at::Generator& gen) : gen_(gen) {
-    std::lock_guard<std::mutex> lock(gen_.mutex());
-    saved_ = gen_.get_state();
-  }
-  ~GeneratorRestore() {
-    std::lock_guard<std::mutex> lock(gen_.mutex());
-    gen_.set_state(saved_);
-  }
-  GeneratorRestore(const GeneratorRestore&) = delete;
-  GeneratorRestore& operator=(const GeneratorRestore&) = delete;
-
- private:
-  at::Generator& gen_;
-  torch::Tensor saved_;
-};
 
 // dst <- tau * src + (1 - tau) * dst (eq. 32); sets of one layout.
 inline void soft_update(const ParamSet& src, ParamSet& dst, double tau) {

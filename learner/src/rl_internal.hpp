@@ -49,26 +49,39 @@ double next_draw(const std::function<double()>& f, const char* what);
 
 // ------------------------------------------------------------ seeded set-up
 
+// Restores a generator's state when it goes out of scope (SeededInit, and
+// the networks' gradients(), which draw as an update does but leave no trace).
+class GeneratorRestore {
+ public:
+  explicit GeneratorRestore(at::Generator& gen) : gen_(gen) {
+    std::lock_guard<std::mutex> lock(gen_.mutex());
+    saved_ = gen_.get_state();
+  }
+  ~GeneratorRestore() {
+    std::lock_guard<std::mutex> lock(gen_.mutex());
+    gen_.set_state(saved_);
+  }
+  GeneratorRestore(const GeneratorRestore&) = delete;
+  GeneratorRestore& operator=(const GeneratorRestore&) = delete;
+
+ private:
+  at::Generator& gen_;
+  Tensor saved_;
+};
+
 // Runs network construction with LibTorch's global generator seeded from the
 // config (layer initialisers draw from it), then restores its state, so the
 // initial weights depend on the config alone.
 class SeededInit {
  public:
-  explicit SeededInit(std::uint64_t seed) : gen_(at::detail::getDefaultCPUGenerator()) {
+  explicit SeededInit(std::uint64_t seed) : gen_(at::detail::getDefaultCPUGenerator()), keep_(gen_) {
     std::lock_guard<std::mutex> lock(gen_.mutex());
-    saved_ = gen_.get_state();
     gen_.set_current_seed(seed);
   }
-  ~SeededInit() {
-    std::lock_guard<std::mutex> lock(gen_.mutex());
-    gen_.set_state(saved_);
-  }
-  SeededInit(const SeededInit&) = delete;
-  SeededInit& operator=(const SeededInit&) = delete;
 
  private:
-  at::Generator gen_;
-  Tensor saved_;
+  at::Generator gen_;       // declared first: constructed before keep_ saves it
+  GeneratorRestore keep_;
 };
 
 // A private stream, decorrelated from the initial-weights seed.
