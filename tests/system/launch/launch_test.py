@@ -228,9 +228,13 @@ def case_node_fails(c):
     assert_no_leftovers(run)
     # A node whose run state cannot be written (ENOSPC, here /dev/full) exits 3, a deterministic
     # failure: not restarted either. A node exiting 4 under the same policy is (the control).
+    # The env's 20 steps of 500 ms outlast the restart: with 50 ms steps (1 s) a restarted
+    # agent that took longer than that to come up on a loaded host (seen: 2 runs in 4, at a
+    # load of 16 on 2 cores) never saw RUN_START again, and the run ended well without its
+    # second failure. Either way the run ends at the agent's failure, not the env's end.
     for name, extra, restarted in (("run4", ["--full-disk-after-start"], False),
                                    ("run5", ["--fail-after-start", "4"], True)):
-        launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "50"]),
+        launch = c.launch_file([c.fake("env_node", "env", extra=["--step-ms", "500"]),
                                 c.fake("short_agent_node", extra=extra)],
                                launcher_extra="  restart: on-failure\n  max_restarts: 1\n")
         run = os.path.join(c.tmp, name)
