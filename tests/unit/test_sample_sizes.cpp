@@ -23,7 +23,10 @@ namespace {
 namespace env = airs::env;
 namespace msg = airs::msg;
 
-std::string launch_dir() { return std::string(std::getenv("AIRS_SOURCE_DIR")) + "/launch"; }
+std::string launch_dir() {
+  const char* s = std::getenv("AIRS_SOURCE_DIR");
+  return std::string(s != nullptr ? s : AIRS_SOURCE_DIR_DEFAULT) + "/launch";
+}
 
 // The simulator's sizes, read from its arrays (not from its config).
 struct Drawn {
